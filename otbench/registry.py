@@ -1,0 +1,159 @@
+"""The solver registry: the ``solvers/`` folder *is* the registry.
+
+Every ``solvers/<file>.py`` not starting with ``_`` is loaded and its class
+``Solver`` (or each class in its list ``SOLVERS``, for one file serving several
+backends) is registered under its ``name``. No second list exists anywhere.
+
+Where the folder is found:
+
+1. the installed package ``otbench.solvers`` (``pip install .`` maps the
+   top-level ``solvers/`` folder there; an editable install maps it back to
+   the checkout);
+2. a checkout's ``solvers/`` beside ``otbench/`` when running from source;
+3. every folder in the environment variable ``OTBENCH_SOLVERS_PATH``
+   (``os.pathsep``-separated): drop a file there to add a solver without
+   touching the installation.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.util
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .steplp import BaseSolver
+
+__all__ = ["SolverInfo", "solver_dirs", "list_solvers", "get_solver", "solver_class"]
+
+
+@dataclass(frozen=True)
+class SolverInfo:
+    """What ``otbench solvers`` shows for one solver."""
+
+    name: str
+    available: bool
+    version: str
+    exact: bool
+    tolerance: float
+    description: str
+    reason: str
+    path: str
+    parameters: dict[str, Any]
+
+
+def solver_dirs() -> list[Path]:
+    """The folders searched for solver files, in order."""
+    dirs: list[Path] = []
+    try:
+        spec = importlib.util.find_spec("otbench.solvers")
+    except (ImportError, ValueError):
+        spec = None
+    if spec is not None and spec.submodule_search_locations:
+        dirs.extend(Path(p) for p in spec.submodule_search_locations)
+    source = Path(__file__).resolve().parents[1] / "solvers"
+    if not dirs and source.is_dir():
+        dirs.append(source)
+    for extra in os.environ.get("OTBENCH_SOLVERS_PATH", "").split(os.pathsep):
+        if extra.strip():
+            dirs.append(Path(extra))
+    seen: list[Path] = []
+    for d in dirs:
+        if d.resolve() not in [s.resolve() for s in seen]:
+            seen.append(d)
+    return seen
+
+
+def _load_file(path: Path) -> list[type[BaseSolver]]:
+    modname = f"otbench._solver_files.{path.parent.name}_{path.stem}".replace("-", "_")
+    spec = importlib.util.spec_from_file_location(modname, path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot load {path}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[modname] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        sys.modules.pop(modname, None)
+        raise
+    classes = getattr(module, "SOLVERS", None)
+    if classes is None:
+        cls = getattr(module, "Solver", None)
+        classes = [] if cls is None else [cls]
+    out = []
+    for cls in classes:
+        if not (isinstance(cls, type) and issubclass(cls, BaseSolver)) or not cls.name:
+            raise TypeError(f"{path}: Solver must subclass otbench.steplp.BaseSolver and set a name")
+        out.append(cls)
+    return out
+
+
+@functools.lru_cache(maxsize=None)
+def _registry(dirs: tuple[Path, ...]) -> tuple[dict[str, tuple[type[BaseSolver], Path]], dict[str, str]]:
+    found: dict[str, tuple[type[BaseSolver], Path]] = {}
+    broken: dict[str, str] = {}
+    for d in dirs:
+        for path in sorted(d.glob("*.py")):
+            if path.name.startswith("_"):
+                continue
+            try:
+                classes = _load_file(path)
+            except Exception as exc:  # a broken file is reported, never a crash
+                broken[path.stem] = f"{path}: {type(exc).__name__}: {exc}"
+                continue
+            for cls in classes:
+                if cls.name in found:
+                    broken[cls.name] = f"{path}: name {cls.name!r} already defined in {found[cls.name][1]}"
+                    continue
+                found[cls.name] = (cls, path)
+    return found, broken
+
+
+def _current() -> tuple[dict[str, tuple[type[BaseSolver], Path]], dict[str, str]]:
+    return _registry(tuple(solver_dirs()))
+
+
+def list_solvers() -> list[SolverInfo]:
+    """Every registered solver with its availability (and files that failed to load)."""
+    found, broken = _current()
+    infos = []
+    for name, (cls, path) in sorted(found.items()):
+        missing = cls.missing()
+        infos.append(
+            SolverInfo(
+                name=name,
+                available=not missing,
+                version=cls.version() if not missing else "",
+                exact=cls.exact,
+                tolerance=cls.tolerance,
+                description=cls.description,
+                reason=f"missing module(s): {', '.join(missing)}" if missing else "",
+                path=str(path),
+                parameters=dict(cls.parameters),
+            )
+        )
+    for name, reason in sorted(broken.items()):
+        infos.append(SolverInfo(name, False, "", False, float("nan"), "", reason, "", {}))
+    return infos
+
+
+def solver_class(name: str) -> type[BaseSolver]:
+    """The class registered as ``name``; ``ValueError`` if there is none or it is unavailable."""
+    found, broken = _current()
+    if name not in found:
+        if name in broken:
+            raise ValueError(f"solver {name!r} is unavailable: {broken[name]}")
+        raise ValueError(f"unknown solver {name!r}; known solvers: {', '.join(sorted(found)) or 'none'}")
+    cls = found[name][0]
+    missing = cls.missing()
+    if missing:
+        raise ValueError(f"solver {name!r} is unavailable: missing module(s) {', '.join(missing)}")
+    return cls
+
+
+def get_solver(name: str, **params: Any) -> BaseSolver:
+    """An instance of solver ``name`` with ``params`` overriding its defaults."""
+    return solver_class(name)(**params)
