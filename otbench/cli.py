@@ -1,0 +1,171 @@
+"""The ``otbench`` command line: a thin layer over the Python API.
+
+Errors in what the user gave (a bad value, a missing file, an unknown or
+unavailable solver) are printed as one line ``otbench: error: ...`` and exit
+with code 2, never a traceback (set ``OTBENCH_DEBUG=1`` to see one).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+__all__ = ["main", "build_parser"]
+
+
+class UsageError(Exception):
+    """A problem with what the user asked for (exit code 2)."""
+
+
+def _r_comm(text: str) -> float:
+    if text.strip().lower() in ("inf", "infinity", "none"):
+        return math.inf
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number >= 0 or 'inf', got {text!r}") from None
+
+
+def _snapshots(text: str) -> list[int]:
+    try:
+        return [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be comma-separated steps, got {text!r}") from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``otbench`` (sub-commands ``explore`` and ``solvers``)."""
+    p = argparse.ArgumentParser(
+        prog="otbench",
+        description="Decentralized multi-robot exploration by optimal transport (Kabir & Lee 2020).",
+    )
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    e = sub.add_parser("explore", help="run Algorithm 1 and write summary, tables and figure")
+    e.add_argument("--preset", default="paper", help="base scenario (default: paper)")
+    e.add_argument("--config", type=Path, help="TOML scenario file (overrides the preset)")
+    e.add_argument("--samples", type=Path, help="sample points from a CSV or .npy file (N x 2); sets N")
+    e.add_argument("--seed", type=int, help="seed of the sample draw")
+    e.add_argument("--solver", default="greedy", help="per-step LP solver (see `otbench solvers`)")
+    e.add_argument("--on-failure", choices=("stop", "greedy"), default="stop", help="when the solver fails")
+    e.add_argument("--h", type=int, help="planning horizon h")
+    e.add_argument("--M", type=int, help="robot points per agent")
+    e.add_argument("--N", type=int, help="number of sample points drawn")
+    e.add_argument("--r-comm", type=_r_comm, help="communication range (number or 'inf')")
+    e.add_argument("--comm", choices=("relay", "pairwise", "off"), help="view exchange reading")
+    e.add_argument("--neighbours", choices=("knn", "radius"), help="candidate selection reading")
+    e.add_argument("--motion", choices=("clamped", "literal"), help="motion reading")
+    e.add_argument("--bound", choices=("own", "component"), help="which agents W_UB sums over")
+    e.add_argument("--snapshots", type=_snapshots, help="steps to draw, e.g. 0,600,800,1000,1092")
+    e.add_argument("--agent", type=int, default=0, help="whose W_UB the figure shows (default 0, red)")
+    e.add_argument("--no-figure", action="store_true", help="skip figure.png")
+    e.add_argument("--out", type=Path, default=Path("out/paper"), help="output folder (default out/paper)")
+    prog = e.add_mutually_exclusive_group()
+    prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="force a progress bar")
+    prog.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+
+    sub.add_parser("solvers", help="list the per-step solvers and whether they are available")
+    return p
+
+
+def _scenario(args: argparse.Namespace):
+    from .io import load_samples, load_scenario
+    from .scenario import preset
+
+    sc = load_scenario(args.config) if args.config else preset(args.preset)
+    changes = {}
+    for name, field in (("seed", "seed"), ("h", "h"), ("M", "M"), ("N", "N"), ("r_comm", "r_comm")):
+        v = getattr(args, name)
+        if v is not None:
+            changes[field] = v
+    for name in ("comm", "neighbours", "motion", "bound"):
+        v = getattr(args, name)
+        if v is not None:
+            changes[name] = v
+    samples = None
+    sample_path = args.samples or (Path(sc.samples_file) if sc.samples_file else None)
+    if sample_path is not None:
+        samples = load_samples(sample_path)
+        if args.N is not None and args.N != len(samples):
+            raise ValueError(f"--N {args.N} disagrees with the {len(samples)} rows of samples file {str(sample_path)!r}")
+        changes["N"] = len(samples)
+        changes["samples_file"] = str(sample_path)
+    return sc.replace(**changes), samples
+
+
+def _cmd_explore(args: argparse.Namespace) -> int:
+    from tqdm.auto import tqdm
+
+    from .engine import explore
+    from .io import save_result
+    from .plotting import figure_paper, save_figure
+    from .registry import get_solver
+
+    sc, samples = _scenario(args)
+    solver = get_solver(args.solver)
+    disable = None if args.progress is None else not args.progress  # None: only on a terminal
+    bar = tqdm(total=sc.M, desc="steps", unit="step", disable=disable, file=sys.stderr)
+    seen = [0]
+
+    def tick(state) -> None:
+        if state.step > seen[0]:
+            bar.update(state.step - seen[0])
+            seen[0] = state.step
+
+    try:
+        result = explore(sc, samples, solver=solver, on_failure=args.on_failure, observers=[tick])
+    finally:
+        bar.close()
+    written = save_result(result, args.out)
+    if not args.no_figure and result.T > 0:
+        save_figure(figure_paper(result, snapshots=args.snapshots, agent=args.agent), args.out / "figure.png")
+        written["figure"] = args.out / "figure.png"
+    s = result.summary()
+    print(
+        f"T = {s['T']} (bounds {s['bounds_on_T']['all_in_contact']}..{s['M']}), steps per agent {s['steps_per_agent']}, "
+        f"first contact t = {s['first_contact_t']}, final W_UB {[round(w, 4) for w in s['final_w_ub']]}, "
+        f"{s['wall_seconds']:.3f} s"
+    )
+    print(f"wrote {', '.join(str(p) for p in written.values())}")
+    if result.status != "completed":
+        raise UsageError(f"run stopped early ({result.status}): {result.message}; partial results kept in {args.out}")
+    return 0
+
+
+def _cmd_solvers(args: argparse.Namespace) -> int:
+    from .registry import list_solvers
+
+    infos = list_solvers()
+    w = max([len(i.name) for i in infos] + [4])
+    print(f"{'name':<{w}}  {'available':<9}  {'version':<10}  {'exact':<5}  notes")
+    for i in infos:
+        note = i.description if i.available else i.reason
+        print(f"{i.name:<{w}}  {'yes' if i.available else 'no':<9}  {i.version or '-':<10}  {'yes' if i.exact else 'no':<5}  {note}")
+    return 0
+
+
+COMMANDS = {"explore": _cmd_explore, "solvers": _cmd_solvers}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``otbench`` command; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return COMMANDS[args.command](args)
+    except (UsageError, ValueError, TypeError) as exc:
+        if os.environ.get("OTBENCH_DEBUG"):
+            raise
+        print(f"otbench: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("otbench: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
