@@ -37,6 +37,18 @@ def _snapshots(text: str) -> list[int]:
         raise argparse.ArgumentTypeError(f"must be comma-separated steps, got {text!r}") from None
 
 
+def _int_range(text: str) -> tuple[int, int]:
+    try:
+        parts = [int(v) for v in text.split("-")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer or a range LO-HI, got {text!r}") from None
+    if len(parts) == 1:
+        parts = parts * 2
+    if len(parts) != 2 or parts[0] > parts[1] or parts[0] < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer or a range LO-HI with 0 <= LO <= HI, got {text!r}")
+    return parts[0], parts[1]
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``otbench`` (sub-commands ``explore`` and ``solvers``)."""
     p = argparse.ArgumentParser(
@@ -69,6 +81,23 @@ def build_parser() -> argparse.ArgumentParser:
     prog.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
 
     sub.add_parser("solvers", help="list the per-step solvers and whether they are available")
+
+    v = sub.add_parser("validate-bound", help="check W_UB (Theorem 1) against the exact W on many instances")
+    v.add_argument("--instances", type=int, default=200, help="random small scenarios (default 200)")
+    v.add_argument("--agents", type=_int_range, default=(1, 4), help="agent counts, e.g. 1-4 or 1 (default 1-4)")
+    v.add_argument("--size", type=_int_range, default=(10, 120), help="range of N and M (default 10-120)")
+    v.add_argument("--definition", action="append", choices=("share", "trajectory", "team"),
+                   help="reading of W^k(t); repeat for several (default share)")
+    v.add_argument("--paper-size", type=_int_range, action="append",
+                   help="also the paper preset at N-M, e.g. 160-150 (default 160-150); 0 for none")
+    v.add_argument("--every", type=int, default=1, help="check every k-th step of each agent (default 1)")
+    v.add_argument("--backend", choices=("pot", "highs", "clarabel"), default="pot", help="exact W backend")
+    v.add_argument("--first-seed", type=int, default=0, help="seed of the first random instance")
+    v.add_argument("--plot", type=int, action="append", help="instance(s) to plot W and W_UB for (default 0)")
+    v.add_argument("--out", type=Path, default=Path("out/bound"), help="output folder (default out/bound)")
+    prog = v.add_mutually_exclusive_group()
+    prog.add_argument("--progress", dest="progress", action="store_true", default=None)
+    prog.add_argument("--no-progress", dest="progress", action="store_false")
     return p
 
 
@@ -148,7 +177,42 @@ def _cmd_solvers(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"explore": _cmd_explore, "solvers": _cmd_solvers}
+def _cmd_validate_bound(args: argparse.Namespace) -> int:
+    from ._checks import check_int
+    from .experiments import validate_bound_batch
+    from .io import write_atomic
+    from .plotting import plot_bound_records, save_figure
+
+    check_int("--instances", args.instances, low=0)
+    check_int("--every", args.every, low=1)
+    if args.agents[0] < 1:
+        raise ValueError(f"--agents must be at least 1, got {args.agents[0]}")
+    if args.size[0] < 1:
+        raise ValueError(f"--size must be at least 1, got {args.size[0]}")
+    paper = [(160, 150)] if args.paper_size is None else [p for p in args.paper_size if p != (0, 0)]
+    definitions = tuple(args.definition or ("share",))
+    plots = args.plot if args.plot is not None else [0]
+    table, records = validate_bound_batch(
+        args.instances, definitions=definitions, n_agents=args.agents, size=args.size, paper_sizes=paper,
+        every=args.every, backend=args.backend, first_seed=args.first_seed, keep_records=plots,
+        progress=sys.stderr.isatty() if args.progress is None else args.progress,
+    )
+    out = args.out
+    write_atomic(out / "bound.parquet", lambda p: table.to_parquet(p, index=False))
+    write_atomic(out / "bound.csv", lambda p: table.to_csv(p, index=False))
+    for (inst, d), rec in records.items():
+        save_figure(plot_bound_records(rec, title=f"instance {inst}, definition {d}"), out / f"bound_{inst}_{d}.png")
+    g = table.groupby("definition").agg(
+        instances=("instance", "count"), steps=("steps_checked", "sum"), violations=("violations", "sum"),
+        max_w_minus_ub=("max_w_minus_ub", "max"), ratio_median=("ratio_median", "median"),
+        ratio_max=("ratio_max", "max"), solver_seconds=("solver_seconds", "sum"),
+    )
+    print(g.to_string())
+    print(f"wrote {out / 'bound.parquet'}, {out / 'bound.csv'} and {len(records)} plot(s)")
+    return 0
+
+
+COMMANDS = {"explore": _cmd_explore, "solvers": _cmd_solvers, "validate-bound": _cmd_validate_bound}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

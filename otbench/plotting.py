@@ -14,7 +14,9 @@ import numpy as np
 
 from .result import ExplorationResult
 
-__all__ = ["AGENT_COLOURS", "default_snapshots", "figure_paper", "plot_T_distribution", "save_figure"]
+__all__ = [
+    "AGENT_COLOURS", "default_snapshots", "figure_paper", "plot_T_distribution", "plot_bound_records", "save_figure",
+]
 
 #: The paper's colours: agent 0 (start (1000, 200)) is red, 1 blue, 2 black.
 AGENT_COLOURS = ("tab:red", "tab:blue", "black", "tab:purple", "tab:orange", "tab:cyan", "tab:brown", "tab:olive")
@@ -149,3 +151,33 @@ def save_figure(fig, path: str | os.PathLike, dpi: int = 130) -> None:
     fmt = os.path.splitext(str(path))[1].lstrip(".") or "png"
     write_atomic(path, lambda p: fig.savefig(p, dpi=dpi, format=fmt))
     plt.close(fig)
+
+
+def plot_bound_records(records, *, title: str = ""):
+    """``W^k(t)`` and ``W_UB^k(t)`` against ``t`` for each agent of one instance.
+
+    Parameters
+    ----------
+    records : DataFrame
+        :meth:`otbench.bound.BoundObserver.frame` output.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Solid lines: ``W_UB``; dots: the exact ``W``; violations ringed in red.
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    for k, g in records.groupby("agent"):
+        ax.plot(g["step"], g["w_ub"], "-", color=_colour(int(k)), lw=1.2, label=f"$W_{{UB}}$ agent {k}")
+        ax.plot(g["step"], g["w"], ".", color=_colour(int(k)), ms=3, label=f"$W$ agent {k}")
+    bad = records[records["violation"]]
+    if len(bad):
+        ax.plot(bad["step"], bad["w"], "o", mfc="none", mec="red", ms=7, label=f"violations ({len(bad)})")
+    ax.set_xlabel("t")
+    ax.set_ylabel("mass x distance")
+    ax.set_yscale("symlog", linthresh=1e-3)
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig
