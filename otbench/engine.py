@@ -13,22 +13,34 @@ Each step, agents act one after another (the for-loop of Algorithm 1). Agent
 6. update ``W~`` and ``W_UB`` (Theorem 1, eq. 7) recursively.
 
 ``T`` is the last step at which any agent handed out mass.
+
+Speed. With numba installed the loop calls compiled kernels
+(:mod:`otbench._kernels`) in place of the numpy stage functions; the stage
+functions stay the reference and both paths give the same run bit for bit
+(``OTBENCH_DISABLE_NUMBA=1`` forces the numpy path). Besides the kernels the
+compiled path keeps, per agent, the nearest points of positive weight from its
+last distance pass: views only decrease, so the next turn's candidates and the
+solver's ``problem.nearest`` come from that list without another O(N) scan.
+With the built-in greedy solver and no observer it recomputes distances only
+at points of positive weight (nothing reads the others), and none at all when
+the agent did not move.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ._checks import check_choice
 from .contact import contact_group, merge_views
 from .motion import move
-from .neighbours import select_candidates
-from .planner import best_path
-from .registry import get_solver
+from .neighbours import search_radius, select_candidates
+from .planner import best_path, permutations
+from .registry import get_solver, solver_class
 from .result import STEP_COLUMNS, ContactEvent, ExplorationResult
 from .scenario import Scenario, draw_samples, validate_samples
 from .steplp import BaseSolver, StepLPResult, StepProblem, check_plan
@@ -58,7 +70,8 @@ class StepState:
     group : tuple of int
         The agents whose views were exchanged at the start of this turn.
     problem : StepProblem
-        The LP (7) that was solved (weights before the update).
+        The LP (7) that was solved; its ``weights`` are a copy taken before
+        the update (``nearest`` is the engine's live buffer).
     plan : StepLPResult
         The plan applied.
     fallback : bool
@@ -94,6 +107,21 @@ class StepState:
 
 
 Observer = Callable[[StepState], None]
+
+#: dtype of each column of the per-step table.
+_COLUMN_DTYPES = {
+    "step": np.int64,
+    "agent": np.int64,
+    "x": np.float64,
+    "y": np.float64,
+    "goal": np.int64,
+    "n_candidates": np.int64,
+    "handed_units": np.int64,
+    "w_tilde": np.float64,
+    "w_ub": np.float64,
+    "view_mass": np.float64,
+    "fallback": np.bool_,
+}
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -141,6 +169,11 @@ def explore(
     sum_j n^q_t(y_j) ||x^q_t - y_j||]`` (eq. 7) with ``N_k`` set by
     ``readings.bound``; both are kept in mass x distance. The cumulative term
     is recursive and the remaining-mass term one O(N) dot product per step.
+
+    ``timings`` holds ``wall_seconds`` (the main loop) and the seconds spent in
+    each stage: ``contact`` (eq. 9), ``select``, ``plan``, ``move`` (which
+    includes the new distances), ``solve`` (the solver and
+    :func:`~otbench.steplp.check_plan`), ``update``, ``bound`` and ``observe``.
     """
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
@@ -159,10 +192,13 @@ def explore(
     n_a, N, M, h = sc.n_agents, sc.N, sc.M, sc.h
     unit = sc.unit_scale
     cap = N
-    Yx = np.ascontiguousarray(Y[:, 0])
-    Yy = np.ascontiguousarray(Y[:, 1])
-    bx = np.empty(N)
-    by = np.empty(N)
+    Yx = np.ascontiguousarray(Y[:, 0], dtype=np.float64)
+    Yy = np.ascontiguousarray(Y[:, 1], dtype=np.float64)
+    Yc = np.ascontiguousarray(Y, dtype=np.float64)  # (x, y) side by side: one cache line per point
+    # compiled kernels (numba) when installed, else the numpy reference stage functions
+    from ._kernels import load as _load_kernels  # (imported here: `import otbench` stays numba-free)
+
+    kern = _load_kernels()
 
     views = np.full((n_a, N), M, dtype=np.int64)
     dist = np.empty((n_a, N))
@@ -175,40 +211,87 @@ def explore(
     steps_k = [0] * n_a
     depleted_at = np.full(N, -1, dtype=np.int64)
     contacts: list[ContactEvent] = []
+    # Per-agent row views, made once: the engine writes through them, solvers and
+    # observers get read-only views of the same memory.
+    view_rows = list(views)
+    dist_rows = list(dist)
+    ro_views = [_readonly(v) for v in view_rows]
+    ro_dists = [_readonly(d) for d in dist_rows]
+    # The compiled path keeps, per agent, `near_buf[k][:near_cnt[k]]`: the nearest
+    # points of positive weight in (distance, index) order from the last distance
+    # pass (`complete[k]`: all of them; `near_cnt[k] == 0`: no list). Views only
+    # decrease, so the points of the list still positive, in order, begin the
+    # current order: the next turn's candidates (same position) come from it, and
+    # so does the solver's `problem.nearest`.
+    n_select = h if rd.neighbours == "knn" else max(h, rd.max_candidates)
+    n_near = n_select + 8
+    near_buf = [np.empty(n_near, np.int64) for _ in range(n_a)]
+    near_cnt = [0] * n_a
+    complete = [False] * n_a
+    # With the built-in greedy solver and no observer, distances to points an
+    # agent's view has emptied are not recomputed: greedy reads distances only at
+    # positive weights, candidates are positive points, and the bound multiplies
+    # them by a zero weight (an older finite distance gives the same 0.0).
+    # (`trusted`: the solver is the registry's own greedy class, not merely named "greedy")
+    trusted = type(solver_obj) is solver_class("greedy")
+    lazy = kern is not None and trusted and not observers
+    # lazy: each agent's `active` list (increasing indices, every positive point of its
+    # view, compacted at each distance pass) bounds the distances recomputed
+    active = [np.arange(N, dtype=np.int64) for _ in range(n_a)] if lazy else None
+    n_active = [N if lazy else -1] * n_a
+    no_active = np.empty(0, np.int64)
+    if kern is not None:
+        # float64 mirror of the views for the bound's np.dot: the same int64 -> float64
+        # cast np.dot(views[k], dist[k]) does internally, done once instead of every step
+        viewsf = views.astype(np.float64)
+        dot_rows = list(viewsf)
+        for k in range(n_a):
+            nk, _, n_pos = kern.nearest_positive(dist[k], views[k], n_near)
+            if n_pos > 0:
+                near_buf[k][: len(nk)] = nk
+                near_cnt[k], complete[k] = len(nk), n_pos <= n_near
+    else:
+        viewsf = None
+        dot_rows = view_rows
+    bx = np.empty(N)
+    by = np.empty(N)
 
-    rows = n_a * (M + 1)
-    tab = {
-        "step": np.zeros(rows, np.int64),
-        "agent": np.zeros(rows, np.int64),
-        "x": np.zeros(rows),
-        "y": np.zeros(rows),
-        "goal": np.full(rows, -1, np.int64),
-        "n_candidates": np.zeros(rows, np.int64),
-        "handed_units": np.zeros(rows, np.int64),
-        "w_tilde": np.zeros(rows),
-        "w_ub": np.zeros(rows),
-        "view_mass": np.zeros(rows),
-        "fallback": np.zeros(rows, bool),
-    }
-    col = [tab[c] for c in STEP_COLUMNS]
-    r = 0
+    # The per-step table is collected as rows of Python scalars and made into
+    # columns at the end (one ndarray per column, dtypes as in STEP_COLUMNS).
+    rows_out: list[tuple] = []
+    append_row = rows_out.append
     for k in range(n_a):
         w_ub0 = float(np.dot(views[k], dist[k])) * unit
-        for c, v in zip(col, (0, k, pos[k][0], pos[k][1], -1, 0, 0, 0.0, w_ub0, 1.0, False)):
-            c[r] = v
-        r += 1
+        append_row((0, k, pos[k][0], pos[k][1], -1, 0, 0, 0.0, w_ub0, 1.0, False))
 
     stage = dict.fromkeys(("contact", "select", "plan", "move", "solve", "update", "bound", "observe"), 0.0)
+    t_select = t_plan = t_move = t_solve = t_update = t_bound = t_contact = t_observe = 0.0
     status, message = "completed", ""
-    comm_on = rd.comm != "off"
+    comm, comm_on = rd.comm, rd.comm != "off"
+    fac = rd.finished_agents_communicate
+    r_comm = sc.r_comm
     own_bound = rd.bound == "own"
+    knn = rd.neighbours == "knn"
+    mode, r0, delta, max_cand = rd.neighbours, sc.r0, sc.delta, rd.max_candidates
+    u_max, dt, motion = sc.u_max, sc.dt, rd.motion
+    solve = solver_obj.solve
+    int64 = np.dtype(np.int64)
+    hypot = math.hypot
+    np_empty, np_dot = np.empty, np.dot
+    others = [tuple(q for q in range(n_a) if q != k) for k in range(n_a)]
+    Yx_list, Yy_list = Yx.tolist(), Yy.tolist()  # (the same floats, read without numpy scalars)
+    perms_of: dict[int, np.ndarray] = {}  # (filled as needed: 10! orderings take 290 MB)
+    if kern is not None:
+        k_candidates, k_nearest, k_goal = kern.candidates_into, kern.nearest_positive, kern.best_goal
+        k_hypot_nearest, k_apply = kern.hypot_nearest, kern.apply_plan
+        active_arg = active if lazy else [no_active] * n_a
     clock = time.perf_counter
     t_start = clock()
     step = 0
     running = True
     while running:
         step += 1
-        if step > M:  # cannot happen: each step hands out N units of at most M*N
+        if step > M and not all(done):  # cannot happen: each step hands out N units of at most M*N
             raise RuntimeError(f"internal error: exploration did not end within M = {M} steps")
         acted = False
         for k in range(n_a):
@@ -217,11 +300,28 @@ def explore(
             t0 = clock()
             group: list[int] = [k]
             if comm_on:
-                present = [(not done[q]) or rd.finished_agents_communicate for q in range(n_a)]
-                group = contact_group(k, pos, present, sc.r_comm, rd.comm)
-                if len(group) > 1:
-                    merge_views(views, k, group, rd.comm)
-                    if rd.comm == "relay":
+                # contact_group is [k] unless some present agent is within r_comm (same test, d_kq <= r_comm)
+                xk, yk = pos[k]
+                for q in others[k]:
+                    if fac or not done[q]:
+                        xq, yq = pos[q]
+                        if hypot(xq - xk, yq - yk) <= r_comm:
+                            break
+                else:
+                    q = -1
+                if q >= 0:
+                    present = [(not done[q]) or fac for q in range(n_a)]
+                    group = contact_group(k, pos, present, r_comm, comm)
+                if len(group) > 1 and kern is not None:
+                    sums = kern.merge_views_min(views, viewsf, np.array(group, np.int64), k, comm == "relay")
+                    for q, tot in zip(group, sums.tolist()):
+                        totals[q] = tot
+                        if tot == 0:
+                            done[q] = True
+                    contacts.append(ContactEvent(step, k, tuple(group)))
+                elif len(group) > 1:
+                    merge_views(views, k, group, comm)
+                    if comm == "relay":
                         tot = int(views[k].sum())
                         for q in group:
                             totals[q] = tot
@@ -233,30 +333,78 @@ def explore(
                             done[q] = True
                     contacts.append(ContactEvent(step, k, tuple(group)))
             t1 = clock()
-            stage["contact"] += t1 - t0
+            t_contact += t1 - t0
             if totals[k] == 0:
                 done[k] = True
                 continue
 
-            view = views[k]
-            dk = dist[k]
-            cands = select_candidates(
-                dk, view, h, mode=rd.neighbours, r0=sc.r0, delta=sc.delta, max_candidates=rd.max_candidates
-            )
-            t2 = clock()
-            choice = best_path(np.asarray(pos[k]), Y[cands], view[cands])
-            goal = int(cands[choice.order[0]])
-            t3 = clock()
+            view = view_rows[k]
+            dk = dist_rows[k]
             prev = pos[k]
-            new = move(prev, (float(Yx[goal]), float(Yy[goal])), sc.u_max, sc.dt, rd.motion)
-            np.subtract(Yx, new[0], out=bx)
-            np.subtract(Yy, new[1], out=by)
-            np.hypot(bx, by, out=dk)
+            cands = None
+            if near_cnt[k]:
+                cbuf = np_empty(n_select, int64)  # (fresh: observers get the candidates)
+                m = k_candidates(near_buf[k], near_cnt[k], complete[k], view, n_select, cbuf)
+                if m < 0:  # too few of the listed points left: search again
+                    nk, _, n_pos = k_nearest(dk, view, n_near)
+                    if n_pos > 0:
+                        near_buf[k][: len(nk)] = nk
+                        near_cnt[k], complete[k] = len(nk), n_pos <= n_near
+                        m = k_candidates(near_buf[k], near_cnt[k], complete[k], view, n_select, cbuf)
+                    else:
+                        near_cnt[k] = 0
+                if m > 0:
+                    near_i = cbuf if m == n_select else cbuf[:m]
+                    if knn:
+                        cands = near_i
+                    else:
+                        # near_i holds min(n_select, n_positive) points, in order
+                        near_d = dk[near_i].tolist()
+                        r = search_radius(near_d[min(h, m) - 1], r0, delta)
+                        inside = 0
+                        for v in near_d:  # the points within r come first
+                            if v <= r:
+                                inside += 1
+                            else:
+                                break
+                        cands = near_i[: min(inside, max_cand)]
+            if cands is None:
+                cands = select_candidates(dk, view, h, mode=mode, r0=r0, delta=delta, max_candidates=max_cand)
+            t2 = clock()
+            n_cands = len(cands)
+            if kern is not None and n_cands:
+                perms = perms_of.get(n_cands)
+                if perms is None:
+                    perms = perms_of[n_cands] = permutations(n_cands)
+                goal = k_goal(prev[0], prev[1], Yx, Yy, view, cands, perms)
+            else:
+                choice = best_path(np.asarray(prev), Y[cands], view[cands])
+                goal = int(cands[choice.order[0]])
+            t3 = clock()
+            new = move(prev, (Yx_list[goal], Yy_list[goal]), u_max, dt, motion)
+            if kern is not None:
+                # (not moved: dk already holds these distances, bit for bit)
+                code = k_hypot_nearest(
+                    Yc, new[0], new[1], view, dk, active_arg[k], n_active[k], new != prev, near_buf[k]
+                )
+                n_pos = code if code >= 0 else -1 - code
+                if lazy:
+                    n_active[k] = n_pos
+                if code > 0:
+                    near_cnt[k], complete[k] = min(n_pos, n_near), n_pos <= n_near
+                else:  # (a non-finite distance: the reference functions take over for this agent)
+                    near_cnt[k] = 0
+            else:
+                np.subtract(Yx, new[0], out=bx)
+                np.subtract(Yy, new[1], out=by)
+                np.hypot(bx, by, out=dk)
             t4 = clock()
 
             mass = min(cap, totals[k])
-            problem = StepProblem(distances=_readonly(dk), weights=_readonly(view), cap=cap, mass=mass)
-            plan = solver_obj.solve(problem)
+            c = near_cnt[k]
+            nearest = near_buf[k] if c == n_near else (near_buf[k][:c] if c else None)
+            problem = StepProblem(distances=ro_dists[k], weights=ro_views[k], cap=cap, mass=mass, nearest=nearest)
+            plan = solve(problem)
             problem_msg = check_plan(problem, plan) if plan.success else f"status {plan.status}: {plan.message}"
             fallback = False
             if problem_msg is not None:
@@ -266,45 +414,51 @@ def explore(
                 else:
                     status = "solver_failed"
                     message = f"step {step}, agent {k}: solver {solver_obj.name!r}: {problem_msg}"
-                    stage["solve"] += clock() - t4
+                    t_solve += clock() - t4
                     running = False
                     break
             t5 = clock()
 
             idx, units = plan.indices, plan.units
-            view[idx] -= units
+            if observers:  # observers see the problem as solved: the weights before this hand-out
+                seen_problem = replace(problem, weights=_readonly(view.copy()))
+            if kern is not None and idx.dtype == int64 and units.dtype == int64:
+                k_apply(view, dot_rows[k], idx, units, depleted_at, step)
+            else:
+                view[idx] -= units
+                if viewsf is not None:
+                    viewsf[k, idx] = view[idx]
+                zeroed = idx[view[idx] == 0]
+                if zeroed.size:
+                    fresh = zeroed[depleted_at[zeroed] < 0]
+                    depleted_at[fresh] = step
             totals[k] -= mass
-            zeroed = idx[view[idx] == 0]
-            if zeroed.size:
-                fresh = zeroed[depleted_at[zeroed] < 0]
-                depleted_at[fresh] = step
             pos[k] = new
             steps_k[k] += 1
             t6 = clock()
 
-            w_tilde = float(np.dot(units, dk[idx])) * unit
+            if trusted or fallback:
+                # greedy's objective is this very expression: float(np.dot(units, d[idx]))
+                w_tilde = plan.objective * unit
+            else:
+                w_tilde = float(np.dot(units, dk[idx])) * unit
             cum_wt[k] += w_tilde
             if own_bound:
-                w_ub = cum_wt[k] + float(np.dot(view, dk)) * unit
+                w_ub = cum_wt[k] + float(np_dot(dot_rows[k], dk)) * unit
             else:
-                w_ub = sum(cum_wt[q] + float(np.dot(views[q], dist[q])) * unit for q in group)
+                w_ub = sum(cum_wt[q] + float(np.dot(dot_rows[q], dist_rows[q])) * unit for q in group)
             t7 = clock()
 
-            for c, v in zip(
-                col,
-                (step, k, new[0], new[1], goal, len(cands), mass, w_tilde, w_ub, totals[k] * unit, fallback),
-            ):
-                c[r] = v
-            r += 1
+            append_row((step, k, new[0], new[1], goal, n_cands, mass, w_tilde, w_ub, totals[k] * unit, fallback))
             if totals[k] == 0:
                 done[k] = True
             acted = True
-            stage["select"] += t2 - t1
-            stage["plan"] += t3 - t2
-            stage["move"] += t4 - t3
-            stage["solve"] += t5 - t4
-            stage["update"] += t6 - t5
-            stage["bound"] += t7 - t6
+            t_select += t2 - t1
+            t_plan += t3 - t2
+            t_move += t4 - t3
+            t_solve += t5 - t4
+            t_update += t6 - t5
+            t_bound += t7 - t6
             if observers:
                 state = StepState(
                     step=step,
@@ -314,7 +468,7 @@ def explore(
                     goal=goal,
                     candidates=cands,
                     group=tuple(group),
-                    problem=problem,
+                    problem=seen_problem,
                     plan=plan,
                     fallback=fallback,
                     w_tilde=w_tilde,
@@ -326,13 +480,24 @@ def explore(
                 )
                 for obs in observers:
                     obs(state)
-                stage["observe"] += clock() - t7
+                t_observe += clock() - t7
         if not acted:
             step -= 1
             break
     wall = clock() - t_start
+    stage.update(
+        contact=t_contact,
+        select=t_select,
+        plan=t_plan,
+        move=t_move,
+        solve=t_solve,
+        update=t_update,
+        bound=t_bound,
+        observe=t_observe,
+    )
 
-    steps = {c: a[:r] for c, a in tab.items()}
+    r = len(rows_out)
+    steps = {c: np.array(v, dtype=_COLUMN_DTYPES[c]) for c, v in zip(STEP_COLUMNS, zip(*rows_out))}
     for a in steps.values():
         a.setflags(write=False)
     views.setflags(write=False)

@@ -1,4 +1,9 @@
-"""The h!-path tree and its cost (eq. 4), and the goal point (eq. 5)."""
+"""The h!-path tree and its cost (eq. 4), and the goal point (eq. 5).
+
+These numpy functions are the reference. With numba installed the engine
+calls a compiled equivalent (:func:`otbench._kernels.best_first`) with the
+same arithmetic in the same order, so it picks the same goal bit for bit.
+"""
 
 from __future__ import annotations
 

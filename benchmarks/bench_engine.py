@@ -1,0 +1,108 @@
+"""Benchmark the engine on the paper scenario with the greedy solver.
+
+Not a test: a script that prints the wall time per run and per agent-step
+(medians over repeats, after warm-up runs that also pay any one-time JIT
+compile), the per-stage breakdown from ``result.timings``, and the machine.
+Pin it to one core for stable numbers::
+
+    taskset -c 0 python benchmarks/bench_engine.py            # 7 repeats after 1 warm-up
+    taskset -c 0 python benchmarks/bench_engine.py --repeats 15 --seed 3
+    OTBENCH_DISABLE_NUMBA=1 taskset -c 0 python benchmarks/bench_engine.py   # the pure-numpy path
+
+Acceptance target: the paper scenario in well under 0.2 s (median, warm, one core).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+
+import numpy as np
+
+import otbench
+
+STAGES = ("contact", "select", "plan", "move", "solve", "update", "bound", "observe")
+
+
+def machine() -> dict[str, str]:
+    from otbench import _kernels
+
+    info = {
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "numpy": np.__version__,
+        "numba": "not used",
+    }
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    info["processor"] = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    if _kernels.load() is not None:
+        info["numba"] = _kernels.numba.__version__
+    elif os.environ.get("OTBENCH_DISABLE_NUMBA", "") not in ("", "0"):
+        info["numba"] = "disabled (OTBENCH_DISABLE_NUMBA)"
+    else:
+        info["numba"] = "not installed (pure numpy path)"
+    if hasattr(os, "sched_getaffinity"):
+        info["cores available"] = str(len(os.sched_getaffinity(0)))
+    return info
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=7, help="timed runs (default 7)")
+    ap.add_argument("--warmup", type=int, default=1, help="untimed runs first (default 1)")
+    ap.add_argument("--seed", type=int, default=0, help="scenario seed (default 0, the paper preset)")
+    args = ap.parse_args(argv)
+
+    sc = otbench.paper_scenario().replace(seed=args.seed)
+    samples = otbench.draw_samples(sc)
+
+    t = time.perf_counter()
+    for _ in range(max(1, args.warmup)):
+        otbench.explore(sc, samples)
+    first = time.perf_counter() - t
+
+    walls, results = [], []
+    for _ in range(args.repeats):
+        t = time.perf_counter()
+        res = otbench.explore(sc, samples)
+        walls.append(time.perf_counter() - t)
+        results.append(res)
+    res = results[0]
+    n_steps = int(sum(res.steps_per_agent))
+    med = statistics.median(walls)
+    inner = statistics.median(r.timings["wall_seconds"] for r in results)
+
+    print("machine")
+    for k, v in machine().items():
+        print(f"  {k:16s} {v}")
+    print(f"scenario          paper preset, seed {args.seed}, solver greedy")
+    print(f"  T = {res.T}, agent-steps = {n_steps}, status = {res.status}")
+    print(f"warm-up           {args.warmup} run(s), {first:.2f} s (includes any JIT compile / cache load)")
+    print(f"timed             {args.repeats} runs")
+    print(f"  wall per run    median {med * 1e3:8.1f} ms   (min {min(walls) * 1e3:.1f}, max {max(walls) * 1e3:.1f})")
+    print(f"  main loop       median {inner * 1e3:8.1f} ms   (result.timings['wall_seconds'])")
+    print(f"  per agent-step  median {med / n_steps * 1e6:8.2f} us")
+    print("stages            median over runs, per agent-step (us) and share of the main loop")
+    for s in STAGES:
+        v = statistics.median(r.timings[f"{s}_seconds"] for r in results)
+        print(f"  {s:10s} {v / n_steps * 1e6:8.2f} us  {100 * v / inner:5.1f} %")
+    rest = inner - sum(statistics.median(r.timings[f"{s}_seconds"] for r in results) for s in STAGES)
+    print(f"  {'(loop)':10s} {rest / n_steps * 1e6:8.2f} us  {100 * rest / inner:5.1f} %   bookkeeping between stages")
+    verdict = "meets" if med < 0.2 else "MISSES"
+    print(f"target            median {med:.3f} s vs 0.2 s: {verdict}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

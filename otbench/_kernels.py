@@ -1,0 +1,456 @@
+"""Compiled (numba) kernels for the engine's hot loop.
+
+This module is imported lazily, the first time a run or the greedy solver
+needs it; ``import otbench`` never imports numba. When numba is not installed
+(or the environment variable ``OTBENCH_DISABLE_NUMBA`` is set to anything but
+``""`` or ``"0"``), :func:`load` returns ``None`` and every caller uses the
+pure numpy reference functions instead, which stay the documented behaviour:
+
+==============================  ==================================================
+kernel                          reference
+==============================  ==================================================
+:func:`nearest_positive`        :func:`otbench.neighbours.select_candidates`
+:func:`candidates_into`         the same, from an earlier list of nearest points
+:func:`best_first`              :func:`otbench.planner.best_path`
+:func:`hypot_into`              ``np.hypot(Y[:, 0] - x, Y[:, 1] - y, out=...)``
+:func:`hypot_nearest`           the same, then :func:`nearest_positive`
+:func:`greedy_fill`             ``Solver.solve_numpy`` in ``solvers/greedy.py``
+:func:`greedy_from_nearest`     the same, given the nearest points in order
+:func:`plan_is_feasible`        :func:`otbench.steplp.check_plan`
+:func:`apply_plan`              the engine's update of a view
+:func:`merge_views_min`         :func:`otbench.contact.merge_views`
+==============================  ==================================================
+
+Every kernel gives the reference's answer bit for bit: the same tie breaks
+(distances by sample index, path costs to the lexicographically first
+ordering), the same floating-point operations in the same order (``hypot`` is
+the C library's, as numpy's is; path costs are summed left to right; no
+``fastmath``). Sums that the reference leaves to BLAS (``np.dot``) stay with
+``np.dot`` in the callers: BLAS adds in an order of its own.
+
+The kernels called once per agent-step write into arrays the caller passes and
+return scalars: numba's boxing of a new array costs more than the work.
+Apart from those output arrays (and the in-place updates of
+:func:`apply_plan` and :func:`merge_views_min`, as in the numpy code they
+replace), kernels do not modify their inputs.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+__all__ = ["AVAILABLE", "load"]
+
+numba = None
+if os.environ.get("OTBENCH_DISABLE_NUMBA", "") in ("", "0"):
+    try:
+        import numba
+    except ImportError:
+        numba = None
+
+#: Whether the kernels are compiled (numba importable and not disabled).
+AVAILABLE = numba is not None
+
+
+def _jit(f):
+    # error_model="numpy": x / 0.0 is inf or nan as in numpy, not ZeroDivisionError
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(f) if AVAILABLE else f
+
+
+def load():
+    """This module if its kernels can be used here, else ``None`` (use the numpy reference)."""
+    import sys
+
+    return sys.modules[__name__] if AVAILABLE else None
+
+
+# ---------------------------------------------------------------------------
+# Nearest points of positive weight, in (distance, index) order.
+#
+# A scan in increasing index keeps a sorted buffer of the K best so far; an
+# equal distance never displaces a kept point (its index is larger), which is
+# the (distance, index) order of np.lexsort((idx, dist[idx])).
+
+
+@_jit
+def _insert(buf_i, buf_d, cnt, K, j, dj):
+    """Insert ``(dj, j)`` into the sorted buffer (``j`` beyond every kept index); return the new count."""
+    if cnt == K:
+        q = K - 1
+    else:
+        q = cnt
+        cnt += 1
+    while q > 0 and buf_d[q - 1] > dj:
+        buf_d[q] = buf_d[q - 1]
+        buf_i[q] = buf_i[q - 1]
+        q -= 1
+    buf_d[q] = dj
+    buf_i[q] = j
+    return cnt
+
+
+@_jit
+def nearest_positive(dist, weights, K):
+    """The (up to) ``K`` points with positive weight of smallest (distance, index).
+
+    Returns ``(idx, d, n_positive)``: indices (int64) and distances in that order,
+    ``min(K, n_positive)`` of them. ``n_positive = -1`` flags a non-finite
+    distance at a positive point, where the caller must use the reference.
+    """
+    buf_i = np.empty(K, np.int64)
+    buf_d = np.empty(K)
+    cnt = 0
+    npos = 0
+    for j in range(dist.shape[0]):
+        if weights[j] > 0:
+            npos += 1
+            dj = dist[j]
+            if not dj < math.inf:
+                return buf_i[:0], buf_d[:0], -1
+            if cnt < K or dj < buf_d[K - 1]:
+                cnt = _insert(buf_i, buf_d, cnt, K, j, dj)
+    return buf_i[:cnt].copy(), buf_d[:cnt].copy(), npos
+
+
+@_jit
+def candidates_into(near, n_listed, complete, weights, n, out):
+    """The first ``n`` points of ``near[:n_listed]`` still of positive weight, into ``out``.
+
+    ``near`` lists, in (distance, index) order, the first points of positive
+    weight of an earlier view (all of them if ``complete``). Views only
+    decrease, so its points still positive, in order, begin the current
+    order. Returns how many were written, or -1 when fewer than ``n`` are left
+    and the list was not complete (the caller must search again).
+    """
+    m = 0
+    for p in range(n_listed):
+        j = near[p]
+        if weights[j] > 0:
+            out[m] = j
+            m += 1
+            if m == n:
+                return m
+    return m if complete and m > 0 else -1
+
+
+@_jit
+def _compact_hypot(Y, x, y, weights, out, active, n_active, recompute):
+    """Keep the positive points of ``active[:n_active]`` (in place), with their distances; return how many."""
+    npos = 0
+    if recompute:
+        for p in range(n_active):
+            j = active[p]
+            if weights[j] > 0:
+                active[npos] = j
+                npos += 1
+                out[j] = math.hypot(Y[j, 0] - x, Y[j, 1] - y)
+    else:
+        for p in range(n_active):
+            j = active[p]
+            if weights[j] > 0:
+                active[npos] = j
+                npos += 1
+    return npos
+
+
+@_jit
+def _nearest_listed(out, order, n, near):
+    """The points of ``order[:n]`` (increasing, all positive) of least ``(out[j], j)`` into ``near``."""
+    K = near.shape[0]
+    buf_d = np.empty(K)
+    cnt = 0
+    thr = math.inf  # the K-th distance kept, once K are kept
+    finite = True
+    for p in range(n):
+        j = order[p]
+        dj = out[j]
+        if dj < thr:
+            cnt = _insert(near, buf_d, cnt, K, j, dj)
+            if cnt == K:
+                thr = buf_d[K - 1]
+        elif not dj < math.inf:
+            finite = False
+    return finite
+
+
+@_jit
+def _nearest_dense(out, weights, near):
+    """As :func:`_nearest_listed` over every point of positive weight; also counts them."""
+    K = near.shape[0]
+    buf_d = np.empty(K)
+    cnt = 0
+    thr = math.inf
+    finite = True
+    for j in range(out.shape[0]):
+        dj = out[j]
+        if dj < thr:
+            if weights[j] > 0:
+                cnt = _insert(near, buf_d, cnt, K, j, dj)
+                if cnt == K:
+                    thr = buf_d[K - 1]
+        elif not dj < math.inf and weights[j] > 0:
+            finite = False
+    npos = 0
+    for j in range(out.shape[0]):
+        npos += weights[j] > 0
+    return finite, npos
+
+
+@_jit
+def hypot_nearest(Y, x, y, weights, out, active, n_active, recompute, near):
+    """New distances from ``(x, y)`` into ``out``, and the nearest positive points into ``near``.
+
+    With ``n_active < 0``: ``out[j] = hypot(Y[j, 0] - x, Y[j, 1] - y)`` for every
+    ``j``. Otherwise only for the positive points of ``active[:n_active]``
+    (increasing indices, holding every positive point), which is compacted in
+    place to exactly the positive points; other entries of ``out`` keep their
+    old value. ``recompute=False`` skips the ``hypot`` calls, when ``out``
+    already holds the distances from ``(x, y)`` (the agent has not moved: the
+    same inputs would give the same bits).
+
+    ``near`` receives the ``min(len(near), n_positive)`` positive points of
+    least (distance, index), in that order. Returns ``n_positive`` (also the
+    new length of ``active``), or ``-1 - n_positive`` when a distance at a
+    positive point is not finite (the caller must then use the reference).
+    """
+    # (small single-purpose loops: one loop doing all of it compiles to slower code)
+    if n_active >= 0:
+        npos = _compact_hypot(Y, x, y, weights, out, active, n_active, recompute)
+        finite = _nearest_listed(out, active, npos, near)
+    else:
+        if recompute:
+            hypot_into(Y, x, y, out)
+        finite, npos = _nearest_dense(out, weights, near)
+    return npos if finite else -1 - npos
+
+
+@_jit
+def hypot_into(Y, x, y, out):
+    """``out[j] = hypot(Y[j, 0] - x, Y[j, 1] - y)`` (numpy's ``np.hypot(Y[:, 0] - x, Y[:, 1] - y)``)."""
+    for j in range(out.shape[0]):
+        out[j] = math.hypot(Y[j, 0] - x, Y[j, 1] - y)
+
+
+# ---------------------------------------------------------------------------
+# The planner (eq. 4-5).
+
+
+@_jit
+def best_first(ox, oy, Yx, Yy, weights, cands, perms):
+    """Row of ``perms`` of least path cost (eq. 4), first one on ties: ``(row, cost)``.
+
+    Same arithmetic as :func:`otbench.planner.path_costs`: leg ``a -> b`` is
+    ``hypot(x_b - x_a, y_b - y_a) / w_b`` with the weight as float64, the first
+    leg starts at ``(ox, oy)``, and each ordering's legs are added left to right.
+    """
+    c = cands.shape[0]
+    px = np.empty(c)
+    py = np.empty(c)
+    w = np.empty(c)
+    for a in range(c):
+        px[a] = Yx[cands[a]]
+        py[a] = Yy[cands[a]]
+        w[a] = np.float64(weights[cands[a]])
+    first = np.empty(c)
+    for a in range(c):
+        first[a] = math.hypot(px[a] - ox, py[a] - oy) / w[a]
+    legs = np.empty((c, c))
+    for a in range(c):
+        for b in range(c):
+            legs[a, b] = math.hypot(px[a] - px[b], py[a] - py[b]) / w[b]
+    best = 0
+    best_cost = np.inf
+    for i in range(perms.shape[0]):
+        cost = first[perms[i, 0]]
+        for j in range(c - 1):
+            cost = cost + legs[perms[i, j], perms[i, j + 1]]
+        # np.argmin's rule: the first least cost (strict <), except that the first
+        # NaN wins over any number and is never displaced
+        if i == 0 or cost < best_cost or (math.isnan(cost) and not math.isnan(best_cost)):
+            best_cost = cost
+            best = i
+    return best, best_cost
+
+
+@_jit
+def best_goal(ox, oy, Yx, Yy, weights, cands, perms):
+    """The goal of eq. (5): ``cands[perms[row, 0]]`` for the row :func:`best_first` picks."""
+    best, _ = best_first(ox, oy, Yx, Yy, weights, cands, perms)
+    return cands[perms[best, 0]]
+
+
+# ---------------------------------------------------------------------------
+# The per-step LP (Proposition 1) and its checks.
+
+
+@_jit
+def _fill(w, cap, mass, order, n, idx_out, units_out):
+    """Nearest-first fill over ``order[:n]`` into the output arrays, sorted by index; return the count or 0."""
+    total = 0
+    for p in range(n):
+        j = order[p]
+        if j < 0 or j >= w.shape[0] or w[j] <= 0:  # (a hint from outside the engine may be wrong)
+            return 0
+        total += min(w[j], cap)
+        if total >= mass:
+            nsel = p + 1
+            for q in range(nsel):
+                idx_out[q] = order[q]
+                units_out[q] = min(w[order[q]], cap)
+            units_out[nsel - 1] -= total - mass
+            for a in range(1, nsel):  # insertion sort by index: a handful of points
+                ia = idx_out[a]
+                ua = units_out[a]
+                b = a
+                while b > 0 and idx_out[b - 1] > ia:
+                    idx_out[b] = idx_out[b - 1]
+                    units_out[b] = units_out[b - 1]
+                    b -= 1
+                idx_out[b] = ia
+                units_out[b] = ua
+            return nsel
+    return 0
+
+
+@_jit
+def greedy_from_nearest(d, w, cap, mass, near, idx_out, units_out):
+    """Proposition 1 over ``near``, a prefix of the (distance, index) order of the positive points.
+
+    Writes the plan (indices increasing) into ``idx_out`` and ``units_out``
+    (at least ``len(near)`` long) and returns ``(n, objective)``. ``n = 0``
+    when ``near`` cannot take the whole mass or holds a point of zero weight
+    (the caller then uses :func:`greedy_fill`). For a one-point plan,
+    ``objective = float(units[0]) * d[idx[0]]``, which is what
+    ``np.dot(units, d[idx])`` returns for one element (one rounded product
+    added to 0.0, whatever the BLAS); else NaN (the caller calls ``np.dot``).
+    """
+    nsel = _fill(w, cap, mass, near, near.shape[0], idx_out, units_out)
+    if nsel == 1:
+        return nsel, np.float64(units_out[0]) * d[idx_out[0]]
+    return nsel, np.nan
+
+
+@_jit
+def greedy_fill(d, w, cap, mass, window):
+    """Proposition 1: nearest-first fill of ``mass`` units, each point up to ``min(w_j, cap)``.
+
+    Returns ``(idx, units, status, total)`` with ``idx`` increasing. ``status``:
+    0 feasible; 1 infeasible (``total`` is the whole capacity); 2 a non-finite
+    distance at a positive point (the caller must use the reference).
+    """
+    n = d.shape[0]
+    npos = 0
+    for j in range(n):
+        if w[j] > 0:
+            npos += 1
+            if not d[j] < math.inf:
+                return np.empty(0, np.int64), np.empty(0, np.int64), 2, 0
+    empty = np.empty(0, np.int64)
+    if npos == 0:
+        return empty, empty, 1, 0
+    k = max(1, window)
+    while True:
+        full = k >= npos
+        if full:
+            order = np.empty(npos, np.int64)
+            dd = np.empty(npos)
+            m = 0
+            for j in range(n):
+                if w[j] > 0:
+                    order[m] = j
+                    dd[m] = d[j]
+                    m += 1
+            order = order[np.argsort(dd, kind="mergesort")]  # stable: ties stay in index order
+        else:
+            order, _, _ = nearest_positive(d, w, k)
+        idx = np.empty(order.shape[0], np.int64)
+        units = np.empty(order.shape[0], np.int64)
+        nsel = _fill(w, cap, mass, order, order.shape[0], idx, units)
+        if nsel:
+            return idx[:nsel].copy(), units[:nsel].copy(), 0, 0
+        if full:
+            total = 0
+            for p in range(order.shape[0]):
+                total += min(w[order[p]], cap)
+            return empty, empty, 1, total
+        k *= 4
+
+
+@_jit
+def plan_is_feasible(idx, units, weights, cap, mass):
+    """Whether :func:`otbench.steplp.check_plan` finds nothing wrong (int64 arrays, 1-d, one length)."""
+    n = idx.shape[0]
+    if n == 0:
+        return mass <= 0
+    size = weights.shape[0]
+    total = 0
+    prev = -1
+    for p in range(n):
+        i = idx[p]
+        if i < 0 or i >= size:
+            return False
+        if p > 0 and i <= prev:
+            return False
+        prev = i
+        u = units[p]
+        if u <= 0:
+            return False
+        if u > min(weights[i], cap):
+            return False
+        total += u
+    return total == mass
+
+
+# ---------------------------------------------------------------------------
+# Updates of the views.
+
+
+@_jit
+def apply_plan(view, viewf, idx, units, depleted_at, step):
+    """``view[idx] -= units`` (and its float64 mirror); record points first emptied at ``step``."""
+    for p in range(idx.shape[0]):
+        i = idx[p]
+        v = view[i] - units[p]
+        view[i] = v
+        viewf[i] = np.float64(v)
+        if v == 0 and depleted_at[i] < 0:
+            depleted_at[i] = step
+
+
+@_jit
+def merge_views_min(views, viewsf, group, k, relay):
+    """Eq. (9) in place, as :func:`otbench.contact.merge_views`; returns each group row's sum.
+
+    ``relay``: every row in ``group`` becomes their element-wise minimum.
+    Otherwise (pairwise) ``n^k = n^q = min(n^k, n^q)`` for each ``q != k`` of
+    ``group`` in order. ``viewsf`` (the float64 mirror) follows.
+    """
+    n = views.shape[1]
+    g = group.shape[0]
+    for j in range(n):
+        if relay:
+            m = views[group[0], j]
+            for a in range(1, g):
+                m = min(m, views[group[a], j])
+            for a in range(g):
+                views[group[a], j] = m
+                viewsf[group[a], j] = np.float64(m)
+        else:
+            for a in range(g):
+                q = group[a]
+                if q != k:
+                    m = min(views[k, j], views[q, j])
+                    views[k, j] = m
+                    views[q, j] = m
+            for a in range(g):
+                viewsf[group[a], j] = np.float64(views[group[a], j])
+    sums = np.zeros(g, np.int64)
+    for a in range(g):
+        tot = 0
+        for j in range(n):
+            tot += views[group[a], j]
+        sums[a] = tot
+    return sums
