@@ -42,4 +42,6 @@ def move(
     elif mode != "literal":
         raise ValueError(f"mode must be 'clamped' or 'literal', got {mode!r}")
     f = reach / dist
+    if f == math.inf:  # a subnormal distance: go by the unit direction instead
+        return (position[0] + reach * (dx / dist), position[1] + reach * (dy / dist))
     return (position[0] + f * dx, position[1] + f * dy)

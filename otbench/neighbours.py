@@ -1,4 +1,9 @@
-"""Candidate selection: which sample points the planner considers (Algorithm 1, lines 7-10)."""
+"""Candidate selection: which sample points the planner considers (Algorithm 1, lines 7-10).
+
+These numpy functions are the reference. With numba installed the engine
+calls compiled equivalents (:mod:`otbench._kernels`) that return the same
+candidates, in the same order, bit for bit.
+"""
 
 from __future__ import annotations
 
@@ -30,16 +35,27 @@ def search_radius(kth_distance: float, r0: float, delta: float) -> float:
     """Radius of the first circle ``r0 + i*delta`` (``i = 0, 1, ...``) reaching ``kth_distance``.
 
     This is the closed form of the paper's loop ``r <- r + delta`` (Algorithm 1,
-    lines 7-9), so a far-away point costs no thousands of iterations.
+    lines 7-9), so a far-away point costs no thousands of iterations. The
+    quotient ``(kth - r0) / delta`` is only a first guess: ``i`` is then moved
+    down while circle ``i - 1`` still reaches the point and up while circle ``i``
+    does not, so rounding in the division never picks a neighbouring circle.
+    (When ``delta`` is too small to change ``r0 + i*delta`` at all, the
+    adjustment stops after a few steps and the first guess stands.)
     """
     if kth_distance <= r0:
         return r0
-    i = math.ceil((kth_distance - r0) / delta)
-    r = r0 + i * delta
-    while r < kth_distance:  # guard against rounding in the division
-        i += 1
-        r = r0 + i * delta
-    return r
+    i = max(1, math.ceil((kth_distance - r0) / delta))
+    for _ in range(64):
+        if i > 1 and r0 + (i - 1) * delta >= kth_distance:
+            i -= 1
+        else:
+            break
+    for _ in range(64):
+        if r0 + i * delta < kth_distance:
+            i += 1
+        else:
+            break
+    return r0 + i * delta
 
 
 def select_candidates(
@@ -67,7 +83,7 @@ def select_candidates(
     mode : {"knn", "radius"}
         ``"knn"``: the ``h`` nearest eligible points. ``"radius"``: every
         eligible point inside the first circle ``r0 + i*delta`` holding at least
-        ``h`` of them, at most ``max_candidates`` (nearest first).
+        ``h`` of them, at most ``max(h, max_candidates)`` (nearest first).
     masked : ndarray, optional
         ``distances`` with ``inf`` where the weight is zero, if the caller has it.
 
@@ -90,4 +106,4 @@ def select_candidates(
         raise ValueError(f"mode must be 'knn' or 'radius', got {mode!r}")
     r = search_radius(float(masked[nearest[-1]]), r0, delta)
     inside = np.flatnonzero(masked <= r)
-    return _sorted_by_distance(inside, masked)[:max_candidates]
+    return _sorted_by_distance(inside, masked)[: max(h, max_candidates)]

@@ -106,7 +106,7 @@ def _registry(dirs: tuple[Path, ...]) -> tuple[dict[str, tuple[type[BaseSolver],
                 continue
             for cls in classes:
                 if cls.name in found:
-                    broken[cls.name] = f"{path}: name {cls.name!r} already defined in {found[cls.name][1]}"
+                    broken[f"{cls.name} ({path})"] = f"{path}: name {cls.name!r} already defined in {found[cls.name][1]}"
                     continue
                 found[cls.name] = (cls, path)
     return found, broken

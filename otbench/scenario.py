@@ -83,6 +83,8 @@ class Readings:
         Whether an agent whose view is all zero (it has finished) stays in the
         contact graph at its last position. Default ``True``: it is still a
         robot with a radio, and its all-zero view spreads by the same min rule.
+        With ``False`` the others no longer learn what it covered, so with
+        contact everywhere ``T`` can exceed ``ceil(M / n_agents)``.
     """
 
     neighbours: str = "knn"
@@ -228,6 +230,11 @@ class Scenario:
         s(self, "seed", check_int("seed", self.seed, low=0, high=2**63 - 1))
         if not isinstance(self.readings, Readings):
             raise TypeError(f"readings must be a Readings, got {type(self.readings).__name__}")
+        if self.readings.neighbours == "radius" and self.readings.max_candidates < self.h:
+            raise ValueError(
+                f"readings.max_candidates must be >= h = {self.h} under neighbours = 'radius', "
+                f"got {self.readings.max_candidates}"
+            )
         if self.samples_file is not None and not isinstance(self.samples_file, str):
             raise TypeError(f"samples_file must be a string or None, got {self.samples_file!r}")
 
@@ -389,7 +396,7 @@ def draw_samples(scenario: Scenario) -> np.ndarray:
         pts = pts[inside][:need]
         out[filled : filled + len(pts)] = pts
         filled += len(pts)
-    else:
+    if filled < scenario.N:
         raise ValueError(
             "the mixture puts almost no mass inside the domain; check means, covariances and domain"
         )

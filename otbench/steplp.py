@@ -46,12 +46,19 @@ class StepProblem:
     mass : int
         The mass to hand out in units: ``N``, or what the view still holds if
         that is less (the last step).
+    nearest : ndarray of int64, optional
+        A hint solvers may use and need not: the first few points of positive
+        weight in increasing (distance, index) order, i.e. a prefix of the
+        order in which Proposition 1 fills them (``None`` when not known). It
+        may be too short to take the whole mass. The engine passes a view of
+        its own buffer, valid while the solver runs: copy what you keep.
     """
 
     distances: np.ndarray
     weights: np.ndarray
     cap: int
     mass: int
+    nearest: np.ndarray | None = None
 
     @property
     def capacities(self) -> np.ndarray:
@@ -106,12 +113,54 @@ class StepLPResult:
         return self.status == "optimal"
 
 
+_INT64 = np.dtype(np.int64)
+_NDARRAY = np.ndarray
+_KERNELS: list = []
+
+
+def _kernels():
+    """The compiled kernels, or ``None`` without numba (imported on first use)."""
+    if not _KERNELS:
+        from ._kernels import load
+
+        _KERNELS.append(load())
+    return _KERNELS[0]
+
+
 def check_plan(problem: StepProblem, result: StepLPResult) -> str | None:
     """Check that a plan is feasible for the problem, exactly (integer units).
 
     Returns ``None`` when it is, else a sentence saying what is wrong.
+
+    With numba installed, int64 plans are first checked by a compiled kernel
+    (:func:`otbench._kernels.plan_is_feasible`, the same checks in integers);
+    a plan it does not pass is checked again here to say what is wrong.
     """
     idx, units = result.indices, result.units
+    kern = _KERNELS[0] if _KERNELS else _kernels()
+    w = problem.weights
+    if (
+        kern is not None
+        and type(idx) is _NDARRAY
+        and type(units) is _NDARRAY
+        and idx.dtype == _INT64
+        and units.dtype == _INT64
+        and type(w) is _NDARRAY
+        and w.dtype == _INT64
+        and idx.ndim == 1
+        and w.ndim == 1
+        and idx.shape == units.shape
+        and w.shape == problem.distances.shape
+    ):
+        try:
+            if kern.plan_is_feasible(idx, units, w, problem.cap, problem.mass):
+                return None
+        except (OverflowError, TypeError):  # cap or mass beyond int64: check below
+            pass
+    if not isinstance(idx, np.ndarray) or not isinstance(units, np.ndarray):
+        return f"indices and units must be numpy arrays, got {type(idx).__name__} and {type(units).__name__}"
+    if idx.dtype.kind not in "iu" or units.dtype.kind not in "iu":
+        return f"indices and units must be integer arrays (units of 1/(M*N)), got {idx.dtype} and {units.dtype}"
     if idx.shape != units.shape or idx.ndim != 1:
         return f"indices and units must be 1-d of one length, got {idx.shape} and {units.shape}"
     if idx.size == 0:

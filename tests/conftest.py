@@ -1,0 +1,54 @@
+"""Test configuration: hypothesis profiles and the import path of ``strategies``.
+
+Profiles (select with the environment variable ``HYPOTHESIS_PROFILE``):
+
+``dev`` (default)
+    Modest ``max_examples`` for a quick local run.
+``ci``
+    More examples and no deadline (shared CI machines have noisy timings).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from datetime import timedelta
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+# ``tests/`` has no ``__init__.py``: make ``import strategies`` work however pytest is invoked.
+_HERE = str(Path(__file__).resolve().parent)
+if _HERE not in sys.path:
+    sys.path.insert(0, _HERE)
+
+settings.register_profile(
+    "dev",
+    max_examples=25,
+    deadline=timedelta(seconds=5),
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile(
+    "ci",
+    max_examples=120,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+    print_blob=True,
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _warm_up_compiled_kernels():
+    """Compile (or load from numba's cache) the engine's kernels once, so that no
+    hypothesis example pays the compilation and trips the deadline."""
+    try:
+        import otbench
+
+        sc = otbench.paper_scenario().replace(N=5, M=3, starts=((0.0, 0.0), (1.0, 1.0)))
+        for neighbours in ("knn", "radius"):
+            otbench.explore(sc.replace(neighbours=neighbours))
+    except Exception:  # the tests themselves will report what is wrong
+        pass
+    yield

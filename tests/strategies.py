@@ -1,0 +1,247 @@
+"""Shared hypothesis strategies for the otbench test suite.
+
+Everything here is small on purpose: 1-4 agents, ``N`` and ``M`` up to 60,
+horizons up to 4, so that a whole exploration runs in milliseconds and the
+tests can afford an independent brute-force reference.
+
+Ties and duplicates are generated on purpose (integer grids, repeated points,
+repeated weights, zero weights), because that is where deterministic tie
+breaking and "positive weight" tests go wrong.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from hypothesis import strategies as st
+
+from otbench.scenario import BOUNDS, COMMS, MOTIONS, NEIGHBOURS, Readings, Scenario
+
+__all__ = [
+    "readings",
+    "scenarios",
+    "explorations",
+    "sample_points",
+    "weight_vectors",
+    "distance_vectors",
+    "step_problems",
+    "candidate_sets",
+    "views_and_group",
+    "coords",
+]
+
+# -- scalars ----------------------------------------------------------------
+
+#: Coordinates on a small domain; integers are frequent so that distances tie.
+coords = st.one_of(
+    st.integers(0, 20).map(float),
+    st.floats(0.0, 1000.0, allow_nan=False, allow_infinity=False),
+)
+
+
+#: Largest ``max_candidates`` drawn by default: the planner enumerates c! orderings,
+#: so 10 candidates (MAX_H) cost 3.6 million paths per step; 5 keeps runs fast.
+MAX_CANDIDATES_DRAWN = 5
+
+
+def readings(**fixed) -> st.SearchStrategy[Readings]:
+    """Every combination of the documented readings (``fixed`` pins some of them).
+
+    ``max_candidates`` is drawn in ``1..MAX_CANDIDATES_DRAWN`` (pin it to go up to ``MAX_H``).
+    """
+    parts = {
+        "neighbours": st.sampled_from(NEIGHBOURS),
+        "motion": st.sampled_from(MOTIONS),
+        "comm": st.sampled_from(COMMS),
+        "bound": st.sampled_from(BOUNDS),
+        "max_candidates": st.integers(1, MAX_CANDIDATES_DRAWN),
+        "finished_agents_communicate": st.booleans(),
+    }
+    for key, value in fixed.items():
+        parts[key] = value if isinstance(value, st.SearchStrategy) else st.just(value)
+    return st.builds(Readings, **parts)
+
+
+# -- scenarios ----------------------------------------------------------------
+
+
+@st.composite
+def scenarios(
+    draw,
+    *,
+    n_agents=st.integers(1, 4),
+    N=st.integers(1, 60),
+    M=st.integers(1, 60),
+    h=st.integers(1, 4),
+    r_comm=None,
+    readings_strategy=None,
+) -> Scenario:
+    """A small random scenario: starts inside the domain, every reading possible."""
+    n_a = draw(n_agents) if isinstance(n_agents, st.SearchStrategy) else n_agents
+    width = draw(st.sampled_from([20.0, 100.0, 1000.0]) | st.floats(1.0, 2000.0))
+    height = draw(st.sampled_from([20.0, 100.0, 1000.0]) | st.floats(1.0, 2000.0))
+    same_start = draw(st.booleans())
+    starts = []
+    for _ in range(n_a):
+        if same_start and starts:
+            starts.append(starts[0])
+            continue
+        fx = draw(st.sampled_from([0.0, 0.5, 1.0]) | st.floats(0.0, 1.0))
+        fy = draw(st.sampled_from([0.0, 0.5, 1.0]) | st.floats(0.0, 1.0))
+        starts.append((min(width, fx * width), min(height, fy * height)))
+    if r_comm is None:
+        r_comm = st.sampled_from([0.0, math.inf]) | st.floats(0.0, 3000.0)
+    h_value = draw(h) if isinstance(h, st.SearchStrategy) else h
+    rd = draw(readings_strategy if readings_strategy is not None else readings())
+    if rd.neighbours == "radius" and rd.max_candidates < h_value:  # Scenario requires max_candidates >= h
+        rd = dataclasses.replace(rd, max_candidates=h_value)
+    return Scenario(
+        domain=(width, height),
+        means=((width / 2, height / 2),),
+        covariances=(((width**2 / 4, 0.0), (0.0, height**2 / 4)),),
+        mixture_weights=(1.0,),
+        N=draw(N) if isinstance(N, st.SearchStrategy) else N,
+        M=draw(M) if isinstance(M, st.SearchStrategy) else M,
+        starts=tuple(starts),
+        h=h_value,
+        r0=draw(st.sampled_from([0.0, 1.0, 10.0]) | st.floats(0.0, 200.0)),
+        delta=draw(st.sampled_from([0.1, 1.0, 7.0]) | st.floats(0.01, 100.0)),
+        u_max=draw(st.sampled_from([1.0, 10.0]) | st.floats(0.01, 300.0)),
+        dt=draw(st.sampled_from([1.0]) | st.floats(0.1, 3.0)),
+        r_comm=draw(r_comm) if isinstance(r_comm, st.SearchStrategy) else r_comm,
+        seed=draw(st.integers(0, 2**32 - 1)),
+        readings=rd,
+    )
+
+
+@st.composite
+def sample_points(draw, scenario: Scenario) -> np.ndarray:
+    """``N`` sample points inside the scenario's domain, with duplicates and grid ties.
+
+    The points come from a seeded numpy generator (hypothesis picks the seed and
+    the flavour): uniform, snapped to an integer grid, with rows copied from
+    other rows, or with points placed exactly on the agents' starts.
+    """
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    w, hgt = scenario.domain
+    N = scenario.N
+    pts = rng.uniform(0.0, 1.0, size=(N, 2)) * np.array([w, hgt])
+    if draw(st.booleans()):  # integer grid: many equal distances
+        pts = np.floor(pts)
+    if draw(st.booleans()) and N > 1:  # duplicate points
+        n_dup = int(rng.integers(1, N))
+        src = rng.integers(0, N, size=n_dup)
+        dst = rng.integers(0, N, size=n_dup)
+        pts[dst] = pts[src]
+    if draw(st.booleans()):  # samples exactly at the starts
+        for i, s in enumerate(scenario.starts[:N]):
+            pts[i] = s
+    pts = np.clip(pts, [0.0, 0.0], [w, hgt])
+    return pts
+
+
+@st.composite
+def explorations(draw, **kwargs) -> tuple[Scenario, np.ndarray]:
+    """A scenario together with explicit samples for it."""
+    sc = draw(scenarios(**kwargs))
+    return sc, draw(sample_points(sc))
+
+
+# -- weight vectors, distances, LP instances ---------------------------------
+
+
+def weight_vectors(n: int, *, high: int = 60) -> st.SearchStrategy[np.ndarray]:
+    """Non-negative integer weights of length ``n`` with many zeros and ties."""
+    elem = st.one_of(st.just(0), st.sampled_from([1, 2, high]), st.integers(0, high))
+    return st.lists(elem, min_size=n, max_size=n).map(lambda v: np.array(v, dtype=np.int64))
+
+
+def distance_vectors(n: int) -> st.SearchStrategy[np.ndarray]:
+    """Non-negative distances of length ``n``, ties (and zeros) frequent."""
+    elem = st.one_of(
+        st.sampled_from([0.0, 1.0, 2.0, 2.5]),
+        st.integers(0, 10).map(float),
+        st.floats(0.0, 1e4, allow_nan=False, allow_infinity=False),
+    )
+    return st.lists(elem, min_size=n, max_size=n).map(lambda v: np.array(v, dtype=np.float64))
+
+
+@st.composite
+def step_problems(draw, *, feasible: bool = True, max_n: int = 60):
+    """An instance ``(distances, weights, cap, mass)`` of LP (7) in integer units.
+
+    With ``feasible`` the mass is at most the total capacity, and often exactly
+    equal to it (capacity "barely enough").
+    """
+    n = draw(st.integers(1, max_n))
+    cap = draw(st.integers(1, 60))
+    weights = draw(weight_vectors(n, high=2 * cap))
+    d = draw(distance_vectors(n))
+    total = int(np.minimum(weights, cap).sum())
+    if feasible:
+        if total == 0:
+            weights[draw(st.integers(0, n - 1))] = draw(st.integers(1, 2 * cap))
+            total = int(np.minimum(weights, cap).sum())
+        mass = draw(st.sampled_from([total, min(total, cap)]) | st.integers(1, min(total, cap)))
+    else:
+        mass = draw(st.integers(total + 1, total + cap + 1))
+    return d, weights, cap, mass
+
+
+@st.composite
+def candidate_sets(draw, *, max_c: int = 5):
+    """``(origin, points, weights)`` for the planner: 1..max_c candidates, duplicates and ties."""
+    c = draw(st.integers(1, max_c))
+    grid = draw(st.booleans())
+    pt = st.integers(0, 6).map(float) if grid else st.floats(0.0, 100.0)
+    pool = draw(st.lists(st.tuples(pt, pt), min_size=1, max_size=c))
+    chosen = draw(st.lists(st.sampled_from(pool), min_size=c, max_size=c))
+    w_pool = draw(st.lists(st.integers(1, 5) | st.integers(1, 10_000), min_size=1, max_size=3))
+    weights = draw(st.lists(st.sampled_from(w_pool), min_size=c, max_size=c))
+    origin = draw(st.tuples(pt, pt))
+    return np.array(origin), np.array(chosen, dtype=np.float64), np.array(weights, dtype=np.int64)
+
+
+@st.composite
+def views_and_group(draw):
+    """``(views, k, group)``: integer views for 1-5 agents and a sorted group holding ``k``."""
+    n_a = draw(st.integers(1, 5))
+    n = draw(st.integers(1, 20))
+    views = np.stack([draw(weight_vectors(n, high=9)) for _ in range(n_a)])
+    k = draw(st.integers(0, n_a - 1))
+    others = draw(st.sets(st.integers(0, n_a - 1)))
+    group = sorted(others | {k})
+    return views, k, group
+
+
+@st.composite
+def geometric_step_problems(draw, *, max_n: int = 300):
+    """LP (7) from geometry: an agent position and ``N`` sample points (``1 <= N <= max_n``).
+
+    Points come either from a coarse integer grid (duplicate points and exact
+    distance ties) or uniformly; weights have many zeros; the mass is one full
+    step ``cap`` when the view holds that much, else everything left (total
+    capacity below ``1/M``: the last step).
+    """
+    n = draw(st.integers(1, max_n))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    if draw(st.booleans()):
+        pts = rng.integers(0, draw(st.integers(1, 12)), (n, 2)).astype(np.float64)
+        agent = rng.integers(0, 12, 2).astype(np.float64)
+    else:
+        pts = rng.uniform(0, 1000, (n, 2))
+        agent = rng.uniform(0, 1000, 2)
+    cap = draw(st.integers(1, 3000))
+    zero_frac = draw(st.sampled_from([0.0, 0.5, 0.9, 1.0]))
+    weights = rng.integers(1, 2 * cap + 1, n).astype(np.int64)
+    weights[rng.random(n) < zero_frac] = 0
+    if draw(st.booleans()):  # small leftovers, as late in an exploration
+        weights = np.minimum(weights, rng.integers(1, max(2, cap // 4), n))
+    if weights.sum() == 0:
+        weights[draw(st.integers(0, n - 1))] = draw(st.integers(1, 2 * cap))
+    d = np.hypot(pts[:, 0] - agent[0], pts[:, 1] - agent[1])
+    mass = min(cap, int(weights.sum()))
+    return d, weights, cap, mass
