@@ -49,6 +49,16 @@ def _int_range(text: str) -> tuple[int, int]:
     return parts[0], parts[1]
 
 
+def _size_pair(text: str) -> tuple[int, int]:
+    try:
+        n, m = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be NxM (e.g. 160x150) or 0x0 for none, got {text!r}") from None
+    if n < 0 or m < 0 or (n == 0) != (m == 0):
+        raise argparse.ArgumentTypeError(f"must be NxM with N, M >= 1 (or 0x0 for none), got {text!r}")
+    return n, m
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``otbench`` (sub-commands ``explore`` and ``solvers``)."""
     p = argparse.ArgumentParser(
@@ -88,8 +98,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--size", type=_int_range, default=(10, 120), help="range of N and M (default 10-120)")
     v.add_argument("--definition", action="append", choices=("share", "trajectory", "team"),
                    help="reading of W^k(t); repeat for several (default share)")
-    v.add_argument("--paper-size", type=_int_range, action="append",
-                   help="also the paper preset at N-M, e.g. 160-150 (default 160-150); 0 for none")
+    v.add_argument("--paper-size", type=_size_pair, action="append",
+                   help="also the paper preset at N x M, e.g. 160x150 (the default); 0x0 for none")
     v.add_argument("--every", type=int, default=1, help="check every k-th step of each agent (default 1)")
     v.add_argument("--backend", choices=("pot", "highs", "clarabel"), default="pot", help="exact W backend")
     v.add_argument("--first-seed", type=int, default=0, help="seed of the first random instance")
