@@ -61,10 +61,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=7, help="timed runs (default 7)")
     ap.add_argument("--warmup", type=int, default=1, help="untimed runs first (default 1)")
-    ap.add_argument("--seed", type=int, default=0, help="scenario seed (default 0, the paper preset)")
+    ap.add_argument("--seed", type=int, default=None, help="scenario seed (default: the paper preset's, 36)")
     args = ap.parse_args(argv)
 
-    sc = otbench.paper_scenario().replace(seed=args.seed)
+    sc = otbench.paper_scenario()
+    if args.seed is not None:
+        sc = sc.replace(seed=args.seed)
+    args.seed = sc.seed
     samples = otbench.draw_samples(sc)
 
     t = time.perf_counter()

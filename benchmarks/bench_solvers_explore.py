@@ -41,7 +41,7 @@ def first_divergence(a: otbench.ExplorationResult, b: otbench.ExplorationResult)
 
 def main() -> None:
     p = argparse.ArgumentParser()
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="sample draw (default 0: a long run, T = 2295, 5359 agent-steps)")
     p.add_argument("--solvers", default=",".join(DEFAULT))
     p.add_argument("--out", type=Path, default=Path("results/solvers_explore.csv"))
     args = p.parse_args()
@@ -63,6 +63,7 @@ def main() -> None:
                      "wall_seconds": wall, "identical_to_greedy": div == "", "first_divergence": div})
         print(rows[-1], flush=True)
     df = pd.DataFrame(rows)
+    df.insert(0, "seed", args.seed)
     df["seconds_per_agent_step"] = df["wall_seconds"] / df["agent_steps"]
     print(df.to_string(index=False))
     args.out.parent.mkdir(parents=True, exist_ok=True)

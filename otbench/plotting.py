@@ -176,7 +176,11 @@ def plot_bound_records(records, *, title: str = ""):
         ax.plot(bad["step"], bad["w"], "o", mfc="none", mec="red", ms=7, label=f"violations ({len(bad)})")
     ax.set_xlabel("t")
     ax.set_ylabel("mass x distance")
-    ax.set_yscale("symlog", linthresh=1e-3)
+    values = np.concatenate([records["w"].to_numpy(), records["w_ub"].to_numpy()])
+    if len(values) and values.min() > 0:
+        ax.set_yscale("log")
+    else:  # W is 0 where the trajectory matches its share exactly
+        ax.set_yscale("symlog", linthresh=max(1e-6, float(np.percentile(values[values > 0], 5))) if (values > 0).any() else 1e-3)
     ax.legend(fontsize=7, ncol=2)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()

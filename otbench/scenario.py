@@ -332,6 +332,15 @@ def paper_scenario() -> Scenario:
     circle starts at one step's reach) and ``delta = 1`` (a fine growth, so that
     the ``"radius"`` reading rarely overshoots ``h``). ``r0``/``delta`` matter only
     under ``Readings(neighbours="radius")``.
+
+    The paper's samples are not published, so every seed is a different draw.
+    Over seeds 0-99 the runs split in two (README, ``results/paper_seeds.csv``):
+    43 end near ``M/n_a`` (T = 1029..1099, median 1061) when all three agents
+    meet while finishing the lower clusters; the others take 1607..3000 steps (median 2357), when
+    one agent never meets the others before they finish. The preset's
+    ``seed = 36`` is the draw whose run is closest to the paper's report
+    (T = 1095 against 1092; first contact at t = 784, all three connected at
+    t = 799 against 761 and 799); pass another seed to see another draw.
     """
     return Scenario(
         domain=(1500.0, 1800.0),
@@ -352,7 +361,7 @@ def paper_scenario() -> Scenario:
         u_max=10.0,
         dt=1.0,
         r_comm=100.0,
-        seed=0,
+        seed=36,
     )
 
 

@@ -105,3 +105,25 @@ def test_solvers_lists_greedy(capsys):
     assert main(["solvers"]) == 0
     line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("greedy"))
     assert line.split()[1] == "yes"
+
+
+def test_validate_bound_writes_table_and_plot(tmp_path):
+    """`otbench validate-bound` writes the per-instance table (parquet + CSV) and the chosen plot."""
+    import pandas as pd
+
+    out = tmp_path / "vb"
+    rc = main(["validate-bound", "--instances", "3", "--size", "5-15", "--paper-size", "30x20",
+               "--definition", "share", "--definition", "trajectory", "--no-progress", "--out", str(out)])
+    assert rc == 0
+    table = pd.read_parquet(out / "bound.parquet")
+    assert len(table) == 8 and set(table["definition"]) == {"share", "trajectory"}
+    assert table.equals(pd.read_csv(out / "bound.csv").astype(table.dtypes.to_dict()))
+    assert (table.loc[table.definition == "share", "violations"] == 0).all()
+    assert (out / "bound_0_share.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("args", [["--instances", "-1"], ["--agents", "0"], ["--paper-size", "3"], ["--every", "0"]])
+def test_validate_bound_bad_input_exits_2(tmp_path, args):
+    """Bad validate-bound options exit 2 with a message, no traceback."""
+    p = run_cli("validate-bound", *args, "--no-progress", "--out", str(tmp_path / "o"))
+    assert p.returncode == 2 and "Traceback" not in p.stderr and "error" in p.stderr
