@@ -127,3 +127,51 @@ def test_validate_bound_bad_input_exits_2(tmp_path, args):
     """Bad validate-bound options exit 2 with a message, no traceback."""
     p = run_cli("validate-bound", *args, "--no-progress", "--out", str(tmp_path / "o"))
     assert p.returncode == 2 and "Traceback" not in p.stderr and "error" in p.stderr
+
+
+FAILING_SOLVER = '''
+import numpy as np
+from otbench.steplp import BaseSolver, StepLPResult
+
+
+class Solver(BaseSolver):
+    name = "always-fails"
+    description = "test double: fails at every step"
+
+    def solve(self, problem):
+        e = np.empty(0, np.int64)
+        return StepLPResult(e, e, float("nan"), status="failed", message="numerical trouble")
+'''
+
+MISSING_SOLVER = '''
+from otbench.steplp import BaseSolver
+
+
+class Solver(BaseSolver):
+    name = "needs-missing"
+    requirements = ("no_such_module_otbench_test",)
+'''
+
+
+def test_unavailable_and_failing_solvers_exit_2_and_keep_results(tmp_path, monkeypatch):
+    """An unavailable solver exits 2 naming the missing module; a failing one exits 2 and keeps the partial run."""
+    solvers = tmp_path / "solvers"
+    solvers.mkdir()
+    (solvers / "fails.py").write_text(FAILING_SOLVER)
+    (solvers / "missing.py").write_text(MISSING_SOLVER)
+    monkeypatch.setenv("OTBENCH_SOLVERS_PATH", str(solvers))
+    p = run_cli("solvers")
+    line = next(ln for ln in p.stdout.splitlines() if ln.startswith("needs-missing"))
+    assert line.split()[1] == "no" and "no_such_module_otbench_test" in line
+    p = run_cli("explore", *SMALL, "--solver", "needs-missing", "--out", str(tmp_path / "a"))
+    assert p.returncode == 2 and "unavailable" in p.stderr and "no_such_module_otbench_test" in p.stderr
+    out = tmp_path / "b"
+    p = run_cli("explore", *SMALL, "--solver", "always-fails", "--out", str(out))
+    assert p.returncode == 2 and "solver_failed" in p.stderr and "numerical trouble" in p.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "solver_failed" and s["T"] == 0
+    p = run_cli("explore", *SMALL, "--solver", "always-fails", "--on-failure", "greedy", "--no-figure",
+                "--out", str(tmp_path / "c"))
+    assert p.returncode == 0
+    steps = __import__("pandas").read_csv(tmp_path / "c" / "steps.csv")
+    assert steps.loc[steps.step > 0, "fallback"].all()
