@@ -14,6 +14,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .cli_sweep import cmd_sweep as _cmd_sweep
+from .cli_sweep import register as _register_sweep
+
 __all__ = ["main", "build_parser"]
 
 
@@ -60,7 +63,7 @@ def _size_pair(text: str) -> tuple[int, int]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``otbench`` (sub-commands ``explore`` and ``solvers``)."""
+    """The argument parser of ``otbench`` (sub-commands explore, solvers, validate-bound, sweep)."""
     p = argparse.ArgumentParser(
         prog="otbench",
         description="Decentralized multi-robot exploration by optimal transport (Kabir & Lee 2020).",
@@ -108,6 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     prog = v.add_mutually_exclusive_group()
     prog.add_argument("--progress", dest="progress", action="store_true", default=None)
     prog.add_argument("--no-progress", dest="progress", action="store_false")
+    _register_sweep(sub)
     return p
 
 
@@ -222,7 +226,12 @@ def _cmd_validate_bound(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"explore": _cmd_explore, "solvers": _cmd_solvers, "validate-bound": _cmd_validate_bound}
+COMMANDS = {
+    "explore": _cmd_explore,
+    "solvers": _cmd_solvers,
+    "validate-bound": _cmd_validate_bound,
+    "sweep": _cmd_sweep,
+}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,729 @@
+"""Sweeps: grids of explorations or bound checks, run on Dask, resumable.
+
+A sweep is a TOML file with three parts::
+
+    task = "explore"            # or "validate-bound"
+    task_timeout = 600          # optional: seconds per task (the CLI's --task-timeout wins)
+
+    [base]                      # the base scenario: any key of Scenario.from_dict
+    preset = "paper"            # (preset, N, M, h, starts, r_comm, [base.readings] ...)
+    N = 400
+
+    [grid]                      # the axes; the tasks are their Cartesian product
+    seed = { start = 0, stop = 100 }      # a range (stop excluded, optional step) ...
+    r_comm = [50.0, 100.0, 200.0, 400.0, inf]   # ... or a list, or one value
+
+Grid keys (a key may appear once; ``seeds`` is accepted for ``seed``):
+
+* scenario fields: ``seed``, ``N``, ``M``, ``h``, ``r0``, ``delta``, ``u_max``,
+  ``dt``, ``r_comm`` (a number, TOML ``inf`` or ``"inf"``), ``starts`` (a list of
+  start lists, one per grid value);
+* readings: ``neighbours``, ``motion``, ``comm``, ``bound``, ``max_candidates``,
+  ``finished_agents_communicate``;
+* ``n_agents``: keep the first ``n_agents`` of the base scenario's starts (more
+  than it has is an error of that task);
+* ``explore`` only: ``solver`` (default ``"greedy"``);
+* ``validate-bound`` only: ``definition`` (default ``"share"``), ``every``
+  (default 1), ``backend`` (default ``"pot"``).
+
+Types are checked when the file is read (an unknown key or a wrong type is an
+error naming it); value ranges are checked by :class:`otbench.Scenario` inside
+each task, so an impossible combination (``h = 11``, ``n_agents`` beyond the
+starts) fails that task only, recorded as ``"failed"`` with its error text.
+
+Tasks and their ids
+-------------------
+Each grid point is one task, in the order of the grid keys as written (the last
+key varies fastest). Its id is the first 16 hex digits of the SHA-1 of the
+canonical JSON (sorted keys, no spaces) of ``{"task", "base", "params"}``,
+where ``base`` is the fully resolved base scenario (``Scenario.to_dict``) and
+``params`` the grid point with its values normalised (integers as integers,
+reals as floats, ``inf`` as ``"inf"``). Equal parameters give equal ids on any
+machine; a change to the base scenario changes every id.
+
+Seeds: a task's only randomness is the draw of its sample points,
+``numpy.random.default_rng(seed)`` in :func:`otbench.scenario.draw_samples`,
+where ``seed`` is the task's ``seed`` grid value (or the base scenario's seed
+when the grid has no ``seed`` axis). Nothing is derived from worker, order or
+time, so a task gives the same row wherever and whenever it runs (up to its
+timing fields ``wall_seconds``, ``solver_seconds`` and the record's ``seconds``).
+
+Rows
+----
+``explore``: :data:`EXPLORE_COLUMNS` (``T``, ``steps_per_agent``,
+``first_contact_t``, ``final_w_ub_mean``, ``wall_seconds``, and ``M``,
+``n_agents``, ``run_status`` for the summary). ``validate-bound``: the fields of
+:func:`otbench.experiments.bound_row` (``instance`` is the task's index in the
+grid, ``kind`` is ``"sweep"``).
+
+Files
+-----
+``DIR/sweep.toml`` is a copy of the sweep (so ``status`` knows every task);
+``DIR/tasks/<id>.json`` holds one finished task (status ``done``, ``failed`` or
+``timeout``), written atomically by the driver as its result arrives. A re-run
+skips every task whose file exists (``retry=True`` redoes failed and timed-out
+ones). ``summarize`` writes ``DIR/results.parquet``, ``DIR/results.csv`` and
+``DIR/summary.md``.
+
+Time limit: with a limit set, the driver keeps at most one task per worker
+thread in flight (two without one), so a task starts when it is submitted;
+one still running ``task_timeout`` seconds after submission is cancelled and
+recorded ``"timeout"``. Dask cannot interrupt
+a running Python function, so a timed-out computation still runs to its end on
+its worker (its result is discarded).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import sys
+import time
+import tomllib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "TASK_KINDS", "GRID_KEYS", "EXPLORE_COLUMNS", "TIMING_FIELDS", "SweepSpec", "Task",
+    "parse_sweep", "load_sweep", "expand", "task_id", "run_task",
+    "records_frame", "summary_markdown",
+    "run_sweep", "sweep_status", "summarize_sweep", "read_records",
+]
+
+TASK_KINDS = ("explore", "validate-bound")
+
+_INT_KEYS = ("seed", "N", "M", "h", "max_candidates", "n_agents", "every")
+_FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm")
+_STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "backend")
+_BOOL_KEYS = ("finished_agents_communicate",)
+_POINTS_KEYS = ("starts",)
+_ONLY = {"solver": "explore", "definition": "validate-bound", "every": "validate-bound", "backend": "validate-bound"}
+
+#: Every key a grid may hold.
+GRID_KEYS = _INT_KEYS + _FLOAT_KEYS + _STR_KEYS + _BOOL_KEYS + _POINTS_KEYS
+
+#: Columns of an ``explore`` task's row.
+EXPLORE_COLUMNS = (
+    "T", "steps_per_agent", "first_contact_t", "final_w_ub_mean", "wall_seconds", "M", "n_agents", "run_status",
+)
+
+#: Fields of a record or row that depend on timing, not on the parameters.
+TIMING_FIELDS = ("seconds", "wall_seconds", "solver_seconds")
+
+_READING_KEYS = ("neighbours", "motion", "comm", "bound", "max_candidates", "finished_agents_communicate")
+_SCENARIO_KEYS = ("seed", "N", "M", "h", "r0", "delta", "u_max", "dt", "r_comm", "starts")
+
+
+@dataclass(frozen=True)
+class Task:
+    """One grid point: what to run, fully determined by its parameters.
+
+    Attributes
+    ----------
+    id : str
+        Stable id (see the module docstring).
+    index : int
+        Position in the grid.
+    kind : str
+        ``"explore"`` or ``"validate-bound"``.
+    base : dict
+        The resolved base scenario (``Scenario.to_dict``).
+    params : dict
+        The grid point (normalised values).
+    config : str
+        The point's configuration label: the varying keys other than ``seed``.
+    """
+
+    id: str
+    index: int
+    kind: str
+    base: dict
+    params: dict
+    config: str
+
+    def payload(self) -> dict:
+        """The plain dict sent to a worker (JSON-able)."""
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A parsed sweep file.
+
+    Attributes
+    ----------
+    kind : str
+        Task kind.
+    base : dict
+        Resolved base scenario (``Scenario.to_dict``).
+    grid : dict
+        Key -> tuple of normalised values, in file order.
+    task_timeout : float or None
+        Default per-task time limit in seconds.
+    """
+
+    kind: str
+    base: dict
+    grid: dict
+    task_timeout: float | None = None
+
+    def canonical(self) -> str:
+        """Canonical JSON of the spec (two files with equal specs give equal strings)."""
+        return _canonical({"kind": self.kind, "base": self.base, "grid": {k: list(v) for k, v in self.grid.items()}})
+
+
+def _canonical(obj: Any) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def _norm_value(key: str, i: int, v: Any) -> Any:
+    name = f"grid.{key}[{i}]"
+    if key in _INT_KEYS:
+        if isinstance(v, bool) or not isinstance(v, int):
+            if isinstance(v, float) and v.is_integer():
+                return int(v)
+            raise TypeError(f"{name} must be an integer, got {v!r}")
+        return int(v)
+    if key in _FLOAT_KEYS:
+        if isinstance(v, str) and v.strip().lower() in ("inf", "infinity"):
+            return "inf"
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise TypeError(f"{name} must be a number" + (" or 'inf'" if key == "r_comm" else "") + f", got {v!r}")
+        if math.isnan(v):
+            raise ValueError(f"{name} must be a number, got NaN")
+        return "inf" if math.isinf(v) and v > 0 else float(v)
+    if key in _STR_KEYS:
+        if not isinstance(v, str):
+            raise TypeError(f"{name} must be a string, got {v!r}")
+        return v
+    if key in _BOOL_KEYS:
+        if not isinstance(v, bool):
+            raise TypeError(f"{name} must be true or false, got {v!r}")
+        return v
+    # starts: a list of (x, y) pairs
+    try:
+        pts = [[float(a), float(b)] for a, b in v]
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a list of [x, y] starts, got {v!r}") from None
+    if not pts:
+        raise ValueError(f"{name} must hold at least one start")
+    return pts
+
+
+def _axis(key: str, spec: Any) -> tuple:
+    if isinstance(spec, Mapping):
+        unknown = set(spec) - {"start", "stop", "step"}
+        if unknown or "stop" not in spec:
+            raise ValueError(f"grid.{key} as a table must be a range {{start, stop[, step]}}, got {dict(spec)!r}")
+        if key not in _INT_KEYS:
+            raise TypeError(f"grid.{key} is not an integer key; give a list of values")
+        parts = {}
+        for part in ("start", "stop", "step"):
+            v = spec.get(part, {"start": 0, "step": 1}.get(part))
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise TypeError(f"grid.{key}.{part} must be an integer, got {v!r}")
+            parts[part] = v
+        if parts["step"] == 0:
+            raise ValueError(f"grid.{key}.step must not be 0")
+        values = list(range(parts["start"], parts["stop"], parts["step"]))
+    elif isinstance(spec, list):  # for starts: a list of start lists, one per grid value
+        values = spec
+    else:
+        values = [spec]
+    if not values:
+        raise ValueError(f"grid.{key} is empty")
+    out = tuple(_norm_value(key, i, v) for i, v in enumerate(values))
+    seen = set()
+    for v in out:
+        c = _canonical(v)
+        if c in seen:
+            raise ValueError(f"grid.{key} repeats the value {v!r}")
+        seen.add(c)
+    return out
+
+
+def parse_sweep(data: Mapping[str, Any]) -> SweepSpec:
+    """Validate a parsed sweep file and resolve its base scenario.
+
+    Parameters
+    ----------
+    data : mapping
+        The TOML document (see the module docstring).
+
+    Returns
+    -------
+    SweepSpec
+
+    Raises
+    ------
+    ValueError, TypeError
+        Naming the offending key: unknown top-level or grid key, wrong task kind,
+        wrong value type, an invalid base scenario.
+    """
+    from .scenario import Scenario
+
+    unknown = set(data) - {"task", "base", "grid", "task_timeout"}
+    if unknown:
+        raise ValueError(f"unknown sweep key(s): {', '.join(sorted(unknown))}; allowed: task, base, grid, task_timeout")
+    kind = data.get("task")
+    if kind not in TASK_KINDS:
+        raise ValueError(f"task must be one of {', '.join(TASK_KINDS)}, got {kind!r}")
+    base = data.get("base", {"preset": "paper"})
+    if not isinstance(base, Mapping):
+        raise TypeError(f"base must be a table of scenario fields, got {base!r}")
+    try:
+        base_sc = Scenario.from_dict(base)
+    except (TypeError, ValueError) as exc:
+        raise type(exc)(f"base: {exc}") from None
+    grid_in = data.get("grid", {})
+    if not isinstance(grid_in, Mapping):
+        raise TypeError(f"grid must be a table, got {grid_in!r}")
+    grid_in = dict(grid_in)
+    if "seeds" in grid_in:
+        if "seed" in grid_in:
+            raise ValueError("grid has both seed and seeds; give one")
+        grid_in = {("seed" if k == "seeds" else k): v for k, v in grid_in.items()}  # keeps the key's place
+    unknown = set(grid_in) - set(GRID_KEYS)
+    if unknown:
+        raise ValueError(f"unknown grid key(s): {', '.join(sorted(unknown))}; allowed: seeds, {', '.join(GRID_KEYS)}")
+    for key in grid_in:
+        if key in _ONLY and _ONLY[key] != kind:
+            raise ValueError(f"grid.{key} applies only to task = {_ONLY[key]!r}, not {kind!r}")
+    grid = {key: _axis(key, spec) for key, spec in grid_in.items()}
+    timeout = data.get("task_timeout")
+    if timeout is not None:
+        if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not timeout > 0:
+            raise ValueError(f"task_timeout must be a number of seconds > 0, got {timeout!r}")
+        timeout = float(timeout)
+    return SweepSpec(kind=kind, base=base_sc.to_dict(), grid=grid, task_timeout=timeout)
+
+
+def load_sweep(path: str | os.PathLike) -> SweepSpec:
+    """Read and validate a sweep TOML file.
+
+    Raises
+    ------
+    ValueError
+        When the file is missing or not valid TOML, or as :func:`parse_sweep`.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"sweep file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"sweep file {str(path)!r} is not valid TOML: {exc}") from None
+    return parse_sweep(data)
+
+
+def task_id(kind: str, base: Mapping[str, Any], params: Mapping[str, Any]) -> str:
+    """The stable id of a task: SHA-1 (16 hex digits) of its canonical JSON."""
+    return hashlib.sha1(_canonical({"task": kind, "base": base, "params": params}).encode()).hexdigest()[:16]
+
+
+def _label(params: Mapping[str, Any], keys: Sequence[str]) -> str:
+    if not keys:
+        return "all"
+    return ", ".join(f"{k}={_canonical(params[k]).strip(chr(34))}" for k in keys)
+
+
+def expand(spec: SweepSpec) -> list[Task]:
+    """The tasks of a sweep: the Cartesian product of its grid, in file order.
+
+    Returns
+    -------
+    list of Task
+        One per grid point, each with its stable id and configuration label.
+    """
+    keys = list(spec.grid)
+    varying = [k for k in keys if k != "seed" and len(spec.grid[k]) > 1]
+    tasks = []
+    for i, values in enumerate(itertools.product(*(spec.grid[k] for k in keys))):
+        params = dict(zip(keys, values))
+        tid = task_id(spec.kind, spec.base, params)
+        tasks.append(Task(tid, i, spec.kind, spec.base, params, _label(params, varying)))
+    return tasks
+
+
+def _scenario(base: Mapping[str, Any], params: Mapping[str, Any]):
+    from .scenario import Scenario
+
+    sc = Scenario.from_dict(base)
+    changes = {k: params[k] for k in _SCENARIO_KEYS + _READING_KEYS if k in params}
+    if changes.get("r_comm") == "inf":
+        changes["r_comm"] = math.inf
+    if "starts" in changes:
+        changes["starts"] = tuple(tuple(p) for p in changes["starts"])
+    if "n_agents" in params:
+        n = params["n_agents"]
+        starts = changes.get("starts", sc.starts)
+        if not 1 <= n <= len(starts):
+            raise ValueError(f"n_agents must be in [1, {len(starts)}] (the base scenario's starts), got {n}")
+        changes["starts"] = tuple(starts[:n])
+    return sc.replace(**changes)
+
+
+def _execute(task: Mapping[str, Any]) -> dict:
+    params = task["params"]
+    sc = _scenario(task["base"], params)
+    if task["kind"] == "explore":
+        from .engine import explore
+
+        r = explore(sc, solver=params.get("solver", "greedy"))
+        w = r.final_w_ub()
+        return {
+            "T": r.T, "steps_per_agent": [int(s) for s in r.steps_per_agent], "first_contact_t": r.first_contact_t,
+            "final_w_ub_mean": float(sum(w) / len(w)), "wall_seconds": float(r.timings["wall_seconds"]),
+            "M": sc.M, "n_agents": sc.n_agents, "run_status": r.status,
+        }
+    from .bound import BoundObserver
+    from .engine import explore
+    from .experiments import bound_row
+    from .scenario import draw_samples
+
+    definition = params.get("definition", "share")
+    samples = draw_samples(sc)
+    obs = BoundObserver.for_scenario(sc, samples, definition=definition, every=params.get("every", 1),
+                                     backend=params.get("backend", "pot"))
+    result = explore(sc, samples, observers=[obs])
+    row = bound_row(task["index"], "sweep", definition, sc, result, obs.frame())
+    return {k: (v.item() if hasattr(v, "item") else v) for k, v in row.items()}
+
+
+def run_task(task: Mapping[str, Any]) -> dict:
+    """Run one task (a :meth:`Task.payload`) and return its record; never raises.
+
+    Returns
+    -------
+    dict
+        ``id``, ``index``, ``kind``, ``params``, ``config``, ``status`` (``"done"``
+        or ``"failed"``), ``row`` (dict or None), ``error`` (text or None) and
+        ``seconds`` (wall time of the task).
+    """
+    t0 = time.perf_counter()
+    try:
+        row, status, error = _execute(task), "done", None
+    except Exception as exc:  # a task's failure is data, not a crash of the sweep
+        row, status, error = None, "failed", f"{type(exc).__name__}: {exc}"
+    return _record(task, status, row, error, time.perf_counter() - t0)
+
+
+def _record(task: Mapping[str, Any], status: str, row, error, seconds: float) -> dict:
+    return {
+        "id": task["id"], "index": task["index"], "kind": task["kind"], "params": task["params"],
+        "config": task["config"], "status": status, "row": row, "error": error, "seconds": float(seconds),
+    }
+
+
+def records_frame(records: Sequence[Mapping[str, Any]]):
+    """The results table: one row per record (parameters, status, row fields).
+
+    ``steps_per_agent`` is written as comma-separated text.
+    """
+    import pandas as pd
+
+    rows = []
+    param_keys: list[str] = []
+    row_keys: list[str] = []
+    for rec in records:
+        for k in rec["params"]:
+            if k not in param_keys:
+                param_keys.append(k)
+        for k in rec["row"] or {}:
+            if k not in row_keys:
+                row_keys.append(k)
+    for rec in sorted(records, key=lambda r: r["index"]):
+        d = {"id": rec["id"], "index": rec["index"], "config": rec["config"], "status": rec["status"]}
+        for k in param_keys:
+            v = rec["params"].get(k)
+            d[f"param_{k}"] = _canonical(v) if isinstance(v, list) else (math.inf if v == "inf" else v)
+        for k in row_keys:
+            v = (rec["row"] or {}).get(k)
+            d[k] = ",".join(map(str, v)) if isinstance(v, list) else v
+        d["error"] = rec["error"]
+        d["seconds"] = rec["seconds"]
+        rows.append(d)
+    cols = ["id", "index", "config", "status"] + [f"param_{k}" for k in param_keys] + row_keys + ["error", "seconds"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping[str, Any]]) -> str:
+    """The sweep summary as Markdown: one table row per configuration.
+
+    ``explore``: the distribution of ``T`` over the finished runs (count, min,
+    median, max) and the share of runs with ``T < 1.5 M / n_agents``.
+    ``validate-bound``: instances, steps checked, violations, instances with a
+    violation and the largest ``W - W_UB``.
+    """
+    import statistics
+
+    by_id = {r["id"]: r for r in records}
+    configs: dict[str, list[Task]] = {}
+    for t in tasks:
+        configs.setdefault(t.config, []).append(t)
+    lines = [f"# Sweep summary ({kind}, {len(tasks)} tasks)", ""]
+    if kind == "explore":
+        lines += ["| configuration | tasks | done | failed | timeout | pending | T min | T median | T max "
+                  "| share T < 1.5 M/n_a |", "|" + " --- |" * 10]
+    else:
+        lines += ["| configuration | tasks | done | failed | timeout | pending | steps checked | violations "
+                  "| instances violating | max W - W_UB |", "|" + " --- |" * 10]
+    for cfg, ts in configs.items():
+        recs = [by_id[t.id] for t in ts if t.id in by_id]
+        counts = {s: sum(r["status"] == s for r in recs) for s in ("done", "failed", "timeout")}
+        pending = len(ts) - len(recs)
+        rows = [r["row"] for r in recs if r["status"] == "done"]
+        head = f"| {cfg} | {len(ts)} | {counts['done']} | {counts['failed']} | {counts['timeout']} | {pending} |"
+        if kind == "explore":
+            Ts = [r["T"] for r in rows]
+            if Ts:
+                share = sum(r["T"] < 1.5 * r["M"] / r["n_agents"] for r in rows) / len(rows)
+                tail = f" {min(Ts)} | {statistics.median(Ts):g} | {max(Ts)} | {share:.2f} |"
+            else:
+                tail = " - | - | - | - |"
+        else:
+            if rows:
+                gaps = [r["max_w_minus_ub"] for r in rows if r["max_w_minus_ub"] == r["max_w_minus_ub"]]
+                tail = (f" {sum(r['steps_checked'] for r in rows)} | {sum(r['violations'] for r in rows)} | "
+                        f"{sum(r['violations'] > 0 for r in rows)} | {max(gaps) if gaps else float('nan'):.3g} |")
+            else:
+                tail = " - | - | - | - |"
+        lines.append(head + tail)
+    return "\n".join(lines) + "\n"
+
+
+# -- I/O: files and the cluster ------------------------------------------------
+
+def _task_path(out: Path, tid: str) -> Path:
+    return out / "tasks" / f"{tid}.json"
+
+
+def read_records(out: str | os.PathLike, tasks: Sequence[Task]) -> list[dict]:
+    """The records of ``tasks`` found in ``out/tasks`` (unreadable files count as pending)."""
+    recs = []
+    for t in tasks:
+        p = _task_path(Path(out), t.id)
+        try:
+            recs.append(json.loads(p.read_text(encoding="utf-8")))
+        except (OSError, ValueError):
+            continue
+    return recs
+
+
+def _write_record(out: Path, rec: Mapping[str, Any]) -> None:
+    from .io import write_atomic
+
+    text = json.dumps(rec, indent=1, sort_keys=True)
+    write_atomic(_task_path(out, rec["id"]), lambda p: p.write_text(text, encoding="utf-8"))
+
+
+def _sweep_of(out: Path) -> tuple[SweepSpec, list[Task]]:
+    path = Path(out) / "sweep.toml"
+    if not path.is_file():
+        raise ValueError(
+            f"{str(out)!r} holds no sweep (no sweep.toml); start one with `otbench sweep FILE.toml --out DIR`"
+        )
+    spec = load_sweep(path)
+    return spec, expand(spec)
+
+
+def sweep_status(out: str | os.PathLike) -> dict[str, int]:
+    """Count the tasks of the sweep in ``out`` by status.
+
+    Returns
+    -------
+    dict
+        ``total``, ``done``, ``failed``, ``timeout`` and ``pending``.
+    """
+    _, tasks = _sweep_of(Path(out))
+    counts = {"total": len(tasks), "done": 0, "failed": 0, "timeout": 0}
+    for rec in read_records(out, tasks):
+        if rec.get("status") in counts:
+            counts[rec["status"]] += 1
+    counts["pending"] = len(tasks) - counts["done"] - counts["failed"] - counts["timeout"]
+    return counts
+
+
+def summarize_sweep(out: str | os.PathLike) -> dict[str, Path]:
+    """Gather the task files of ``out`` into ``results.parquet``/``results.csv`` and ``summary.md``.
+
+    Returns
+    -------
+    dict
+        ``name -> path`` of the files written.
+    """
+    from .io import write_atomic
+
+    out = Path(out)
+    spec, tasks = _sweep_of(out)
+    records = read_records(out, tasks)
+    table = records_frame(records)
+    written = {"parquet": out / "results.parquet", "csv": out / "results.csv", "summary": out / "summary.md"}
+    write_atomic(written["parquet"], lambda p: table.to_parquet(p, index=False))
+    write_atomic(written["csv"], lambda p: table.to_csv(p, index=False))
+    text = summary_markdown(spec.kind, tasks, records)
+    write_atomic(written["summary"], lambda p: p.write_text(text, encoding="utf-8"))
+    return written
+
+
+def _prepare(path: Path, out: Path) -> tuple[SweepSpec, list[Task]]:
+    """Validate the sweep, copy it into ``out`` (refusing a different one already there)."""
+    from .io import write_atomic
+
+    spec = load_sweep(path)
+    copy = out / "sweep.toml"
+    if copy.is_file():
+        try:
+            old = load_sweep(copy).canonical()
+        except (TypeError, ValueError):
+            old = None
+        if old != spec.canonical():
+            raise ValueError(f"{str(out)!r} already holds a different sweep ({copy}); use another --out")
+    else:
+        text = path.read_text(encoding="utf-8")
+        write_atomic(copy, lambda p: p.write_text(text, encoding="utf-8"))
+    (out / "tasks").mkdir(parents=True, exist_ok=True)
+    return spec, expand(spec)
+
+
+def run_sweep(
+    path: str | os.PathLike,
+    out: str | os.PathLike,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    task_timeout: float | None = None,
+    retry: bool = False,
+    progress: bool | None = None,
+    dashboard_address: str | None = ":8787",
+    log: Callable[[str], None] = print,
+) -> dict[str, int]:
+    """Run (or resume) the sweep in ``path``, writing one file per task into ``out/tasks``.
+
+    Parameters
+    ----------
+    path : path
+        The sweep TOML file.
+    out : path
+        Output folder; tasks whose file exists there are skipped.
+    scheduler : str, optional
+        Address of an existing Dask scheduler (``tcp://HOST:PORT``); by default a
+        ``LocalCluster`` with ``workers`` single-threaded worker processes.
+    workers : int, optional
+        Local workers (default: the number of cores). Not allowed with ``scheduler``.
+    task_timeout : float, optional
+        Seconds per task (default: the file's ``task_timeout``, else none).
+    retry : bool
+        Also redo tasks recorded ``failed`` or ``timeout``.
+    progress : bool, optional
+        Progress bar on stderr; by default only when stderr is a terminal.
+    dashboard_address : str or None
+        Dashboard of the local cluster (``None``: none, ``":0"``: any free port).
+    log : callable
+        Where the one-line messages go (dashboard link, counts).
+
+    Returns
+    -------
+    dict
+        :func:`sweep_status` counts after the run.
+    """
+    from ._checks import check_float, check_int
+
+    out = Path(out)
+    if workers is not None:
+        workers = check_int("--workers", workers, low=1)
+        if scheduler is not None:
+            raise ValueError("--workers applies to the local cluster only, not with --scheduler")
+    if task_timeout is not None:
+        task_timeout = check_float("--task-timeout", task_timeout, low=0.0, low_open=True)
+    spec, tasks = _prepare(Path(path), out)
+    timeout = task_timeout if task_timeout is not None else spec.task_timeout
+    done = {r["id"]: r["status"] for r in read_records(out, tasks)}
+    pending = [t for t in tasks if t.id not in done or (retry and done[t.id] in ("failed", "timeout"))]
+    if not pending:
+        log(f"all {len(tasks)} tasks already recorded in {out / 'tasks'}")
+        return sweep_status(out)
+    log(f"{len(pending)} of {len(tasks)} tasks to run ({len(tasks) - len(pending)} already recorded)")
+    from contextlib import ExitStack
+
+    from dask.distributed import Client, LocalCluster
+
+    with ExitStack() as stack:
+        if scheduler is None:
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                dashboard_address=dashboard_address,
+            ))
+            client = stack.enter_context(Client(cluster))
+        else:
+            try:
+                client = stack.enter_context(Client(scheduler, timeout=10))
+            except (OSError, TimeoutError) as exc:
+                raise ValueError(f"could not connect to the scheduler {scheduler!r}: {exc}") from None
+        try:
+            import bokeh  # noqa: F401
+
+            log(f"dashboard: {client.dashboard_link}")
+        except ImportError:
+            log(f"dashboard: {client.dashboard_link} (needs `pip install bokeh`)")
+        _drive(client, out, pending, len(tasks), timeout, progress)
+    return sweep_status(out)
+
+
+def _drive(client, out: Path, pending: list[Task], total: int, timeout: float | None, progress: bool | None) -> None:
+    from dask.distributed import wait
+    from tqdm.auto import tqdm
+
+    # With a time limit, one task per worker thread so that a task starts when submitted (its clock starts
+    # then); without one, two per thread so that no worker waits for the driver's round trip.
+    slots = max(1, sum(client.nthreads().values())) * (1 if timeout is not None else 2)
+    queue = iter(pending)
+    inflight: dict = {}  # future -> (task, submitted at)
+    disable = not sys.stderr.isatty() if progress is None else not progress
+    with tqdm(total=total, initial=total - len(pending), desc="tasks", unit="task", disable=disable,
+              file=sys.stderr) as bar:
+
+        def refill() -> None:
+            while len(inflight) < slots:
+                t = next(queue, None)
+                if t is None:
+                    return
+                f = client.submit(run_task, t.payload(), key=f"otbench-{t.id}-{time.time_ns()}", pure=False)
+                inflight[f] = (t, time.monotonic())
+
+        def finish(f, rec) -> None:
+            _write_record(out, rec)
+            del inflight[f]
+            bar.update()
+
+        refill()
+        while inflight:
+            now = time.monotonic()
+            wait_for = 5.0
+            if timeout is not None:
+                wait_for = max(0.0, min(wait_for, min(s + timeout for _, s in inflight.values()) - now))
+            try:
+                wait(list(inflight), timeout=wait_for, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                pass
+            now = time.monotonic()
+            for f, (t, start) in list(inflight.items()):
+                if f.status == "finished":
+                    finish(f, f.result())
+                elif f.status in ("error", "cancelled", "lost"):
+                    try:
+                        exc = f.exception()
+                        err = f"{type(exc).__name__}: {exc}"
+                    except Exception as e2:  # cancelled futures raise on .exception()
+                        err = f"{type(e2).__name__}: {e2}"
+                    finish(f, _record(t.payload(), "failed", None, err, now - start))
+                elif timeout is not None and now - start >= timeout:
+                    f.cancel()
+                    finish(f, _record(t.payload(), "timeout", None, f"no result within {timeout:g} s", now - start))
+            refill()
