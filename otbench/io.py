@@ -22,7 +22,7 @@ from ._checks import check_points
 from .result import STEP_COLUMNS, ContactEvent, ExplorationResult
 from .scenario import Scenario
 
-__all__ = ["load_samples", "load_scenario", "save_result", "load_result", "write_atomic"]
+__all__ = ["load_samples", "load_scenario", "read_toml", "save_result", "load_result", "write_atomic"]
 
 
 def write_atomic(path: Path, write: Callable[[Path], None]) -> None:
@@ -68,18 +68,24 @@ def load_samples(path: str | os.PathLike) -> np.ndarray:
         raise ValueError(str(exc)) from None
 
 
+def read_toml(path: str | os.PathLike, what: str = "config file") -> dict[str, Any]:
+    """Parse a TOML file; a missing file or bad TOML is one ValueError naming ``what`` and the path."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{what} {str(path)!r} does not exist")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
+
+
 def load_scenario(path: str | os.PathLike) -> Scenario:
     """Read a scenario from a TOML file (see :meth:`Scenario.from_dict` for the keys).
 
     A relative ``samples_file`` is taken relative to the TOML file's folder.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"config file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+    data = read_toml(path, "config file")
     sf = data.get("samples_file")
     if isinstance(sf, str) and not os.path.isabs(sf):
         data["samples_file"] = str((path.parent / sf).resolve())

@@ -83,7 +83,6 @@ import math
 import os
 import sys
 import time
-import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -312,14 +311,9 @@ def load_sweep(path: str | os.PathLike) -> SweepSpec:
     ValueError
         When the file is missing or not valid TOML, or as :func:`parse_sweep`.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"sweep file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"sweep file {str(path)!r} is not valid TOML: {exc}") from None
-    return parse_sweep(data)
+    from .io import read_toml
+
+    return parse_sweep(read_toml(path, "sweep file"))
 
 
 def task_id(kind: str, base: Mapping[str, Any], params: Mapping[str, Any]) -> str:

@@ -9,10 +9,6 @@ missing.
 
 from __future__ import annotations
 
-import time
-
-import numpy as np
-
 from otbench.steplp import BaseSolver, StepLPResult, StepProblem
 
 
@@ -25,14 +21,12 @@ class Solver(BaseSolver):
     description = "one line shown by `otbench solvers`"
 
     def solve(self, problem: StepProblem) -> StepLPResult:
-        t0 = time.perf_counter()
-        # Scale first: work with x_j = pi_j / mass (so capacities <= 1, sum 1),
-        # solve, then round back to integer units preserving the total mass.
+        # 1. lp = scale_problem(problem): unknowns x_j = pi_j / mass over the points
+        #    that can take mass, costs d_j / d_scale (see otbench.certify).
+        # 2. solve the scaled LP with your backend, timing it.
+        # 3. return finish(problem, lp, x, status=..., message=..., tolerance=self.tolerance,
+        #                  nit=..., solve_time=...): it checks the float answer, rounds it to
+        #                  integer units preserving the mass, and certifies it by the dual.
+        # An exact integer plan can also be returned directly as
+        # StepLPResult(indices=..., units=..., objective=..., status="optimal", solve_time=...).
         raise NotImplementedError("write the solve step here")
-        return StepLPResult(  # noqa: unreachable - shape of the answer
-            indices=np.empty(0, np.int64),
-            units=np.empty(0, np.int64),
-            objective=0.0,
-            status="optimal",
-            solve_time=time.perf_counter() - t0,
-        )
