@@ -87,7 +87,6 @@ def share_measures(
     """
     t = len(points) - 1
     a = np.full(t + 1, N, dtype=np.int64)
-    a[:t] = N
     a[t] = int(view.sum())
     # the last step may have handed out less than N: its robot point holds what it gave
     given = int(handed.sum())
