@@ -185,7 +185,8 @@ def explore(
         solver_obj = solver
     else:
         raise TypeError(f"solver must be a solver name or a BaseSolver, got {type(solver).__name__}")
-    greedy = solver_obj if solver_obj.name == "greedy" else get_solver("greedy")
+    # the fallback is the registry's own greedy, not merely a solver named "greedy"
+    greedy = solver_obj if type(solver_obj) is solver_class("greedy") else get_solver("greedy")
     observers = tuple(observers)
 
     sc, rd = scenario, scenario.readings
@@ -264,7 +265,6 @@ def explore(
         w_ub0 = float(np.dot(views[k], dist[k])) * unit
         append_row((0, k, pos[k][0], pos[k][1], -1, 0, 0, 0.0, w_ub0, 1.0, False))
 
-    stage = dict.fromkeys(("contact", "select", "plan", "move", "solve", "update", "bound", "observe"), 0.0)
     t_select = t_plan = t_move = t_solve = t_update = t_bound = t_contact = t_observe = 0.0
     status, message = "completed", ""
     comm, comm_on = rd.comm, rd.comm != "off"
@@ -485,7 +485,7 @@ def explore(
             step -= 1
             break
     wall = clock() - t_start
-    stage.update(
+    stage = dict(
         contact=t_contact,
         select=t_select,
         plan=t_plan,
