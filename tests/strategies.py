@@ -245,3 +245,125 @@ def geometric_step_problems(draw, *, max_n: int = 300):
     d = np.hypot(pts[:, 0] - agent[0], pts[:, 1] - agent[1])
     mass = min(cap, int(weights.sum()))
     return d, weights, cap, mass
+
+
+# -- the planner's hard cases (eq. 4-5 with exact ties, extreme magnitudes) ---
+
+__all__ += ["tie_heavy_candidate_sets", "extreme_candidate_sets", "leg_table_sets"]
+
+
+@st.composite
+def tie_heavy_candidate_sets(draw, *, min_c: int = 1, max_c: int = 8):
+    """``(origin, points, weights)`` built for exact cost ties between orderings.
+
+    One of: points on a tiny integer grid; points and their mirror images
+    through the origin (``hypot`` is even in each argument, so mirrored legs
+    tie bit for bit); a few distinct points repeated; points on an integer
+    line through the origin. Weights are often all equal, the origin often
+    sits on a candidate, and the whole set is sometimes scaled by a
+    non-dyadic factor so that the ties meet rounding.
+    """
+    c = draw(st.integers(min_c, max_c))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    kind = draw(st.sampled_from(["grid", "mirror", "repeated", "line"]))
+    origin = rng.integers(0, 4, 2).astype(np.float64)
+    if kind == "grid":
+        size = draw(st.integers(1, 3))
+        points = rng.integers(0, size + 1, (c, 2)).astype(np.float64)
+    elif kind == "mirror":
+        half = rng.integers(-3, 4, ((c + 1) // 2, 2)).astype(np.float64)
+        points = np.concatenate([origin + half, origin - half])[:c]
+        points = points[rng.permutation(c)] if draw(st.booleans()) else points
+    elif kind == "repeated":
+        distinct = rng.integers(0, 5, (draw(st.integers(1, 2)), 2)).astype(np.float64)
+        points = distinct[rng.integers(0, len(distinct), c)]
+    else:
+        direction = rng.integers(-2, 3, 2).astype(np.float64)
+        points = origin + rng.integers(-3, 4, c)[:, None] * direction
+    if draw(st.booleans()):
+        origin = points[draw(st.integers(0, c - 1))].copy()
+    if draw(st.booleans()):
+        weights = np.full(c, draw(st.sampled_from([1, 2, 3, 7])), dtype=np.int64)
+    else:
+        weights = rng.integers(1, 3, c).astype(np.int64)
+    scale = draw(st.sampled_from([1.0, 1.0, 0.1, 1.0 / 3.0, 7.3]))
+    return origin * scale, points * scale, weights
+
+
+@st.composite
+def extreme_candidate_sets(draw, *, max_c: int = 7):
+    """``(origin, points, weights)`` with coordinates near overflow (``inf`` legs and sums) or subnormal."""
+    c = draw(st.integers(1, max_c))
+    if draw(st.booleans()):
+        coord = st.sampled_from([0.0, 1.0, 2.0, 5e307, -5e307, 1e308, -1e308, 1.7e308, -1.7e308])
+    else:  # subnormal: multiples of the smallest positive double
+        coord = st.integers(-6, 6).map(lambda k: k * 5e-324)
+    pt = st.tuples(coord, coord)
+    points = np.array(draw(st.lists(pt, min_size=c, max_size=c)), dtype=np.float64)
+    origin = np.array(draw(pt), dtype=np.float64)
+    weights = np.array(draw(st.lists(st.sampled_from([1, 2, 3, 10**6]), min_size=c, max_size=c)), dtype=np.int64)
+    return origin, points, weights
+
+
+@st.composite
+def leg_table_sets(draw, *, max_c: int = 7, nan: bool = False):
+    """``(first, legs)``: non-negative leg tables of ``c <= max_c`` candidates, not necessarily geometric.
+
+    Values come from a small pool where sums tie in exact arithmetic but not
+    in floating point (0.1 + 0.2 versus 0.3), plus zeros, subnormals, near
+    overflow values and ``inf``. With ``nan``, some entries are NaN.
+    """
+    c = draw(st.integers(1, max_c))
+    pool = [0.0, 0.1, 0.2, 0.3, 1.0 / 3.0, 2.0 / 3.0, 1.0, 0.7, 5e-324, 1e-310, 1e308, math.inf]
+    value = st.sampled_from(pool) | st.floats(0.0, 10.0)
+    first = np.array(draw(st.lists(value, min_size=c, max_size=c)), dtype=np.float64)
+    legs = np.array(draw(st.lists(value, min_size=c * c, max_size=c * c)), dtype=np.float64).reshape(c, c)
+    if nan:
+        n_nan = draw(st.integers(1, 3))
+        for _ in range(n_nan):
+            if draw(st.booleans()):
+                first[draw(st.integers(0, c - 1))] = math.nan
+            else:
+                legs[draw(st.integers(0, c - 1)), draw(st.integers(0, c - 1))] = math.nan
+    return first, legs
+
+
+# -- the spatial index ---------------------------------------------------------
+
+
+@st.composite
+def indexed_clouds(draw, *, max_n: int = 400):
+    """``(points, weights, queries)`` for the grid index: clouds with the cases a grid gets wrong.
+
+    Uniform clouds, integer grids (ties in distance; points on cell
+    boundaries), duplicated points, clouds on a line or on one spot, and tiny
+    or huge extents; weights with many zeros; query points inside, on and
+    outside the cloud's box.
+    """
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    n = draw(st.integers(1, max_n))
+    kind = draw(st.sampled_from(["uniform", "grid", "line", "spot", "tiny", "huge", "clusters"]))
+    if kind == "uniform":
+        pts = rng.uniform(0, 100, (n, 2))
+    elif kind == "grid":
+        pts = np.floor(rng.uniform(0, draw(st.sampled_from([3, 10, 40])), (n, 2)))
+    elif kind == "line":
+        pts = np.column_stack([rng.uniform(0, 100, n), np.full(n, 7.0)])
+    elif kind == "spot":
+        pts = np.full((n, 2), 3.25)
+    elif kind == "tiny":
+        pts = rng.uniform(0, 1e-12, (n, 2))
+    elif kind == "huge":
+        pts = rng.uniform(0, 1e12, (n, 2))
+    else:
+        pts = rng.normal(50, 1, (n, 2)) + rng.integers(0, 3, (n, 1)) * 40
+    if n > 1 and draw(st.booleans()):
+        pts[rng.integers(0, n, n // 3)] = pts[rng.integers(0, n, n // 3)]
+    zero_share = draw(st.sampled_from([0.0, 0.5, 0.9, 0.99]))
+    weights = np.where(rng.uniform(size=n) < zero_share, 0, rng.integers(1, 4, n)).astype(np.int64)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    span = np.maximum(hi - lo, 1e-9)
+    q = lo + rng.uniform(-0.3, 1.3, (8, 2)) * span
+    if draw(st.booleans()):  # queries exactly on points
+        q[:4] = pts[rng.integers(0, n, 4)]
+    return pts, weights, q
