@@ -137,7 +137,7 @@ def candidates_into(near, n_listed, complete, weights, n, out):
 
 
 @_jit
-def _compact_hypot(Y, x, y, weights, out, active, n_active, recompute):
+def compact_hypot(Y, x, y, weights, out, active, n_active, recompute):
     """Keep the positive points of ``active[:n_active]`` (in place), with their distances; return how many."""
     npos = 0
     if recompute:
@@ -218,7 +218,7 @@ def hypot_nearest(Y, x, y, weights, out, active, n_active, recompute, near):
     """
     # (small single-purpose loops: one loop doing all of it compiles to slower code)
     if n_active >= 0:
-        npos = _compact_hypot(Y, x, y, weights, out, active, n_active, recompute)
+        npos = compact_hypot(Y, x, y, weights, out, active, n_active, recompute)
         finite = _nearest_listed(out, active, npos, near)
     else:
         if recompute:
@@ -454,3 +454,281 @@ def merge_views_min(views, viewsf, group, k, relay):
             tot += views[group[a], j]
         sums[a] = tot
     return sums
+
+
+# ---------------------------------------------------------------------------
+# A uniform grid over the samples, one per agent, holding the points of
+# positive weight of that agent's view (issue: per-step cost that does not grow
+# with N).
+#
+# The cells are shared (``cell_start``: CSR offsets of a cell-sorted copy of the
+# point indices); each agent owns ``slots`` (its copy of that array) and ``live``
+# (how many points of each cell are still listed). A cell's listed points are
+# ``slots[cell_start[c] : cell_start[c] + live[c]]``, in no particular order.
+# Deletion is lazy: a scan that meets a point of zero weight swaps it behind the
+# listed ones and shortens the cell, so each point is deleted once per agent,
+# whichever update (a hand-out or a merge of views) emptied it. Queries order
+# points by (distance, index) explicitly, so the order inside a cell never
+# shows in an answer.
+
+
+@_jit
+def _insert_lex(buf_i, buf_d, cnt, K, j, dj):
+    """Insert ``(dj, j)`` into the buffer sorted by (distance, index); return the new count."""
+    if cnt == K:
+        q = K - 1
+    else:
+        q = cnt
+        cnt += 1
+    while q > 0 and (buf_d[q - 1] > dj or (buf_d[q - 1] == dj and buf_i[q - 1] > j)):
+        buf_d[q] = buf_d[q - 1]
+        buf_i[q] = buf_i[q - 1]
+        q -= 1
+    buf_d[q] = dj
+    buf_i[q] = j
+    return cnt
+
+
+@_jit
+def _scan_cell(Y, x, y, weights, slots, live, cell_start, c, K, buf_i, buf_d, cnt):
+    """Offer the listed points of cell ``c`` to the buffer, delisting those of zero weight."""
+    s = cell_start[c]
+    n = live[c]
+    p = 0
+    while p < n:
+        j = slots[s + p]
+        if weights[j] <= 0:
+            n -= 1
+            slots[s + p] = slots[s + n]
+            slots[s + n] = j
+            continue
+        dj = math.hypot(Y[j, 0] - x, Y[j, 1] - y)
+        if cnt < K or dj < buf_d[K - 1] or (dj == buf_d[K - 1] and j < buf_i[K - 1]):
+            cnt = _insert_lex(buf_i, buf_d, cnt, K, j, dj)
+        p += 1
+    live[c] = n
+    return cnt
+
+
+@_jit
+def grid_nearest(Y, x, y, weights, slots, live, cell_start, x0, y0, cs, gx, gy, slack, r_empty, buf_i, buf_d):
+    """The ``len(buf_i)`` points of positive weight of least (distance, index) from ``(x, y)``.
+
+    Writes them, in that order, into ``buf_i`` (indices) and ``buf_d``
+    (distances, ``hypot(Y[j, 0] - x, Y[j, 1] - y)`` as everywhere else) and
+    returns how many were found: fewer than ``len(buf_i)`` only when every
+    point of positive weight is listed.
+
+    Cells are scanned in rings of growing Chebyshev radius around the query's
+    cell until the ``K``-th distance found is below a lower bound on the
+    distance to every cell not yet scanned, less ``slack`` (an absolute margin
+    far above the rounding of cell boundaries at the grid's scale) and a
+    relative 1e-9, so that a point on a boundary, or a tie there, is never
+    missed. ``r_empty`` is a radius known to hold no point of positive weight
+    around ``(x, y)`` (0 when nothing is known): rings lying wholly inside it
+    are skipped, which keeps queries cheap when an agent crosses a region it
+    has already emptied.
+    """
+    K = buf_i.shape[0]
+    fx = (x - x0) / cs
+    fy = (y - y0) / cs
+    cx = int(fx) if 0.0 <= fx < gx else (0 if not fx >= 0.0 else gx - 1)
+    cy = int(fy) if 0.0 <= fy < gy else (0 if not fy >= 0.0 else gy - 1)
+    cx = min(cx, gx - 1)
+    cy = min(cy, gy - 1)
+    # rings r < r_first lie inside the empty disc: ring r's cells are within
+    # (r + 1) * cs * sqrt(2) of (x, y) when (x, y) is inside its cell
+    r_first = 0
+    inside = x >= x0 and y >= y0 and x <= x0 + gx * cs and y <= y0 + gy * cs
+    if inside and r_empty > 0.0:
+        r_first = max(0, int((r_empty * (1.0 - 1e-9) - slack) / (cs * 1.4142135623730951)) - 1)
+    cnt = 0
+    r = r_first
+    while True:
+        lo_x, hi_x, lo_y, hi_y = cx - r, cx + r, cy - r, cy + r
+        if r == 0:
+            cnt = _scan_cell(Y, x, y, weights, slots, live, cell_start, cy * gx + cx, K, buf_i, buf_d, cnt)
+        else:  # the ring of Chebyshev radius r: two rows, then two columns without their ends
+            for iy in (lo_y, hi_y):
+                if 0 <= iy < gy:
+                    for ix in range(max(lo_x, 0), min(hi_x, gx - 1) + 1):
+                        cnt = _scan_cell(Y, x, y, weights, slots, live, cell_start, iy * gx + ix, K, buf_i, buf_d, cnt)
+            for ix in (lo_x, hi_x):
+                if 0 <= ix < gx:
+                    for iy in range(max(lo_y + 1, 0), min(hi_y - 1, gy - 1) + 1):
+                        cnt = _scan_cell(Y, x, y, weights, slots, live, cell_start, iy * gx + ix, K, buf_i, buf_d, cnt)
+        # a lower bound on the distance from (x, y) to any cell outside the block
+        lb = math.inf
+        if lo_x > 0:
+            lb = min(lb, x - (x0 + lo_x * cs))
+        if hi_x < gx - 1:
+            lb = min(lb, x0 + (hi_x + 1) * cs - x)
+        if lo_y > 0:
+            lb = min(lb, y - (y0 + lo_y * cs))
+        if hi_y < gy - 1:
+            lb = min(lb, y0 + (hi_y + 1) * cs - y)
+        if lb == math.inf:  # the block covers the grid
+            return cnt
+        if cnt == K and buf_d[K - 1] < lb * (1.0 - 1e-9) - slack:
+            return cnt
+        r += 1
+
+
+@_jit
+def greedy_from_list(w, cap, mass, near_i, near_d, n, idx_out, units_out, d_out):
+    """Proposition 1 over ``near_i[:n]``, the first points of the (distance, index) order.
+
+    As :func:`greedy_from_nearest`, with the distances given beside the points
+    (``near_d``) instead of a full distance array; ``d_out`` receives the
+    distance of each planned point. Returns ``(n_planned, objective)``:
+    ``n_planned = 0`` when the listed points cannot take the whole mass, and
+    the objective is NaN unless the plan has one point (the caller then calls
+    ``np.dot(units, d)``, as the reference does).
+    """
+    nsel = _fill(w, cap, mass, near_i, n, idx_out, units_out)
+    if nsel == 0:
+        return 0, np.nan
+    for q in range(nsel):  # (the plan is sorted by index: look each distance up again)
+        j = idx_out[q]
+        for p in range(nsel):
+            if near_i[p] == j:
+                d_out[q] = near_d[p]
+                break
+    if nsel == 1:
+        return nsel, np.float64(units_out[0]) * d_out[0]
+    return nsel, np.nan
+
+
+@_jit
+def apply_plan_logged(view, viewf, idx, units, n, depleted_at, step, log_j, log_len, log):
+    """:func:`apply_plan` over the first ``n`` entries; with ``log``, append each index to ``log_j``.
+
+    ``log_j[:log_len]`` lists every entry changed by a hand-out since the start
+    of the run (the caller keeps it long enough); :func:`merge_views_logged`
+    reads it to merge views that were equal at some earlier position of the
+    log. Returns the new length.
+    """
+    for p in range(n):
+        i = idx[p]
+        v = view[i] - units[p]
+        view[i] = v
+        viewf[i] = np.float64(v)
+        if v == 0 and depleted_at[i] < 0:
+            depleted_at[i] = step
+        if log:
+            log_j[log_len] = i
+            log_len += 1
+    return log_len
+
+
+@_jit
+def merge_views_logged(views, viewsf, group, log_j, start, end, deltas):
+    """Relay merge (eq. 9) of views that were all equal at position ``start`` of the log.
+
+    Since then each view changed only at the entries ``log_j[start:end]`` (the
+    hand-outs of every agent, members or not), so the element-wise minimum of
+    the group differs from a member's view only there: each such entry is set
+    to the group's minimum. ``deltas[a]`` receives how many units member
+    ``group[a]`` lost, so that its total stays exact. Same result as
+    :func:`merge_views_min` with ``relay=True``, in O(log entries) instead of O(N).
+    """
+    g = group.shape[0]
+    for a in range(g):
+        deltas[a] = 0
+    for p in range(start, end):
+        j = log_j[p]
+        m = views[group[0], j]
+        for a in range(1, g):
+            m = min(m, views[group[a], j])
+        for a in range(g):
+            q = group[a]
+            v = views[q, j]
+            if v != m:
+                deltas[a] += v - m
+                views[q, j] = m
+                viewsf[q, j] = np.float64(m)
+
+
+@_jit
+def candidates_with_d(near_i, near_d, n_listed, complete, weights, n, out_i, out_d):
+    """:func:`candidates_into`, also copying each candidate's distance from ``near_d`` into ``out_d``."""
+    m = 0
+    for p in range(n_listed):
+        j = near_i[p]
+        if weights[j] > 0:
+            out_i[m] = j
+            out_d[m] = near_d[p]
+            m += 1
+            if m == n:
+                return m
+    return m if complete and m > 0 else -1
+
+
+@_jit
+def mass_distance_sum(Y, x, y, viewf, active, n_active):
+    """``sum_j viewf[j] * ||(x, y) - Y[j]||`` over ``active[:n_active]``, compacted to the positive points.
+
+    The remaining-mass term of Theorem 1's bound, in one pass over the points
+    an agent still has (``active`` holds every positive point of its view,
+    increasing; it is compacted in place). Distances are ``sqrt(dx*dx + dy*dy)``
+    (``hypot`` where that overflows or underflows), several times faster than
+    ``hypot``; the sum runs in index order. It can differ from the reference's
+    ``np.dot(view, hypot distances)`` in the last bits: this term is reported,
+    never used for a decision. Returns ``(sum, new n_active)``.
+    """
+    total = 0.0
+    m = 0
+    for p in range(n_active):
+        j = active[p]
+        w = viewf[j]
+        if w > 0.0:
+            active[m] = j
+            m += 1
+            dx = Y[j, 0] - x
+            dy = Y[j, 1] - y
+            s = dx * dx + dy * dy
+            if s < 1e300 and s > 1e-300:
+                d = math.sqrt(s)
+            else:
+                d = math.hypot(dx, dy)
+            total += w * d
+    return total, m
+
+
+# ---------------------------------------------------------------------------
+# Contact (eq. 9): whom an agent exchanges views with.
+
+
+@_jit
+def contact_group(P, present, k, r_comm, relay):
+    """:func:`otbench.contact.contact_group` for ``"relay"`` or ``"pairwise"``, as a sorted int64 array.
+
+    ``P`` holds the agents' positions (one row each), ``present`` whether each
+    takes part. The contact test is the reference's ``hypot(x_q - x_a, y_q - y_a)
+    <= r_comm``; relay takes the connected component of ``k`` (breadth first),
+    pairwise ``k`` and its direct neighbours.
+    """
+    n = P.shape[0]
+    seen = np.zeros(n, np.bool_)
+    seen[k] = True
+    queue = np.empty(n, np.int64)
+    queue[0] = k
+    head, tail = 0, 1
+    while head < tail:
+        a = queue[head]
+        head += 1
+        xa, ya = P[a, 0], P[a, 1]
+        for q in range(n):
+            if not seen[q] and q != a and present[q] and math.hypot(P[q, 0] - xa, P[q, 1] - ya) <= r_comm:
+                seen[q] = True
+                queue[tail] = q
+                tail += 1
+        if not relay:
+            break
+    out = np.empty(tail, np.int64)
+    m = 0
+    for q in range(n):
+        if seen[q]:
+            out[m] = q
+            m += 1
+    return out

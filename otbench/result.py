@@ -96,12 +96,17 @@ class ExplorationResult:
         return np.column_stack([self.steps["x"][rows], self.steps["y"][rows]])
 
     def w_ub(self, agent: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(steps, W_UB)`` of one agent, from step 0."""
+        """``(steps, W_UB)`` of one agent, from step 0, at the steps where W_UB was computed.
+
+        (``explore(..., w_ub_every=k)`` computes it every k-th step and at each
+        agent's last; the table holds NaN at the other rows.)
+        """
         rows = self._agent_rows(agent)
+        rows = rows[~np.isnan(self.steps["w_ub"][rows])]
         return self.steps["step"][rows], self.steps["w_ub"][rows]
 
     def final_w_ub(self) -> list[float]:
-        """Each agent's last W_UB."""
+        """Each agent's last computed W_UB (after its last step, when W_UB is computed at every step)."""
         return [float(self.w_ub(k)[1][-1]) for k in range(self.scenario.n_agents)]
 
     def to_frame(self):

@@ -365,7 +365,29 @@ def paper_scenario() -> Scenario:
     )
 
 
-PRESETS = {"paper": paper_scenario}
+#: Start positions of :func:`large_scenario`'s ten agents: the paper's three, then seven
+#: spread over the rest of the domain.
+LARGE_STARTS = (
+    (1000.0, 200.0), (400.0, 900.0), (1400.0, 400.0),
+    (100.0, 100.0), (750.0, 1750.0), (100.0, 1500.0), (1450.0, 1700.0),
+    (750.0, 900.0), (300.0, 400.0), (1200.0, 1150.0),
+)
+
+
+def large_scenario() -> Scenario:
+    """The paper's map at scale: ``N = M = 100,000`` samples and robot points, ten agents.
+
+    The mixture, domain, speed and ``r_comm = 100`` are the paper's
+    (:func:`paper_scenario`); the starts are :data:`LARGE_STARTS`. A sample
+    holds ``1/N`` of the mass and a robot point ``1/M``, so each step empties
+    about one sample. This is the size of a priority map drawn from an image a
+    few hundred pixels a side, and the scenario of the engine's scale benchmark
+    (``benchmarks/bench_scale.py``).
+    """
+    return paper_scenario().replace(N=100_000, M=100_000, starts=LARGE_STARTS, seed=0)
+
+
+PRESETS = {"paper": paper_scenario, "large": large_scenario}
 
 
 def preset(name: str) -> Scenario:

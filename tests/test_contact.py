@@ -203,3 +203,46 @@ def test_singleton_group_is_a_no_op():
     views = np.array([[3, 0, 2], [1, 1, 1]], np.int64)
     merge_views(views, 1, [1], "relay")
     assert views.tolist() == [[3, 0, 2], [1, 1, 1]]
+
+
+# -- the compiled counterparts (otbench._kernels) -------------------------------------------
+
+
+def _kernels():
+    kernels = pytest.importorskip("otbench._kernels")
+    if kernels.load() is None:
+        pytest.skip("numba kernels not available here")
+    return kernels
+
+
+@given(graphs(), st.sampled_from(["relay", "pairwise"]))
+def test_contact_group_kernel_is_the_reference(graph, comm):
+    """The compiled contact group is the reference's, member for member, for relay and pairwise."""
+    kern = _kernels()
+    k, pos, present, r = graph
+    present = list(present)
+    present[k] = True  # (the acting agent always takes part)
+    got = kern.contact_group(np.array(pos, dtype=np.float64), np.array(present), k, r, comm == "relay")
+    assert got.tolist() == contact_group(k, pos, present, r, comm)
+
+
+@given(views_and_group(), st.data())
+def test_logged_merge_equals_a_full_merge(vg, data):
+    """Views equal at a log position, then changed only at logged entries, merge as a full relay merge does."""
+    kern = _kernels()
+    views, k, group = vg
+    views = np.repeat(views[:1], len(views), axis=0)  # all equal: the state after a merge
+    log = []
+    for _ in range(data.draw(st.integers(0, 12))):  # hand-outs by any agent, members or not
+        q = data.draw(st.integers(0, len(views) - 1))
+        j = data.draw(st.integers(0, views.shape[1] - 1))
+        views[q, j] -= data.draw(st.integers(0, int(views[q, j])))
+        log.append(j)
+    ref = views.copy()
+    merge_views(ref, k, group, "relay")
+    got, gotf = views.copy(), views.astype(np.float64)
+    deltas = np.empty(len(group), np.int64)
+    kern.merge_views_logged(got, gotf, np.array(group, np.int64), np.array(log + [0], np.int64), 0, len(log), deltas)
+    assert np.array_equal(got, ref)
+    assert np.array_equal(gotf, ref.astype(np.float64))
+    assert deltas.tolist() == [int(views[q].sum() - ref[q].sum()) for q in group]

@@ -53,7 +53,12 @@ def path_cost(origin, pts, wts, order) -> float:
 
 
 def runs_equal(a, b) -> bool:
-    """Whether two results are bit-identical in everything a run produces."""
+    """Whether two results are bit-identical in everything a run decides and produces.
+
+    W_UB is the one exception: a reported sum, computed on the indexed path by
+    its own loop, so it is compared to 1e-12 relative (with NaN at the same rows).
+    """
+    wa, wb = a.steps["w_ub"], b.steps["w_ub"]
     return (
         a.T == b.T
         and a.status == b.status
@@ -62,7 +67,10 @@ def runs_equal(a, b) -> bool:
         and np.array_equal(a.depleted_at, b.depleted_at)
         and np.array_equal(a.samples, b.samples)
         and a.contacts == b.contacts
-        and all(np.array_equal(a.steps[c], b.steps[c]) for c in STEP_COLUMNS)
+        and all(np.array_equal(a.steps[c], b.steps[c]) for c in STEP_COLUMNS if c != "w_ub")
+        and wa.shape == wb.shape
+        and np.array_equal(np.isnan(wa), np.isnan(wb))
+        and np.allclose(wa, wb, rtol=1e-12, atol=0.0, equal_nan=True)
         and all(
             np.array_equal(a.positions(k), b.positions(k)) for k in range(a.scenario.n_agents)
         )
@@ -598,3 +606,110 @@ def test_paper_scenario_scaled_down_runs_and_checks():
     assert math.ceil(60 / 3) <= res.T <= 60
     summary = res.summary()
     assert summary["T"] == res.T and summary["bounds_on_T"] == {"all_in_contact": 20, "no_contact": 60}
+
+
+# -- the three paths (indexed, compiled, reference) and the engine's speed options --------------
+
+
+def _three_paths(sc, Y=None, **kw):
+    """The run on the indexed path (default), the compiled path (an observer) and the numpy reference."""
+    kernels = pytest.importorskip("otbench._kernels")
+    if kernels.load() is None:
+        pytest.skip("numba kernels not available here")
+    indexed = explore(sc, Y, **kw)
+    compiled = explore(sc, Y, observers=[lambda s: None], **kw)
+    original = kernels.load
+    kernels.load = lambda: None
+    try:
+        reference = explore(sc, Y, **kw)
+    finally:
+        kernels.load = original
+    return indexed, compiled, reference
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        dict(),
+        dict(comm="pairwise"),
+        dict(comm="off"),
+        dict(neighbours="radius", max_candidates=5, r0=5.0, delta=3.0),
+        dict(motion="literal"),
+        dict(bound="component"),
+        dict(finished_agents_communicate=False, r_comm=40.0),
+        dict(r_comm=math.inf),
+        dict(h=5),
+    ],
+    ids=lambda c: ",".join(f"{k}={v}" for k, v in c.items()) or "defaults",
+)
+def test_three_paths_agree_on_mid_sized_runs(changes):
+    """Indexed, compiled and reference paths give the same run on 5 agents x N = 600 (many cells, many merges)."""
+    sc = small_scenario(5, 120, 600, 7, r_comm=25.0).replace(**changes)
+    a, b, c = _three_paths(sc)
+    assert a.T > 0 and len(a.contacts) > 0 or changes.get("comm") == "off"
+    assert runs_equal(a, b) and runs_equal(a, c)
+
+
+def test_three_paths_agree_on_the_paper_preset():
+    """The paper preset in full (N = 1600, M = 3000, T = 1095) is the same run on all three paths."""
+    a, b, c = _three_paths(paper_scenario())
+    assert a.T == 1095
+    assert runs_equal(a, b) and runs_equal(a, c)
+
+
+@settings(max_examples=15)
+@given(explorations(), st.integers(1, 7))
+def test_w_ub_every_k_logs_the_same_values_at_fewer_rows(ex, every):
+    """With w_ub_every=k the run is unchanged and W_UB, where logged (every k-th step, and where a hand-out empties the view), is the every-step value."""
+    sc, Y = ex
+    full = explore(sc, Y, w_ub_every=1)
+    some = explore(sc, Y, w_ub_every=every)
+    st_ = some.steps
+    logged = ~np.isnan(st_["w_ub"])
+    emptied = st_["view_mass"] == 0.0  # (the agent's own hand-out emptied its view)
+    assert np.array_equal(logged, ((st_["step"] % every) == 0) | emptied)
+    assert np.array_equal(st_["w_ub"][logged], full.steps["w_ub"][logged])
+    for c in STEP_COLUMNS:
+        if c != "w_ub":
+            assert np.array_equal(st_[c], full.steps[c])
+    for k in range(sc.n_agents):  # final_w_ub: each agent's last computed value
+        t, w = some.w_ub(k)
+        assert some.final_w_ub()[k] == w[-1] and not np.isnan(w).any()
+
+
+def test_w_ub_every_auto_is_every_step_at_the_papers_size():
+    """The default logs W_UB at every step up to N = 5000 and every ceil(N/5000)-th above."""
+    from otbench.engine import resolve_w_ub_every
+
+    assert [resolve_w_ub_every("auto", n) for n in (1, 1600, 5000, 5001, 100_000)] == [1, 1, 1, 2, 20]
+    assert not np.isnan(explore(small_scenario(2, 10, 30, 0)).steps["w_ub"]).any()
+
+
+@pytest.mark.parametrize("bad", [0, -3, 2.5, "sometimes", None])
+def test_w_ub_every_rejects_bad_values(bad):
+    """A w_ub_every that is not 'auto' or an integer >= 1 is one clear error naming the option."""
+    with pytest.raises((ValueError, TypeError), match="w_ub_every"):
+        explore(small_scenario(1, 5, 5, 0), w_ub_every=bad)
+
+
+@settings(max_examples=20)
+@given(explorations(), st.sampled_from(["brute", "dp"]))
+def test_planner_choice_does_not_change_the_run(ex, planner):
+    """The brute-force and Held-Karp planners give the run of the default ("auto"), bit for bit."""
+    sc, Y = ex
+    assert runs_equal(explore(sc, Y), explore(sc, Y, planner=planner))
+
+
+@pytest.mark.parametrize("h", [6, 8])
+def test_large_horizons_give_the_same_run_with_either_planner(h):
+    """At h = 6 and 8 (where "auto" picks the DP) brute force and DP runs are identical, on every path."""
+    sc = small_scenario(3, 40, 200, 5, h=h, r_comm=30.0)
+    dp = explore(sc, planner="dp")
+    assert runs_equal(dp, explore(sc, planner="brute"))
+    assert runs_equal(dp, explore(sc, planner="brute", observers=[lambda s: None]))
+
+
+def test_unknown_planner_is_one_clear_error():
+    """A planner name outside auto/brute/dp raises a ValueError naming the option and the allowed values."""
+    with pytest.raises(ValueError, match="planner.*auto"):
+        explore(small_scenario(1, 5, 5, 0), planner="astar")
