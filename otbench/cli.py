@@ -14,6 +14,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .cli_bench import cmd_bench as _cmd_bench
+from .cli_bench import register as _register_bench
 from .cli_sweep import cmd_sweep as _cmd_sweep
 from .cli_sweep import register as _register_sweep
 
@@ -52,6 +54,18 @@ def _int_range(text: str) -> tuple[int, int]:
     return parts[0], parts[1]
 
 
+def _w_ub_every(text: str) -> int | str:
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be 'auto' or an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be 'auto' or an integer >= 1, got {text!r}")
+    return value
+
+
 def _size_pair(text: str) -> tuple[int, int]:
     try:
         n, m = (int(v) for v in text.lower().split("x"))
@@ -85,6 +99,10 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--neighbours", choices=("knn", "radius"), help="candidate selection reading")
     e.add_argument("--motion", choices=("clamped", "literal"), help="motion reading")
     e.add_argument("--bound", choices=("own", "component"), help="which agents W_UB sums over")
+    e.add_argument("--planner", choices=("auto", "brute", "dp"), default="auto",
+                   help="how the cheapest path is found (same answer; default auto: the faster)")
+    e.add_argument("--w-ub-every", type=_w_ub_every, default="auto",
+                   help="compute W_UB every k-th step (default auto: every step up to N = 5000)")
     e.add_argument("--snapshots", type=_snapshots, help="steps to draw, e.g. 0,600,800,1000,1092")
     e.add_argument("--agent", type=int, default=0, help="whose W_UB the figure shows (default 0, red)")
     e.add_argument("--no-figure", action="store_true", help="skip figure.png")
@@ -112,6 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     prog.add_argument("--progress", dest="progress", action="store_true", default=None)
     prog.add_argument("--no-progress", dest="progress", action="store_false")
     _register_sweep(sub)
+    _register_bench(sub)
     return p
 
 
@@ -154,13 +173,13 @@ def _cmd_explore(args: argparse.Namespace) -> int:
     bar = tqdm(total=sc.M, desc="steps", unit="step", disable=disable, file=sys.stderr)
     seen = [0]
 
-    def tick(state) -> None:
-        if state.step > seen[0]:
-            bar.update(state.step - seen[0])
-            seen[0] = state.step
+    def tick(step: int) -> None:
+        bar.update(step - seen[0])
+        seen[0] = step
 
     try:
-        result = explore(sc, samples, solver=solver, on_failure=args.on_failure, observers=[tick])
+        result = explore(sc, samples, solver=solver, on_failure=args.on_failure, planner=args.planner,
+                         w_ub_every=args.w_ub_every, progress=tick)
     finally:
         bar.close()
     written = save_result(result, args.out)
@@ -231,6 +250,7 @@ COMMANDS = {
     "solvers": _cmd_solvers,
     "validate-bound": _cmd_validate_bound,
     "sweep": _cmd_sweep,
+    "bench": _cmd_bench,
 }
 
 

@@ -177,6 +177,7 @@ def explore(
     observers: Iterable[Observer] = (),
     planner: str = "auto",
     w_ub_every: int | str = "auto",
+    progress: Callable[[int], None] | None = None,
 ) -> ExplorationResult:
     """Run Algorithm 1 on a scenario.
 
@@ -209,6 +210,10 @@ def explore(
         to ``N = 5000``, then every ``ceil(N / 5000)``-th
         (:func:`resolve_w_ub_every`). ``W~`` and its running sum are kept at
         every step whatever this is, so nothing else in the run changes.
+    progress : callable, optional
+        Called with the step number after each time step (for a progress
+        bar). Unlike an observer it sees no state, so the run keeps the
+        indexed path.
 
     Returns
     -------
@@ -664,6 +669,8 @@ def explore(
         if not acted:
             step -= 1
             break
+        if progress is not None:
+            progress(step)
     wall = clock() - t_start
     stage = dict(
         contact=t_contact,

@@ -73,6 +73,8 @@ def test_explore_reads_samples_file(tmp_path):
         (["--r-comm", "nan"], "r_comm"),
         (["--solver", "no-such-solver"], "solver"),
         (["--seed", "-1"], "seed"),
+        (["--w-ub-every", "0"], "w-ub-every"),
+        (["--planner", "astar"], "planner"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(tmp_path, args, field):
@@ -175,3 +177,17 @@ def test_unavailable_and_failing_solvers_exit_2_and_keep_results(tmp_path, monke
     assert p.returncode == 0
     steps = __import__("pandas").read_csv(tmp_path / "c" / "steps.csv")
     assert steps.loc[steps.step > 0, "fallback"].all()
+
+
+def test_explore_planner_and_w_ub_every_reach_the_run(tmp_path):
+    """--w-ub-every 3 leaves W_UB at every third step (NaN between), and --planner dp gives the same run as brute."""
+    import pandas as pd
+
+    for planner in ("dp", "brute"):
+        assert main(["explore", *SMALL, "--no-figure", "--planner", planner, "--w-ub-every", "3",
+                     "--out", str(tmp_path / planner)]) == 0
+    a, b = (pd.read_parquet(tmp_path / p / "steps.parquet") for p in ("dp", "brute"))
+    assert a.equals(b)
+    logged = a[a["w_ub"].notna()]
+    assert ((logged["step"] % 3 == 0) | (logged["view_mass"] == 0)).all()
+    assert a["w_ub"].isna().any()

@@ -713,3 +713,12 @@ def test_unknown_planner_is_one_clear_error():
     """A planner name outside auto/brute/dp raises a ValueError naming the option and the allowed values."""
     with pytest.raises(ValueError, match="planner.*auto"):
         explore(small_scenario(1, 5, 5, 0), planner="astar")
+
+
+def test_progress_is_called_once_per_time_step():
+    """The progress callback sees 1, 2, ..., T in order and leaves the run unchanged."""
+    sc = small_scenario(2, 30, 40, 3)
+    seen = []
+    r = explore(sc, progress=seen.append)
+    assert seen == list(range(1, r.T + 1))
+    assert runs_equal(r, explore(sc))
