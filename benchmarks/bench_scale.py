@@ -15,8 +15,9 @@ that also pays any JIT compile), with the machine. Pin it to one core::
 2. The ``large`` preset itself (N = M = 100,000, ten agents), wall per run;
    target under 60 s on one core. Also the same map with communication off
    (every agent covers the map alone: the most agent-steps).
-3. Bit-identity of the indexed run against the compiled path at each N up to
-   ``--check-upto`` (default 31,623; the reference is the same algorithm).
+3. Identity of the indexed run (T, goals, positions, hand-outs, final
+   weights) with the compiled path at each N up to ``--check-upto`` (default
+   31,623, where the compiled path is also timed; it is the O(N)-per-step one).
 
 Planner time against h is in ``benchmarks/bench_planner.py``.
 """
@@ -24,6 +25,7 @@ Planner time against h is in ``benchmarks/bench_planner.py``.
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import sys
 import time
@@ -76,18 +78,21 @@ def main(argv: list[str] | None = None) -> int:
         med, _, _, res = run(sc, Y, reps)
         steps = sum(res.steps_per_agent)
         med1, _, _, _ = run(sc, Y, reps, w_ub_every=1)
-        full_reps = 1 if n > 10_000 else reps
-        medc, _, _, resc = run(sc, Y, full_reps, observers=[lambda s: None])
+        medc, resc = math.nan, None
+        if n <= args.check_upto:  # (the O(N)-per-step path: 100,000 x 100,000 takes minutes)
+            medc, _, _, resc = run(sc, Y, 1 if n > 10_000 else reps, observers=[lambda s: None])
         same = "-"
-        if n <= args.check_upto:
+        if resc is not None:
             same = "yes" if (res.T == resc.T and np.array_equal(res.final_weights, resc.final_weights)
                              and all(np.array_equal(res.steps[c], resc.steps[c]) for c in ("x", "y", "goal", "handed_units"))) else "NO"
         rows.append((n, med / steps, med1 / steps, medc / steps))
         print(f"{n:>8} {res.T:>7} {steps:>11} {med / steps * 1e6:>8.2f}us {med1 / steps * 1e6:>9.2f}us "
               f"{medc / steps * 1e6:>8.2f}us  {same}", flush=True)
     ns = [r[0] for r in rows]
+    full = [r for r in rows if not math.isnan(r[3])]
     print(f"fitted slope of log(time per agent-step) on log(N): indexed {slope(ns, [r[1] for r in rows]):.3f}, "
-          f"W_UB every step {slope(ns, [r[2] for r in rows]):.3f}, all distances {slope(ns, [r[3] for r in rows]):.3f}")
+          f"W_UB every step {slope(ns, [r[2] for r in rows]):.3f}, all distances "
+          f"{slope([r[0] for r in full], [r[3] for r in full]):.3f} (N <= {full[-1][0]})")
 
     if not args.quick:
         print("\n2. the large preset: N = M = 100,000, ten agents (one core)")
