@@ -70,20 +70,20 @@ def load():
 # ---------------------------------------------------------------------------
 # Nearest points of positive weight, in (distance, index) order.
 #
-# A scan in increasing index keeps a sorted buffer of the K best so far; an
-# equal distance never displaces a kept point (its index is larger), which is
-# the (distance, index) order of np.lexsort((idx, dist[idx])).
+# A scan keeps a sorted buffer of the K best so far in (distance, index)
+# order, the order of np.lexsort((idx, dist[idx])); in a scan by increasing
+# index an equal distance never displaces a kept point.
 
 
 @_jit
-def _insert(buf_i, buf_d, cnt, K, j, dj):
-    """Insert ``(dj, j)`` into the sorted buffer (``j`` beyond every kept index); return the new count."""
+def _insert_lex(buf_i, buf_d, cnt, K, j, dj):
+    """Insert ``(dj, j)`` into the buffer sorted by (distance, index); return the new count."""
     if cnt == K:
         q = K - 1
     else:
         q = cnt
         cnt += 1
-    while q > 0 and buf_d[q - 1] > dj:
+    while q > 0 and (buf_d[q - 1] > dj or (buf_d[q - 1] == dj and buf_i[q - 1] > j)):
         buf_d[q] = buf_d[q - 1]
         buf_i[q] = buf_i[q - 1]
         q -= 1
@@ -111,7 +111,7 @@ def nearest_positive(dist, weights, K):
             if not dj < math.inf:
                 return buf_i[:0], buf_d[:0], -1
             if cnt < K or dj < buf_d[K - 1]:
-                cnt = _insert(buf_i, buf_d, cnt, K, j, dj)
+                cnt = _insert_lex(buf_i, buf_d, cnt, K, j, dj)
     return buf_i[:cnt].copy(), buf_d[:cnt].copy(), npos
 
 
@@ -168,7 +168,7 @@ def _nearest_listed(out, order, n, near):
         j = order[p]
         dj = out[j]
         if dj < thr:
-            cnt = _insert(near, buf_d, cnt, K, j, dj)
+            cnt = _insert_lex(near, buf_d, cnt, K, j, dj)
             if cnt == K:
                 thr = buf_d[K - 1]
         elif not dj < math.inf:
@@ -188,7 +188,7 @@ def _nearest_dense(out, weights, near):
         dj = out[j]
         if dj < thr:
             if weights[j] > 0:
-                cnt = _insert(near, buf_d, cnt, K, j, dj)
+                cnt = _insert_lex(near, buf_d, cnt, K, j, dj)
                 if cnt == K:
                     thr = buf_d[K - 1]
         elif not dj < math.inf and weights[j] > 0:
@@ -470,23 +470,6 @@ def merge_views_min(views, viewsf, group, k, relay):
 # whichever update (a hand-out or a merge of views) emptied it. Queries order
 # points by (distance, index) explicitly, so the order inside a cell never
 # shows in an answer.
-
-
-@_jit
-def _insert_lex(buf_i, buf_d, cnt, K, j, dj):
-    """Insert ``(dj, j)`` into the buffer sorted by (distance, index); return the new count."""
-    if cnt == K:
-        q = K - 1
-    else:
-        q = cnt
-        cnt += 1
-    while q > 0 and (buf_d[q - 1] > dj or (buf_d[q - 1] == dj and buf_i[q - 1] > j)):
-        buf_d[q] = buf_d[q - 1]
-        buf_i[q] = buf_i[q - 1]
-        q -= 1
-    buf_d[q] = dj
-    buf_i[q] = j
-    return cnt
 
 
 @_jit

@@ -35,21 +35,13 @@ positive weights) the kernels enumerate every ordering instead, with
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
+# (one switch for every kernel module: numba's import, OTBENCH_DISABLE_NUMBA and the jit options)
+from ._kernels import AVAILABLE, _jit, numba  # noqa: F401  (numba: for version reports)
+
 __all__ = ["AVAILABLE", "MAX_C", "load"]
-
-numba = None
-if os.environ.get("OTBENCH_DISABLE_NUMBA", "") in ("", "0"):
-    try:
-        import numba
-    except ImportError:
-        numba = None
-
-#: Whether the kernels are compiled (numba importable and not disabled).
-AVAILABLE = numba is not None
 
 #: Largest number of candidates :func:`search` accepts: its two tables hold ``2**c * c``
 #: floats each (8 MB at 16; the scenario's ``MAX_H`` is 10).
@@ -62,11 +54,6 @@ _KAPPA_UNITS = 4
 #: Below this a prefix bound ``P + B`` is not used for pruning: the rounding of the
 #: margin's product is relative only for normal numbers (see ``planner._KAPPA_UNITS``); same as ``planner._TINY``.
 _TINY = 2.0**-1000
-
-
-def _jit(f):
-    # error_model="numpy": x / 0.0 is inf or nan as in numpy, not ZeroDivisionError
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(f) if AVAILABLE else f
 
 
 def load():

@@ -53,7 +53,7 @@ import numpy as np
 from ._checks import check_choice, check_int
 from .contact import contact_group, merge_views
 from .motion import move
-from .neighbours import search_radius, select_candidates
+from .neighbours import count_in_circle, select_candidates
 from .planner import PLANNERS, best_path, permutations, resolve_planner
 from .registry import get_solver, solver_class
 from .result import STEP_COLUMNS, ContactEvent, ExplorationResult
@@ -480,15 +480,7 @@ def explore(
                 if knn:
                     cands = near_i
                 else:
-                    near_d = cdst[:m].tolist()
-                    r = search_radius(near_d[min(h, m) - 1], r0, delta)
-                    inside = 0
-                    for v in near_d:  # the points within r come first
-                        if v <= r:
-                            inside += 1
-                        else:
-                            break
-                    cands = near_i[: min(inside, max_cand)]
+                    cands = near_i[: min(count_in_circle(cdst[:m].tolist(), h, r0, delta), max_cand)]
             elif near_cnt[k]:
                 cbuf = np_empty(n_select, int64)  # (fresh: observers get the candidates)
                 m = k_candidates(near_buf[k], near_cnt[k], complete[k], view, n_select, cbuf)
@@ -504,17 +496,8 @@ def explore(
                     near_i = cbuf if m == n_select else cbuf[:m]
                     if knn:
                         cands = near_i
-                    else:
-                        # near_i holds min(n_select, n_positive) points, in order
-                        near_d = dk[near_i].tolist()
-                        r = search_radius(near_d[min(h, m) - 1], r0, delta)
-                        inside = 0
-                        for v in near_d:  # the points within r come first
-                            if v <= r:
-                                inside += 1
-                            else:
-                                break
-                        cands = near_i[: min(inside, max_cand)]
+                    else:  # (near_i holds min(n_select, n_positive) points, in order)
+                        cands = near_i[: min(count_in_circle(dk[near_i].tolist(), h, r0, delta), max_cand)]
             if cands is None:
                 cands = select_candidates(dk, view, h, mode=mode, r0=r0, delta=delta, max_candidates=max_cand)
             t2 = clock()

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-__all__ = ["select_candidates", "search_radius"]
+__all__ = ["select_candidates", "search_radius", "count_in_circle"]
 
 
 def _sorted_by_distance(idx: np.ndarray, masked: np.ndarray) -> np.ndarray:
@@ -56,6 +56,26 @@ def search_radius(kth_distance: float, r0: float, delta: float) -> float:
         else:
             break
     return r0 + i * delta
+
+
+def count_in_circle(nearest_d: list[float], h: int, r0: float, delta: float) -> int:
+    """How many of the nearest positive points lie in the paper's circle (the ``radius`` reading).
+
+    ``nearest_d`` are the distances of the nearest points of positive weight, in
+    increasing order, at least ``min(h, n_positive)`` of them. The circle is
+    the first ``r0 + i*delta`` reaching the ``h``-th of them
+    (:func:`search_radius`); the points inside it come first in the list, so
+    the count is a prefix length. :func:`select_candidates` applies the same rule
+    to all points; the engine uses this on the lists it keeps.
+    """
+    r = search_radius(nearest_d[min(h, len(nearest_d)) - 1], r0, delta)
+    inside = 0
+    for v in nearest_d:
+        if v <= r:
+            inside += 1
+        else:
+            break
+    return inside
 
 
 def select_candidates(

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from otbench.neighbours import search_radius, select_candidates
+from otbench.neighbours import count_in_circle, search_radius, select_candidates
 from strategies import distance_vectors, weight_vectors
 
 
@@ -176,3 +176,22 @@ def test_search_radius_is_the_first_circle_reaching(kth, r0, delta):
 def test_search_radius_exact_multiple_reproducer():
     """A distance equal to r0 + 3*delta (0 + 3*0.1) needs circle 3, not circle 4."""
     assert search_radius(3 * 0.1, 0.0, 0.1) == 3 * 0.1
+
+
+@given(st.data())
+def test_count_in_circle_is_the_radius_readings_prefix(data):
+    """On the sorted list of nearest positive distances, count_in_circle gives select_candidates' radius answer."""
+    n = data.draw(st.integers(1, 40))
+    d = data.draw(distance_vectors(n))
+    w = data.draw(weight_vectors(n))
+    h = data.draw(st.integers(1, 4))
+    max_c = data.draw(st.integers(h, 8))
+    r0 = data.draw(st.sampled_from([0.0, 1.0, 5.0]))
+    delta = data.draw(st.sampled_from([0.5, 1.0, 3.0]))
+    want = select_candidates(d, w, h, mode="radius", r0=r0, delta=delta, max_candidates=max_c)
+    pos = np.flatnonzero(w > 0)
+    if len(pos) == 0:
+        return
+    nearest = pos[np.lexsort((pos, d[pos]))][:max_c]
+    got = nearest[: min(count_in_circle(d[nearest].tolist(), h, r0, delta), max_c)]
+    assert got.tolist() == want.tolist()
