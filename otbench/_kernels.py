@@ -93,6 +93,43 @@ def _insert_lex(buf_i, buf_d, cnt, K, j, dj):
 
 
 @_jit
+def _sorted_by_distance(idx, d, n):
+    """Order of ``(d[:n], idx[:n])`` by distance, then index (``idx`` distinct); as :func:`np.lexsort`."""
+    by_index = np.argsort(idx[:n], kind="mergesort")
+    by_d = np.argsort(d[:n][by_index], kind="mergesort")  # stable: equal distances stay by index
+    return by_index[by_d]
+
+
+@_jit
+def _nearest_positive_many(dist, weights, K):
+    """:func:`nearest_positive` for a large ``K``: a threshold by partition, then one sort (O(N + K log K))."""
+    n = dist.shape[0]
+    pos = np.empty(n, np.int64)
+    dd = np.empty(n)
+    npos = 0
+    for j in range(n):
+        if weights[j] > 0:
+            dj = dist[j]
+            if not dj < math.inf:
+                return pos[:0], dd[:0], -1
+            pos[npos] = j
+            dd[npos] = dj
+            npos += 1
+    if npos > K:
+        thr = np.partition(dd[:npos], K - 1)[K - 1]
+        m = 0
+        for p in range(npos):  # every point up to the threshold, ties included (index order kept)
+            if dd[p] <= thr:
+                pos[m] = pos[p]
+                dd[m] = dd[p]
+                m += 1
+    else:
+        m = npos
+    order = _sorted_by_distance(pos, dd, m)[: min(K, m)]
+    return pos[:m][order].copy(), dd[:m][order].copy(), npos
+
+
+@_jit
 def nearest_positive(dist, weights, K):
     """The (up to) ``K`` points with positive weight of smallest (distance, index).
 
@@ -100,6 +137,8 @@ def nearest_positive(dist, weights, K):
     ``min(K, n_positive)`` of them. ``n_positive = -1`` flags a non-finite
     distance at a positive point, where the caller must use the reference.
     """
+    if K > 64:
+        return _nearest_positive_many(dist, weights, K)
     buf_i = np.empty(K, np.int64)
     buf_d = np.empty(K)
     cnt = 0
@@ -287,8 +326,8 @@ def best_goal(ox, oy, Yx, Yy, weights, cands, perms):
 
 
 @_jit
-def _fill(w, cap, mass, order, n, idx_out, units_out):
-    """Nearest-first fill over ``order[:n]`` into the output arrays, sorted by index; return the count or 0."""
+def _fill_prefix(w, cap, mass, order, n, idx_out, units_out):
+    """Nearest-first fill over ``order[:n]`` into the output arrays, in fill order; return the count or 0."""
     total = 0
     for p in range(n):
         j = order[p]
@@ -301,18 +340,47 @@ def _fill(w, cap, mass, order, n, idx_out, units_out):
                 idx_out[q] = order[q]
                 units_out[q] = min(w[order[q]], cap)
             units_out[nsel - 1] -= total - mass
-            for a in range(1, nsel):  # insertion sort by index: a handful of points
-                ia = idx_out[a]
-                ua = units_out[a]
-                b = a
-                while b > 0 and idx_out[b - 1] > ia:
-                    idx_out[b] = idx_out[b - 1]
-                    units_out[b] = units_out[b - 1]
-                    b -= 1
-                idx_out[b] = ia
-                units_out[b] = ua
             return nsel
     return 0
+
+
+@_jit
+def _sort_plan(idx, units, d, n, with_d):
+    """Sort the first ``n`` entries of ``idx`` (distinct), ``units`` (and ``d`` if ``with_d``) by index."""
+    if n <= 32:  # insertion sort: a handful of points
+        for a in range(1, n):
+            ia = idx[a]
+            ua = units[a]
+            da = d[a] if with_d else 0.0
+            b = a
+            while b > 0 and idx[b - 1] > ia:
+                idx[b] = idx[b - 1]
+                units[b] = units[b - 1]
+                if with_d:
+                    d[b] = d[b - 1]
+                b -= 1
+            idx[b] = ia
+            units[b] = ua
+            if with_d:
+                d[b] = da
+        return
+    perm = np.argsort(idx[:n])  # (many points when M << N: n log n, not n^2)
+    si = idx[:n][perm]
+    su = units[:n][perm]
+    idx[:n] = si
+    units[:n] = su
+    if with_d:
+        sd = d[:n][perm]
+        d[:n] = sd
+
+
+@_jit
+def _fill(w, cap, mass, order, n, idx_out, units_out):
+    """Nearest-first fill over ``order[:n]`` into the output arrays, sorted by index; return the count or 0."""
+    nsel = _fill_prefix(w, cap, mass, order, n, idx_out, units_out)
+    if nsel:
+        _sort_plan(idx_out, units_out, np.empty(0), nsel, False)
+    return nsel
 
 
 @_jit
@@ -521,10 +589,14 @@ def grid_nearest(Y, x, y, weights, slots, live, cell_start, x0, y0, cs, gx, gy, 
     cy = min(cy, gy - 1)
     # rings r < r_first lie inside the empty disc: ring r's cells are within
     # (r + 1) * cs * sqrt(2) of (x, y) when (x, y) is inside its cell
+    # (only with normal-sized cells, where every product here rounds relatively; and never
+    # beyond the grid)
     r_first = 0
     inside = x >= x0 and y >= y0 and x <= x0 + gx * cs and y <= y0 + gy * cs
-    if inside and r_empty > 0.0:
-        r_first = max(0, int((r_empty * (1.0 - 1e-9) - slack) / (cs * 1.4142135623730951)) - 1)
+    if inside and r_empty > 0.0 and cs > 1e-150:
+        rings = (r_empty * (1.0 - 1e-9) - slack) / (cs * 1.4142135623730951 * (1.0 + 1e-9))
+        if rings > 1.0:
+            r_first = int(min(rings, float(gx + gy))) - 1
     cnt = 0
     r = r_first
     while True:
@@ -568,15 +640,12 @@ def greedy_from_list(w, cap, mass, near_i, near_d, n, idx_out, units_out, d_out)
     the objective is NaN unless the plan has one point (the caller then calls
     ``np.dot(units, d)``, as the reference does).
     """
-    nsel = _fill(w, cap, mass, near_i, n, idx_out, units_out)
+    nsel = _fill_prefix(w, cap, mass, near_i, n, idx_out, units_out)
     if nsel == 0:
         return 0, np.nan
-    for q in range(nsel):  # (the plan is sorted by index: look each distance up again)
-        j = idx_out[q]
-        for p in range(nsel):
-            if near_i[p] == j:
-                d_out[q] = near_d[p]
-                break
+    for q in range(nsel):
+        d_out[q] = near_d[q]
+    _sort_plan(idx_out, units_out, d_out, nsel, True)
     if nsel == 1:
         return nsel, np.float64(units_out[0]) * d_out[0]
     return nsel, np.nan
@@ -715,3 +784,90 @@ def contact_group(P, present, k, r_comm, relay):
             out[m] = q
             m += 1
     return out
+
+
+
+@_jit
+def _collect_cell(Y, x, y, weights, slots, live, cell_start, c, ci, cd, cnt):
+    """Append the positive points of cell ``c`` (and their distances) to ``ci``/``cd``, delisting zeros."""
+    s0 = cell_start[c]
+    n = live[c]
+    p = 0
+    while p < n:
+        j = slots[s0 + p]
+        if weights[j] <= 0:
+            n -= 1
+            slots[s0 + p] = slots[s0 + n]
+            slots[s0 + n] = j
+            continue
+        if cnt == ci.shape[0]:
+            ni = np.empty(2 * cnt, np.int64)
+            nd = np.empty(2 * cnt)
+            ni[:cnt] = ci[:cnt]
+            nd[:cnt] = cd[:cnt]
+            ci, cd = ni, nd
+        ci[cnt] = j
+        cd[cnt] = math.hypot(Y[j, 0] - x, Y[j, 1] - y)
+        cnt += 1
+        p += 1
+    live[c] = n
+    return ci, cd, cnt
+
+
+@_jit
+def grid_nearest_many(Y, x, y, weights, slots, live, cell_start, x0, y0, cs, gx, gy, slack, buf_i, buf_d):
+    """:func:`grid_nearest` for a large ``K = len(buf_i)`` (no hint): collect ring by ring, then sort once.
+
+    An insertion buffer costs O(K) per point for a large ``K``; here every
+    positive point of the scanned cells is collected unsorted until ``K`` of
+    them are nearer than the bound on every cell not scanned (or the grid is
+    covered), and the collected points are sorted by (distance, index) once.
+    """
+    K = buf_i.shape[0]
+    fx = (x - x0) / cs
+    fy = (y - y0) / cs
+    cx = min(int(fx) if 0.0 <= fx < gx else (0 if not fx >= 0.0 else gx - 1), gx - 1)
+    cy = min(int(fy) if 0.0 <= fy < gy else (0 if not fy >= 0.0 else gy - 1), gy - 1)
+    ci = np.empty(4 * K + 64, np.int64)
+    cd = np.empty(4 * K + 64)
+    cnt = 0
+    r = 0
+    while True:
+        lo_x, hi_x, lo_y, hi_y = cx - r, cx + r, cy - r, cy + r
+        if r == 0:
+            ci, cd, cnt = _collect_cell(Y, x, y, weights, slots, live, cell_start, cy * gx + cx, ci, cd, cnt)
+        else:  # the ring of Chebyshev radius r, as in grid_nearest
+            for iy in (lo_y, hi_y):
+                if 0 <= iy < gy:
+                    for ix in range(max(lo_x, 0), min(hi_x, gx - 1) + 1):
+                        ci, cd, cnt = _collect_cell(Y, x, y, weights, slots, live, cell_start, iy * gx + ix, ci, cd, cnt)
+            for ix in (lo_x, hi_x):
+                if 0 <= ix < gx:
+                    for iy in range(max(lo_y + 1, 0), min(hi_y - 1, gy - 1) + 1):
+                        ci, cd, cnt = _collect_cell(Y, x, y, weights, slots, live, cell_start, iy * gx + ix, ci, cd, cnt)
+        lb = math.inf
+        if lo_x > 0:
+            lb = min(lb, x - (x0 + lo_x * cs))
+        if hi_x < gx - 1:
+            lb = min(lb, x0 + (hi_x + 1) * cs - x)
+        if lo_y > 0:
+            lb = min(lb, y - (y0 + lo_y * cs))
+        if hi_y < gy - 1:
+            lb = min(lb, y0 + (hi_y + 1) * cs - y)
+        if lb == math.inf:
+            break
+        if cnt >= K:
+            thr = lb * (1.0 - 1e-9) - slack
+            sure = 0
+            for p in range(cnt):
+                if cd[p] < thr:
+                    sure += 1
+            if sure >= K:
+                break
+        r += 1
+    order = _sorted_by_distance(ci, cd, cnt)
+    m = min(K, cnt)
+    for p in range(m):
+        buf_i[p] = ci[order[p]]
+        buf_d[p] = cd[order[p]]
+    return m

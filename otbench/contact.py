@@ -10,13 +10,19 @@ import numpy as np
 __all__ = ["neighbours_of", "component_of", "merge_views", "contact_group"]
 
 
+#: The distance between agents: the C library's ``hypot``, as every other distance in the
+#: package (numpy's and the compiled kernels'). Python's ``math.hypot`` has an algorithm of its
+#: own and differs in the last bit for about 0.6 % of inputs, which flips ``d == r_comm``.
+_hypot = np.hypot
+
+
 def neighbours_of(k: int, positions: Sequence[tuple[float, float]], present: Sequence[bool], r_comm: float) -> list[int]:
     """Agents ``q != k`` that are present and within ``r_comm`` of agent ``k`` (``d_kq <= r_comm``)."""
     xk, yk = positions[k]
     return [
         q
         for q, (x, y) in enumerate(positions)
-        if q != k and present[q] and math.hypot(x - xk, y - yk) <= r_comm
+        if q != k and present[q] and _hypot(x - xk, y - yk) <= r_comm
     ]
 
 

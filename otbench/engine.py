@@ -312,12 +312,16 @@ def explore(
         # no point of positive weight lies closer than (that distance - how far the agent moved since)
         q_pos = list(pos)
         q_d1 = [0.0] * n_a
-        k_grid = kern.grid_nearest
+        k_grid, k_grid_many = kern.grid_nearest, kern.grid_nearest_many
 
         def search(k: int, x: float, y: float, buf_i: np.ndarray, buf_d: np.ndarray) -> int:
             """The nearest positive points from (x, y) into the buffers (grid, with the empty disc)."""
             qx, qy = q_pos[k]
-            r_empty = q_d1[k] - math.hypot(x - qx, y - qy) if near_cnt[k] else 0.0
+            r_empty = 0.0
+            if near_cnt[k]:
+                moved = math.hypot(x - qx, y - qy)
+                # (less a margin for the rounding of both terms, relative to their size)
+                r_empty = q_d1[k] - moved - 1e-9 * (q_d1[k] + moved)
             c = k_grid(Yc, x, y, view_rows[k], slots[k], live[k], grid.cell_start, grid.x0, grid.y0,
                        grid.cs, grid.gx, grid.gy, grid.slack, max(r_empty, 0.0), buf_i, buf_d)
             q_pos[k] = (x, y)
@@ -374,7 +378,7 @@ def explore(
     u_max, dt, motion = sc.u_max, sc.dt, rd.motion
     solve = solver_obj.solve
     int64 = np.dtype(np.int64)
-    hypot = math.hypot
+    hypot = np.hypot  # (agent distances on the numpy path: C hypot, as contact.neighbours_of and the kernels)
     nan = math.nan
     np_empty, np_dot = np.empty, np.dot
     others = [tuple(q for q in range(n_a) if q != k) for k in range(n_a)]
@@ -525,15 +529,17 @@ def explore(
                 if nsel:
                     idx, units, dsel = plan_idx, plan_units, plan_d
                 else:  # the listed points cannot take the whole mass: list more of them
-                    K = n_near
+                    # (a point takes at most min(M, cap) units: start from twice the fewest that could do)
+                    K = max(4 * n_near, -2 * (-mass // min(M, cap)))
                     while not nsel:
-                        K *= 4
                         bi, bd = np_empty(K, int64), np_empty(K)
-                        c = search(k, new[0], new[1], bi, bd)
+                        c = k_grid_many(Yc, new[0], new[1], view, slots[k], live[k], grid.cell_start, grid.x0,
+                                        grid.y0, grid.cs, grid.gx, grid.gy, grid.slack, bi, bd)
                         idx, units, dsel = np_empty(K, int64), np_empty(K, int64), np_empty(K)
                         nsel, objective = k_fill(view, cap, mass, bi, bd, c, idx, units, dsel)
                         if not nsel and c < K:
                             raise RuntimeError(f"internal error: step {step}, agent {k}: the view cannot take {mass} units")
+                        K *= 4
                 if nsel > 1:  # (one point: the kernel's product is what np.dot gives)
                     objective = float(np_dot(units[:nsel], dsel[:nsel]))
                 fallback = False

@@ -65,9 +65,10 @@ def grid_layout(points: np.ndarray, per_cell: float = POINTS_PER_CELL) -> GridLa
     extent = max(w, h)
     # square cells of about the mean area per `cells`, but never so small that one side
     # holds more than `cells` of them (a thin cloud), nor zero (an underflow)
-    cs = max(math.sqrt(w * h / cells), extent / cells)
-    if not (0.0 < cs < math.inf) or extent / cs > 2 * cells:
-        cs = extent if extent > 0 else 1.0
+    # (sqrt(w / cells) * sqrt(h): w * h may underflow or overflow where the cells do not)
+    cs = max(math.sqrt(w / cells) * math.sqrt(h), extent / cells)
+    if not (0.0 < cs < math.inf) or math.ceil(w / cs) * math.ceil(h / cs) > 4 * cells + 4:
+        cs = extent if 0.0 < extent < math.inf else 1.0
     gx = max(1, math.ceil(w / cs))
     gy = max(1, math.ceil(h / cs))
     ix = np.minimum(((Y[:, 0] - x0) / cs).astype(np.int64), gx - 1)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 
@@ -75,6 +76,36 @@ def runs_equal(a, b) -> bool:
             np.array_equal(a.positions(k), b.positions(k)) for k in range(a.scenario.n_agents)
         )
     )
+
+
+@contextlib.contextmanager
+def numpy_reference():
+    """Run the body on the pure numpy reference: no engine kernels, and none cached by the solvers.
+
+    ``otbench._kernels.load`` returns ``None`` inside, and the caches of the
+    greedy solver and of ``check_plan`` (which keep the kernel module after
+    their first use) are emptied for the duration, so nothing compiled runs.
+    """
+    kernels = pytest.importorskip("otbench._kernels")
+    if kernels.load() is None:
+        pytest.skip("numba kernels not available here")
+    import sys
+
+    from otbench import steplp
+
+    greedy_mod = sys.modules[type(get_solver("greedy")).__module__]
+    caches = [steplp._KERNELS, greedy_mod._KERNELS]
+    saved = [list(c) for c in caches]
+    original = kernels.load
+    kernels.load = lambda: None
+    for c in caches:
+        c[:] = [None]
+    try:
+        yield
+    finally:
+        kernels.load = original
+        for c, v in zip(caches, saved):
+            c[:] = v
 
 
 class Checker:
@@ -378,12 +409,8 @@ def test_compiled_and_reference_paths_agree(ex):
         pytest.skip("numba kernels not available here")
     sc, Y = ex
     fast = explore(sc, Y)
-    original = kernels.load
-    kernels.load = lambda: None
-    try:
+    with numpy_reference():
         slow = explore(sc, Y)
-    finally:
-        kernels.load = original
     assert runs_equal(fast, slow)
 
 
@@ -618,12 +645,8 @@ def _three_paths(sc, Y=None, **kw):
         pytest.skip("numba kernels not available here")
     indexed = explore(sc, Y, **kw)
     compiled = explore(sc, Y, observers=[lambda s: None], **kw)
-    original = kernels.load
-    kernels.load = lambda: None
-    try:
+    with numpy_reference():
         reference = explore(sc, Y, **kw)
-    finally:
-        kernels.load = original
     return indexed, compiled, reference
 
 
@@ -722,3 +745,62 @@ def test_progress_is_called_once_per_time_step():
     r = explore(sc, progress=seen.append)
     assert seen == list(range(1, r.T + 1))
     assert runs_equal(r, explore(sc))
+
+
+def test_numpy_reference_runs_no_compiled_code():
+    """Inside numpy_reference the greedy solver and check_plan take their numpy branches (the comparison is real)."""
+    greedy = get_solver("greedy")
+    calls = []
+    original = type(greedy).solve_numpy
+
+    def spy(self, problem):
+        calls.append(1)
+        return original(self, problem)
+
+    type(greedy).solve_numpy = spy
+    try:
+        with numpy_reference():
+            explore(small_scenario(2, 5, 20, 0))
+    finally:
+        type(greedy).solve_numpy = original
+    assert len(calls) > 0
+
+
+@pytest.mark.parametrize("M", [1, 3, 40])
+def test_three_paths_agree_when_a_step_spreads_over_many_points(M):
+    """With M << N a step hands mass to about N/M points (hundreds): the large-plan branches agree too."""
+    sc = small_scenario(3, M, 1500, 11, r_comm=20.0)
+    a, b, c = _three_paths(sc)
+    assert a.steps["handed_units"][1:].max() > 0
+    assert runs_equal(a, b) and runs_equal(a, c)
+
+
+def test_contact_at_exactly_r_comm_is_the_same_on_every_path():
+    """Agents exactly r_comm apart (where Python's math.hypot and C hypot differ in the last bit) meet on all paths."""
+    dx, dy = 61.43358601869798, 95.47789389062397
+    sc = Scenario(domain=(200.0, 200.0), means=((100.0, 100.0),), covariances=(((400.0, 0.0), (0.0, 400.0)),),
+                  mixture_weights=(1.0,), N=50, M=20, starts=((0.0, 0.0), (dx, dy)), r_comm=float(np.hypot(dx, dy)),
+                  seed=1)
+    a, b, c = _three_paths(sc)
+    assert a.contacts and a.contacts[0].step == 1
+    assert runs_equal(a, b) and runs_equal(a, c)
+
+
+def test_subnormal_map_runs_the_same_on_every_path():
+    """A map whose coordinates are subnormal numbers (cells of a few ulps) gives the reference's run."""
+    u = 5e-324
+    Y = np.random.default_rng(0).integers(0, 51, (100, 2)) * u
+    sc = Scenario(domain=(50 * u, 50 * u), means=((0.0, 0.0),), covariances=(((1.0, 0.0), (0.0, 1.0)),),
+                  mixture_weights=(1.0,), N=100, M=2, starts=((25 * u, 25 * u),), u_max=3 * u, r_comm=0.0, seed=0)
+    a, b, c = _three_paths(sc, Y)
+    assert runs_equal(a, b) and runs_equal(a, c)
+
+
+def test_agent_far_from_a_small_cloud_runs_the_same_on_every_path():
+    """An agent 1e15 away from a unit cloud (the search hint's rounding is far above the cells) gives the reference's run."""
+    Y = np.random.default_rng(3).uniform(0, 1, (2000, 2))
+    sc = Scenario(domain=(1e15, 1e15), means=((0.5, 0.5),), covariances=(((1.0, 0.0), (0.0, 1.0)),),
+                  mixture_weights=(1.0,), N=2000, M=50, starts=((7.08e14, 6.86e14),), h=1, u_max=2e15, r_comm=0.0,
+                  seed=0)
+    a, b, c = _three_paths(sc, Y)
+    assert runs_equal(a, b) and runs_equal(a, c)

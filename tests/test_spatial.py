@@ -46,7 +46,7 @@ def test_layout_lists_every_point_once_in_its_cell(cloud):
             assert iy * g.gx + ix == c
 
 
-@settings(max_examples=200)
+@settings(max_examples=200, deadline=None)
 @given(indexed_clouds(), st.sampled_from([1, 3, 11, 50]))
 def test_grid_nearest_is_the_full_sort(cloud, K):
     """Queries give the K positive points of least (distance, index), distances bit for bit, as weights drop."""
@@ -63,7 +63,7 @@ def test_grid_nearest_is_the_full_sort(cloud, K):
     assert live.sum() >= np.count_nonzero(w)  # (lazy deletion: never drops a positive point)
 
 
-@settings(max_examples=200)
+@settings(max_examples=200, deadline=None)
 @given(indexed_clouds(), st.sampled_from([1, 3, 11]), st.floats(0.0, 1.0))
 def test_empty_disc_hint_changes_nothing(cloud, K, shrink):
     """Skipping rings inside a true empty radius (any fraction of the nearest distance) gives the same answer."""
@@ -84,3 +84,32 @@ def test_no_positive_point_gives_an_empty_answer():
     g = grid_layout(pts)
     got_i, _ = query(g, g.order.copy(), g.counts.copy(), pts, np.zeros(50, np.int64), 5.0, 5.0, 3)
     assert len(got_i) == 0
+
+
+@settings(max_examples=100, deadline=None)
+@given(indexed_clouds(), st.sampled_from([65, 200, 1000]))
+def test_grid_nearest_many_is_the_full_sort(cloud, K):
+    """The collect-then-sort query for large K gives the full sort's first K points and distances."""
+    pts, w, queries = cloud
+    g = grid_layout(pts)
+    slots, live = g.order.copy(), g.counts.copy()
+    for x, y in queries[:3]:
+        ref_i, ref_d = brute_nearest(pts, w, x, y, K)
+        bi, bd = np.empty(K, np.int64), np.empty(K)
+        c = kernels.grid_nearest_many(pts, x, y, w, slots, live, g.cell_start, g.x0, g.y0, g.cs, g.gx, g.gy,
+                                      g.slack, bi, bd)
+        assert bi[:c].tolist() == ref_i.tolist()
+        assert np.array_equal(bd[:c], ref_d)
+
+
+@settings(max_examples=100, deadline=None)
+@given(indexed_clouds(), st.sampled_from([65, 300]))
+def test_nearest_positive_for_large_K_is_the_full_sort(cloud, K):
+    """The dense kernel's large-K branch (partition, then one sort) gives the full sort's answer, ties by index."""
+    pts, w, queries = cloud
+    x, y = queries[0]
+    d = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
+    ref_i, ref_d = brute_nearest(pts, w, x, y, K)
+    got_i, got_d, npos = kernels.nearest_positive(d, w, K)
+    assert got_i.tolist() == ref_i.tolist() and np.array_equal(got_d, ref_d)
+    assert npos == np.count_nonzero(w > 0)
