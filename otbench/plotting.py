@@ -1,4 +1,4 @@
-"""Figures: the paper's Fig. 5 and the distribution of T over seeds.
+"""Figures: the paper's Fig. 5, the distribution of T over seeds, and solver timings.
 
 Every function takes results or tables and returns a matplotlib ``Figure``;
 saving is the caller's (or :func:`save_figure`'s) business.
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -16,6 +16,7 @@ from .result import ExplorationResult
 
 __all__ = [
     "AGENT_COLOURS", "default_snapshots", "figure_paper", "plot_T_distribution", "plot_bound_records", "save_figure",
+    "plot_bench_times", "plot_bench_panels",
 ]
 
 #: The paper's colours: agent 0 (start (1000, 200)) is red, 1 blue, 2 black.
@@ -183,5 +184,166 @@ def plot_bound_records(records, *, title: str = ""):
         ax.set_yscale("symlog", linthresh=max(1e-6, float(np.percentile(values[values > 0], 5))) if (values > 0).any() else 1e-3)
     ax.legend(fontsize=7, ncol=2)
     ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+# ---------------------------------------------------------------------------
+# Solver timing reports (otbench.bench tables)
+
+_FAILED = ("failed", "infeasible", "solver_failed")
+
+
+def _bench_colours(names: Sequence[str]) -> dict[str, object]:
+    """One fixed colour per name (sorted), the same in every figure of a table."""
+    plt = _pyplot()
+    cmap = plt.get_cmap("tab10" if len(names) <= 10 else "tab20")
+    return {n: cmap(i % cmap.N) for i, n in enumerate(sorted(names))}
+
+
+def plot_bench_times(
+    table,
+    *,
+    x: str = "size",
+    y: str = "seconds",
+    by: str = "solver",
+    slopes=None,
+    ax=None,
+    title: str = "",
+    xlabel: str | None = None,
+    ylabel: str = "seconds per call",
+    colours: dict | None = None,
+    timeout_y=None,
+):
+    """Time against size on log-log axes, one line per solver, with the fitted slope in the legend.
+
+    Parameters
+    ----------
+    table : DataFrame
+        A table of :mod:`otbench.bench` (one bench).
+    x, y : str
+        Size and time columns.
+    by : str
+        The column naming the lines (default ``solver``).
+    slopes : DataFrame, optional
+        :func:`otbench.bench.fit_slopes` output for the same grouping
+        (computed over every measured size when omitted).
+    ax : matplotlib Axes, optional
+        Draw there (else a new figure).
+    title, xlabel, ylabel : str
+    colours : dict, optional
+        Colour per line name.
+    timeout_y : float or mapping of size to float, optional
+        Where to draw a timeout (default: the table's ``time_limit``); a
+        mapping gives a lower bound per size, e.g. the limit divided by the
+        agent-steps of a run when ``y`` is the time per agent-step.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Lines through the median of the measured rows at each size, shaded
+        from the fastest to the slowest call; a size where a call timed out is
+        an open triangle at the time limit (the time is only known to exceed
+        it); a size where every call failed is a cross at their median time.
+    """
+    from .bench import OK_STATUSES, fit_slopes
+
+    plt = _pyplot()
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    else:
+        fig = ax.figure
+    if slopes is None:
+        slopes = fit_slopes(table, by=by, x=x, y=y)
+    slope_of = {r[by]: r["slope"] for _, r in slopes.iterrows()} if len(slopes) else {}
+    names = sorted(table[by].unique())
+    colours = colours or _bench_colours(names)
+    limit = float(table["time_limit"].max()) if "time_limit" in table and len(table) else float("nan")
+    shown_timeout = shown_failed = False
+    dodge = {}  # timeouts of several solvers at one size: spread the triangles a little
+    for name in names:
+        g = table[table[by] == name]
+        c = colours.get(name, "k")
+        ok = g[g["status"].isin(OK_STATUSES) & np.isfinite(g[y].astype(float))]
+        timeout_sizes = sorted(set(g.loc[g["status"] == "timeout", x]))
+        if len(ok):
+            stats = ok.groupby(x)[y].agg(["median", "min", "max"]).sort_index()
+            s = slope_of.get(name, float("nan"))
+            label = f"{name} (slope {s:.2f})" if np.isfinite(s) else f"{name}"
+            ax.plot(stats.index, stats["median"], "o-", color=c, ms=4, lw=1.4, label=label)
+            ax.fill_between(stats.index, stats["min"], stats["max"], color=c, alpha=0.15, lw=0)
+        if timeout_sizes and np.isfinite(limit):
+            xs = []
+            for size in timeout_sizes:
+                if isinstance(timeout_y, Mapping) and size not in timeout_y:
+                    continue
+                k = dodge.get(size, 0)
+                dodge[size] = k + 1
+                xs.append(size * 1.03 ** ((k + 1) // 2 * (1 if k % 2 else -1)))
+            ys = [timeout_y[s] if isinstance(timeout_y, Mapping) else (limit if timeout_y is None else timeout_y)
+                  for s in timeout_sizes if not isinstance(timeout_y, Mapping) or s in timeout_y]
+            ax.plot(xs, ys, "^", mfc="none", mec=c, ms=8, mew=1.5, label=None if len(ok) else f"{name}")
+            shown_timeout = True
+        failed = g[g["status"].isin(_FAILED)]
+        only_failed = [s for s in sorted(set(failed[x])) if s not in set(ok[x]) and s not in timeout_sizes]
+        if only_failed:
+            med = failed[failed[x].isin(only_failed)].groupby(x)[y].median()
+            med = med[np.isfinite(med.astype(float))]
+            if len(med):
+                ax.plot(med.index, med.to_numpy(), "x", color=c, ms=8, mew=2)
+                shown_failed = True
+    if shown_timeout:
+        where = f"limit {limit:g} s" if timeout_y is None else "a lower bound"
+        ax.plot([], [], "^", mfc="none", mec="0.4", ms=8, label=f"timed out (at {where})")
+    if shown_failed:
+        ax.plot([], [], "x", color="0.4", ms=8, mew=2, label="every call failed")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.25)
+    ax.set_xlabel(xlabel or x)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title, fontsize=10)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="upper left", ncol=1 if len(names) <= 6 else 2)
+    fig.tight_layout()
+    return fig
+
+
+def plot_bench_panels(
+    table,
+    *,
+    facet: str = "instance",
+    x: str = "size",
+    y: str = "seconds",
+    by: str = "solver",
+    ncols: int = 2,
+    xlabel: str | None = None,
+    ylabel: str = "seconds per call",
+    title: str = "",
+):
+    """:func:`plot_bench_times` once per value of ``facet`` (e.g. per instance kind), on shared axes.
+
+    The slope in each panel's legend is fitted on that panel's rows.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from .bench import fit_slopes
+
+    plt = _pyplot()
+    values = list(dict.fromkeys(table[facet]))
+    nrows = math.ceil(len(values) / ncols) or 1
+    fig, axes = plt.subplots(nrows, ncols, figsize=(6.2 * ncols, 4.3 * nrows), squeeze=False, sharex=True, sharey=True)
+    colours = _bench_colours(sorted(table[by].unique()))
+    for ax, v in zip(axes.ravel(), values):
+        sub = table[table[facet] == v]
+        plot_bench_times(sub, x=x, y=y, by=by, slopes=fit_slopes(sub, by=by, x=x, y=y), ax=ax,
+                         title=f"{facet} = {v}", xlabel=xlabel, ylabel=ylabel, colours=colours)
+    for extra in axes.ravel()[len(values):]:
+        extra.set_visible(False)
+    if title:
+        fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     return fig
