@@ -16,12 +16,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import sys
 import time
 
-import numpy as np
 
 import otbench
 
@@ -29,31 +27,14 @@ STAGES = ("contact", "select", "plan", "move", "solve", "update", "bound", "obse
 
 
 def machine() -> dict[str, str]:
-    from otbench import _kernels
+    """The machine and versions (:func:`otbench.bench.machine_info`), and whether the numba kernels run."""
+    from otbench import _kernels as kernels
+    from otbench.bench import machine_info
 
-    info = {
-        "python": platform.python_version(),
-        "platform": platform.platform(),
-        "processor": platform.processor() or platform.machine(),
-        "numpy": np.__version__,
-        "numba": "not used",
-    }
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    info["processor"] = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    if _kernels.load() is not None:
-        info["numba"] = _kernels.numba.__version__
-    elif os.environ.get("OTBENCH_DISABLE_NUMBA", "") not in ("", "0"):
-        info["numba"] = "disabled (OTBENCH_DISABLE_NUMBA)"
-    else:
-        info["numba"] = "not installed (pure numpy path)"
-    if hasattr(os, "sched_getaffinity"):
-        info["cores available"] = str(len(os.sched_getaffinity(0)))
+    info = {k: str(v) for k, v in machine_info().items() if v != ""}
+    if kernels.load() is None:
+        disabled = os.environ.get("OTBENCH_DISABLE_NUMBA", "") not in ("", "0")
+        info["numba"] = "disabled (OTBENCH_DISABLE_NUMBA)" if disabled else "not installed (pure numpy path)"
     return info
 
 

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import sys
 import time
@@ -40,30 +39,14 @@ from otbench import planner
 
 
 def machine() -> dict[str, str]:
-    from otbench import _plan_kernels
+    """The machine and versions (:func:`otbench.bench.machine_info`), and whether the numba kernels run."""
+    from otbench import _plan_kernels as kernels
+    from otbench.bench import machine_info
 
-    info = {
-        "python": platform.python_version(),
-        "platform": platform.platform(),
-        "processor": platform.processor() or platform.machine(),
-        "numpy": np.__version__,
-    }
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    info["processor"] = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    if _plan_kernels.load() is not None:
-        info["numba"] = _plan_kernels.numba.__version__
-    elif os.environ.get("OTBENCH_DISABLE_NUMBA", "") not in ("", "0"):
-        info["numba"] = "disabled (OTBENCH_DISABLE_NUMBA)"
-    else:
-        info["numba"] = "not installed (numpy only)"
-    if hasattr(os, "sched_getaffinity"):
-        info["cores available"] = str(len(os.sched_getaffinity(0)))
+    info = {k: str(v) for k, v in machine_info().items() if v != ""}
+    if kernels.load() is None:
+        disabled = os.environ.get("OTBENCH_DISABLE_NUMBA", "") not in ("", "0")
+        info["numba"] = "disabled (OTBENCH_DISABLE_NUMBA)" if disabled else "not installed (pure numpy path)"
     return info
 
 
