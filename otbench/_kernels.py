@@ -541,23 +541,86 @@ def merge_views_min(views, viewsf, group, k, relay):
 
 
 @_jit
-def _scan_cell(Y, x, y, weights, slots, live, cell_start, c, K, buf_i, buf_d, cnt):
-    """Offer the listed points of cell ``c`` to the buffer, delisting those of zero weight."""
-    s = cell_start[c]
+def _compact_cell(weights, slots, live, cell_start, c):
+    """Delist the points of zero weight of cell ``c`` (swapped behind the listed ones); return its listed count."""
+    s0 = cell_start[c]
     n = live[c]
     p = 0
     while p < n:
-        j = slots[s + p]
+        j = slots[s0 + p]
         if weights[j] <= 0:
             n -= 1
-            slots[s + p] = slots[s + n]
-            slots[s + n] = j
-            continue
+            slots[s0 + p] = slots[s0 + n]
+            slots[s0 + n] = j
+        else:
+            p += 1
+    live[c] = n
+    return n
+
+
+@_jit
+def _query_cell(x, y, x0, y0, cs, gx, gy):
+    """The cell ``(cx, cy)`` holding ``(x, y)``, or the nearest one of the grid when it lies outside."""
+    fx = (x - x0) / cs
+    fy = (y - y0) / cs
+    cx = int(fx) if 0.0 <= fx < gx else (0 if not fx >= 0.0 else gx - 1)
+    cy = int(fy) if 0.0 <= fy < gy else (0 if not fy >= 0.0 else gy - 1)
+    return min(cx, gx - 1), min(cy, gy - 1)
+
+
+@_jit
+def _ring_cells(cx, cy, r, gx, gy, out):
+    """The cells of the grid at Chebyshev radius ``r`` from ``(cx, cy)`` into ``out``; return how many.
+
+    Two rows, then two columns without their ends (one cell for ``r = 0``).
+    ``out`` must hold ``8 r + 1`` cells.
+    """
+    if r == 0:
+        out[0] = cy * gx + cx
+        return 1
+    m = 0
+    lo_x, hi_x, lo_y, hi_y = cx - r, cx + r, cy - r, cy + r
+    for iy in (lo_y, hi_y):
+        if 0 <= iy < gy:
+            for ix in range(max(lo_x, 0), min(hi_x, gx - 1) + 1):
+                out[m] = iy * gx + ix
+                m += 1
+    for ix in (lo_x, hi_x):
+        if 0 <= ix < gx:
+            for iy in range(max(lo_y + 1, 0), min(hi_y - 1, gy - 1) + 1):
+                out[m] = iy * gx + ix
+                m += 1
+    return m
+
+
+@_jit
+def _outside_bound(x, y, cx, cy, r, x0, y0, cs, gx, gy):
+    """A lower bound on the distance from ``(x, y)`` to every cell outside the block of radius ``r``.
+
+    ``inf`` when the block covers the grid. Valid when ``(x, y)`` is in cell
+    ``(cx, cy)`` or, outside the grid, nearest to it (:func:`_query_cell`).
+    """
+    lb = math.inf
+    if cx - r > 0:
+        lb = min(lb, x - (x0 + (cx - r) * cs))
+    if cx + r < gx - 1:
+        lb = min(lb, x0 + (cx + r + 1) * cs - x)
+    if cy - r > 0:
+        lb = min(lb, y - (y0 + (cy - r) * cs))
+    if cy + r < gy - 1:
+        lb = min(lb, y0 + (cy + r + 1) * cs - y)
+    return lb
+
+
+@_jit
+def _scan_cell(Y, x, y, weights, slots, live, cell_start, c, K, buf_i, buf_d, cnt):
+    """Offer the listed points of cell ``c`` to the buffer, delisting those of zero weight."""
+    s0 = cell_start[c]
+    for p in range(_compact_cell(weights, slots, live, cell_start, c)):
+        j = slots[s0 + p]
         dj = math.hypot(Y[j, 0] - x, Y[j, 1] - y)
         if cnt < K or dj < buf_d[K - 1] or (dj == buf_d[K - 1] and j < buf_i[K - 1]):
             cnt = _insert_lex(buf_i, buf_d, cnt, K, j, dj)
-        p += 1
-    live[c] = n
     return cnt
 
 
@@ -581,12 +644,7 @@ def grid_nearest(Y, x, y, weights, slots, live, cell_start, x0, y0, cs, gx, gy, 
     has already emptied.
     """
     K = buf_i.shape[0]
-    fx = (x - x0) / cs
-    fy = (y - y0) / cs
-    cx = int(fx) if 0.0 <= fx < gx else (0 if not fx >= 0.0 else gx - 1)
-    cy = int(fy) if 0.0 <= fy < gy else (0 if not fy >= 0.0 else gy - 1)
-    cx = min(cx, gx - 1)
-    cy = min(cy, gy - 1)
+    cx, cy = _query_cell(x, y, x0, y0, cs, gx, gy)
     # rings r < r_first lie inside the empty disc: ring r's cells are within
     # (r + 1) * cs * sqrt(2) of (x, y) when (x, y) is inside its cell
     # (only with normal-sized cells, where every product here rounds relatively; and never
@@ -599,29 +657,13 @@ def grid_nearest(Y, x, y, weights, slots, live, cell_start, x0, y0, cs, gx, gy, 
             r_first = int(min(rings, float(gx + gy))) - 1
     cnt = 0
     r = r_first
+    cells = np.empty(max(64, 8 * r + 1), np.int64)
     while True:
-        lo_x, hi_x, lo_y, hi_y = cx - r, cx + r, cy - r, cy + r
-        if r == 0:
-            cnt = _scan_cell(Y, x, y, weights, slots, live, cell_start, cy * gx + cx, K, buf_i, buf_d, cnt)
-        else:  # the ring of Chebyshev radius r: two rows, then two columns without their ends
-            for iy in (lo_y, hi_y):
-                if 0 <= iy < gy:
-                    for ix in range(max(lo_x, 0), min(hi_x, gx - 1) + 1):
-                        cnt = _scan_cell(Y, x, y, weights, slots, live, cell_start, iy * gx + ix, K, buf_i, buf_d, cnt)
-            for ix in (lo_x, hi_x):
-                if 0 <= ix < gx:
-                    for iy in range(max(lo_y + 1, 0), min(hi_y - 1, gy - 1) + 1):
-                        cnt = _scan_cell(Y, x, y, weights, slots, live, cell_start, iy * gx + ix, K, buf_i, buf_d, cnt)
-        # a lower bound on the distance from (x, y) to any cell outside the block
-        lb = math.inf
-        if lo_x > 0:
-            lb = min(lb, x - (x0 + lo_x * cs))
-        if hi_x < gx - 1:
-            lb = min(lb, x0 + (hi_x + 1) * cs - x)
-        if lo_y > 0:
-            lb = min(lb, y - (y0 + lo_y * cs))
-        if hi_y < gy - 1:
-            lb = min(lb, y0 + (hi_y + 1) * cs - y)
+        if cells.shape[0] < 8 * r + 1:
+            cells = np.empty(16 * r + 1, np.int64)
+        for q in range(_ring_cells(cx, cy, r, gx, gy, cells)):
+            cnt = _scan_cell(Y, x, y, weights, slots, live, cell_start, cells[q], K, buf_i, buf_d, cnt)
+        lb = _outside_bound(x, y, cx, cy, r, x0, y0, cs, gx, gy)
         if lb == math.inf:  # the block covers the grid
             return cnt
         if cnt == K and buf_d[K - 1] < lb * (1.0 - 1e-9) - slack:
@@ -791,15 +833,8 @@ def contact_group(P, present, k, r_comm, relay):
 def _collect_cell(Y, x, y, weights, slots, live, cell_start, c, ci, cd, cnt):
     """Append the positive points of cell ``c`` (and their distances) to ``ci``/``cd``, delisting zeros."""
     s0 = cell_start[c]
-    n = live[c]
-    p = 0
-    while p < n:
+    for p in range(_compact_cell(weights, slots, live, cell_start, c)):
         j = slots[s0 + p]
-        if weights[j] <= 0:
-            n -= 1
-            slots[s0 + p] = slots[s0 + n]
-            slots[s0 + n] = j
-            continue
         if cnt == ci.shape[0]:
             ni = np.empty(2 * cnt, np.int64)
             nd = np.empty(2 * cnt)
@@ -809,8 +844,6 @@ def _collect_cell(Y, x, y, weights, slots, live, cell_start, c, ci, cd, cnt):
         ci[cnt] = j
         cd[cnt] = math.hypot(Y[j, 0] - x, Y[j, 1] - y)
         cnt += 1
-        p += 1
-    live[c] = n
     return ci, cd, cnt
 
 
@@ -824,36 +857,18 @@ def grid_nearest_many(Y, x, y, weights, slots, live, cell_start, x0, y0, cs, gx,
     covered), and the collected points are sorted by (distance, index) once.
     """
     K = buf_i.shape[0]
-    fx = (x - x0) / cs
-    fy = (y - y0) / cs
-    cx = min(int(fx) if 0.0 <= fx < gx else (0 if not fx >= 0.0 else gx - 1), gx - 1)
-    cy = min(int(fy) if 0.0 <= fy < gy else (0 if not fy >= 0.0 else gy - 1), gy - 1)
+    cx, cy = _query_cell(x, y, x0, y0, cs, gx, gy)
     ci = np.empty(4 * K + 64, np.int64)
     cd = np.empty(4 * K + 64)
     cnt = 0
     r = 0
+    cells = np.empty(64, np.int64)
     while True:
-        lo_x, hi_x, lo_y, hi_y = cx - r, cx + r, cy - r, cy + r
-        if r == 0:
-            ci, cd, cnt = _collect_cell(Y, x, y, weights, slots, live, cell_start, cy * gx + cx, ci, cd, cnt)
-        else:  # the ring of Chebyshev radius r, as in grid_nearest
-            for iy in (lo_y, hi_y):
-                if 0 <= iy < gy:
-                    for ix in range(max(lo_x, 0), min(hi_x, gx - 1) + 1):
-                        ci, cd, cnt = _collect_cell(Y, x, y, weights, slots, live, cell_start, iy * gx + ix, ci, cd, cnt)
-            for ix in (lo_x, hi_x):
-                if 0 <= ix < gx:
-                    for iy in range(max(lo_y + 1, 0), min(hi_y - 1, gy - 1) + 1):
-                        ci, cd, cnt = _collect_cell(Y, x, y, weights, slots, live, cell_start, iy * gx + ix, ci, cd, cnt)
-        lb = math.inf
-        if lo_x > 0:
-            lb = min(lb, x - (x0 + lo_x * cs))
-        if hi_x < gx - 1:
-            lb = min(lb, x0 + (hi_x + 1) * cs - x)
-        if lo_y > 0:
-            lb = min(lb, y - (y0 + lo_y * cs))
-        if hi_y < gy - 1:
-            lb = min(lb, y0 + (hi_y + 1) * cs - y)
+        if cells.shape[0] < 8 * r + 1:
+            cells = np.empty(16 * r + 1, np.int64)
+        for q in range(_ring_cells(cx, cy, r, gx, gy, cells)):
+            ci, cd, cnt = _collect_cell(Y, x, y, weights, slots, live, cell_start, cells[q], ci, cd, cnt)
+        lb = _outside_bound(x, y, cx, cy, r, x0, y0, cs, gx, gy)
         if lb == math.inf:
             break
         if cnt >= K:

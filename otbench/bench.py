@@ -528,6 +528,14 @@ class _SteplpWorker:
         d, w, cap, mass = p["warm_problem"]
         self.warm = StepProblem(d, w, cap, mass)
         self.n_warm = p["warmup"]
+        # One solve of a 10-point LP while setting up (under SETUP_SECONDS, not the per-call
+        # limit): what a first call compiles or imports lazily (numba kernels on a cold cache
+        # take seconds) is then not charged to the warm-up at size N. Errors show up later.
+        tiny = StepProblem(np.linspace(1.0, 10.0, 10), np.full(10, 3, np.int64), 2, 5)
+        try:
+            self.solver.solve(tiny)
+        except Exception:  # noqa: BLE001 - the measured calls will record it
+            pass
 
     def warmup(self) -> dict:
         info = {"warmup_seconds": float("nan"), "warmup_compile_time": float("nan")}

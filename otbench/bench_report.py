@@ -567,9 +567,10 @@ def bench_markdown(table, *, figure_prefix: str = "", level: int = 2) -> str:
             parts += [f"{h}# First-call compile / build time", "",
                       ("`compile_time` reported by the warm-up call / that call's wall time. cvxpy compiles its DPP "
                        "problem once per N (in the warm-up: the timed calls reuse it); the others build their model "
-                       "in every call, and that is included in the times above. The warm-up wall time also holds "
-                       "what a first call imports lazily (numba, for the plan check of `certify.finish`: about "
-                       "0.3–0.4 s here)."), "",
+                       "in every call, and that is included in the times above. Each child solves a 10-point LP "
+                       "while it sets up (not timed), so lazy imports and JIT compilation are not in the warm-up "
+                       "(runs made before that change, 2026-12-13 13:06, include the plan check's numba import, "
+                       "about 0.3–0.4 s)."), "",
                       comp, ""]
     if bench == "exact":
         ok = table[table["status"] == "optimal"]

@@ -66,7 +66,7 @@ import time
 
 class Solver(BaseSolver):
     name = "bench-sleeps"
-    description = "test double: answers the warm-up, then sleeps past any small time limit"
+    description = "test double: answers the set-up and warm-up calls, then sleeps past any small time limit"
 
     def __init__(self, **params):
         super().__init__(**params)
@@ -74,7 +74,7 @@ class Solver(BaseSolver):
 
     def solve(self, problem):
         self.calls += 1
-        if self.calls > 1:
+        if self.calls > 2:
             time.sleep(120)
         return fill(problem)
 ''',
