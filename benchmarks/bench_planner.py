@@ -27,7 +27,6 @@ records.
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import sys
 import time
@@ -37,17 +36,9 @@ import numpy as np
 import otbench
 from otbench import planner
 
+sys.path.insert(0, __file__.rsplit("/", 1)[0])
+from bench_engine import machine  # (same machine report; the kernel modules share one numba switch)
 
-def machine() -> dict[str, str]:
-    """The machine and versions (:func:`otbench.bench.machine_info`), and whether the numba kernels run."""
-    from otbench import _plan_kernels as kernels
-    from otbench.bench import machine_info
-
-    info = {k: str(v) for k, v in machine_info().items() if v != ""}
-    if kernels.load() is None:
-        disabled = os.environ.get("OTBENCH_DISABLE_NUMBA", "") not in ("", "0")
-        info["numba"] = "disabled (OTBENCH_DISABLE_NUMBA)" if disabled else "not installed (pure numpy path)"
-    return info
 
 
 def make_inputs(sc, samples, h: int, n: int, rng: np.random.Generator):

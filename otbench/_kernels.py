@@ -17,8 +17,12 @@ kernel                          reference
 :func:`greedy_fill`             ``Solver.solve_numpy`` in ``solvers/greedy.py``
 :func:`greedy_from_nearest`     the same, given the nearest points in order
 :func:`plan_is_feasible`        :func:`otbench.steplp.check_plan`
-:func:`apply_plan`              the engine's update of a view
+:func:`apply_plan_logged`       the engine's update of a view
 :func:`merge_views_min`         :func:`otbench.contact.merge_views`
+:func:`merge_views_logged`      the same, from the log of changed entries
+:func:`contact_group`           :func:`otbench.contact.contact_group`
+:func:`grid_nearest`            :func:`nearest_positive` through a grid (:mod:`otbench.spatial`)
+:func:`greedy_from_list`        the greedy fill from such a list
 ==============================  ==================================================
 
 Every kernel gives the reference's answer bit for bit: the same tie breaks
@@ -31,7 +35,7 @@ the C library's, as numpy's is; path costs are summed left to right; no
 The kernels called once per agent-step write into arrays the caller passes and
 return scalars: numba's boxing of a new array costs more than the work.
 Apart from those output arrays (and the in-place updates of
-:func:`apply_plan` and :func:`merge_views_min`, as in the numpy code they
+:func:`apply_plan_logged` and the merges, as in the numpy code they
 replace), kernels do not modify their inputs.
 """
 
@@ -176,48 +180,12 @@ def candidates_into(near, n_listed, complete, weights, n, out):
 
 
 @_jit
-def compact_hypot(Y, x, y, weights, out, active, n_active, recompute):
-    """Keep the positive points of ``active[:n_active]`` (in place), with their distances; return how many."""
-    npos = 0
-    if recompute:
-        for p in range(n_active):
-            j = active[p]
-            if weights[j] > 0:
-                active[npos] = j
-                npos += 1
-                out[j] = math.hypot(Y[j, 0] - x, Y[j, 1] - y)
-    else:
-        for p in range(n_active):
-            j = active[p]
-            if weights[j] > 0:
-                active[npos] = j
-                npos += 1
-    return npos
-
-
-@_jit
-def _nearest_listed(out, order, n, near):
-    """The points of ``order[:n]`` (increasing, all positive) of least ``(out[j], j)`` into ``near``."""
-    K = near.shape[0]
-    buf_d = np.empty(K)
-    cnt = 0
-    thr = math.inf  # the K-th distance kept, once K are kept
-    finite = True
-    for p in range(n):
-        j = order[p]
-        dj = out[j]
-        if dj < thr:
-            cnt = _insert_lex(near, buf_d, cnt, K, j, dj)
-            if cnt == K:
-                thr = buf_d[K - 1]
-        elif not dj < math.inf:
-            finite = False
-    return finite
-
-
-@_jit
 def _nearest_dense(out, weights, near):
-    """As :func:`_nearest_listed` over every point of positive weight; also counts them."""
+    """The points of positive weight of least ``(out[j], j)`` into ``near``; also counts them.
+
+    Returns ``(finite, n_positive)``: ``finite`` is False when a distance at a
+    positive point is not finite.
+    """
     K = near.shape[0]
     buf_d = np.empty(K)
     cnt = 0
@@ -239,30 +207,20 @@ def _nearest_dense(out, weights, near):
 
 
 @_jit
-def hypot_nearest(Y, x, y, weights, out, active, n_active, recompute, near):
+def hypot_nearest(Y, x, y, weights, out, recompute, near):
     """New distances from ``(x, y)`` into ``out``, and the nearest positive points into ``near``.
 
-    With ``n_active < 0``: ``out[j] = hypot(Y[j, 0] - x, Y[j, 1] - y)`` for every
-    ``j``. Otherwise only for the positive points of ``active[:n_active]``
-    (increasing indices, holding every positive point), which is compacted in
-    place to exactly the positive points; other entries of ``out`` keep their
-    old value. ``recompute=False`` skips the ``hypot`` calls, when ``out``
-    already holds the distances from ``(x, y)`` (the agent has not moved: the
-    same inputs would give the same bits).
-
-    ``near`` receives the ``min(len(near), n_positive)`` positive points of
-    least (distance, index), in that order. Returns ``n_positive`` (also the
-    new length of ``active``), or ``-1 - n_positive`` when a distance at a
+    ``out[j] = hypot(Y[j, 0] - x, Y[j, 1] - y)`` for every ``j``;
+    ``recompute=False`` skips the ``hypot`` calls, when ``out`` already holds
+    the distances from ``(x, y)`` (the agent has not moved: the same inputs
+    would give the same bits). ``near`` receives the ``min(len(near),
+    n_positive)`` positive points of least (distance, index), in that order.
+    Returns ``n_positive``, or ``-1 - n_positive`` when a distance at a
     positive point is not finite (the caller must then use the reference).
     """
-    # (small single-purpose loops: one loop doing all of it compiles to slower code)
-    if n_active >= 0:
-        npos = compact_hypot(Y, x, y, weights, out, active, n_active, recompute)
-        finite = _nearest_listed(out, active, npos, near)
-    else:
-        if recompute:
-            hypot_into(Y, x, y, out)
-        finite, npos = _nearest_dense(out, weights, near)
+    if recompute:
+        hypot_into(Y, x, y, out)
+    finite, npos = _nearest_dense(out, weights, near)
     return npos if finite else -1 - npos
 
 
@@ -278,12 +236,12 @@ def hypot_into(Y, x, y, out):
 
 
 @_jit
-def best_first(ox, oy, Yx, Yy, weights, cands, perms):
-    """Row of ``perms`` of least path cost (eq. 4), first one on ties: ``(row, cost)``.
+def leg_tables(ox, oy, Yx, Yy, weights, cands, first, legs):
+    """Fill ``first`` (c,) and ``legs`` (c, c) for the planners; return whether any is NaN.
 
-    Same arithmetic as :func:`otbench.planner.path_costs`: leg ``a -> b`` is
-    ``hypot(x_b - x_a, y_b - y_a) / w_b`` with the weight as float64, the first
-    leg starts at ``(ox, oy)``, and each ordering's legs are added left to right.
+    ``first[a] = hypot(x_a - ox, y_a - oy) / w_a`` and
+    ``legs[a, b] = hypot(x_a - x_b, y_a - y_b) / w_b`` with ``w = float64(weight)``:
+    the arithmetic of :func:`otbench.planner.path_costs`, shared by both planner kernels.
     """
     c = cands.shape[0]
     px = np.empty(c)
@@ -293,13 +251,29 @@ def best_first(ox, oy, Yx, Yy, weights, cands, perms):
         px[a] = Yx[cands[a]]
         py[a] = Yy[cands[a]]
         w[a] = np.float64(weights[cands[a]])
-    first = np.empty(c)
+    has_nan = False
     for a in range(c):
         first[a] = math.hypot(px[a] - ox, py[a] - oy) / w[a]
-    legs = np.empty((c, c))
+        has_nan |= math.isnan(first[a])
     for a in range(c):
         for b in range(c):
             legs[a, b] = math.hypot(px[a] - px[b], py[a] - py[b]) / w[b]
+            has_nan |= math.isnan(legs[a, b])
+    return has_nan
+
+
+@_jit
+def best_first(ox, oy, Yx, Yy, weights, cands, perms):
+    """Row of ``perms`` of least path cost (eq. 4), first one on ties: ``(row, cost)``.
+
+    Same arithmetic as :func:`otbench.planner.path_costs`: leg ``a -> b`` is
+    ``hypot(x_b - x_a, y_b - y_a) / w_b`` with the weight as float64, the first
+    leg starts at ``(ox, oy)``, and each ordering's legs are added left to right.
+    """
+    c = cands.shape[0]
+    first = np.empty(c)
+    legs = np.empty((c, c))
+    leg_tables(ox, oy, Yx, Yy, weights, cands, first, legs)
     best = 0
     best_cost = np.inf
     for i in range(perms.shape[0]):
@@ -474,18 +448,6 @@ def plan_is_feasible(idx, units, weights, cap, mass):
 
 # ---------------------------------------------------------------------------
 # Updates of the views.
-
-
-@_jit
-def apply_plan(view, viewf, idx, units, depleted_at, step):
-    """``view[idx] -= units`` (and its float64 mirror); record points first emptied at ``step``."""
-    for p in range(idx.shape[0]):
-        i = idx[p]
-        v = view[i] - units[p]
-        view[i] = v
-        viewf[i] = np.float64(v)
-        if v == 0 and depleted_at[i] < 0:
-            depleted_at[i] = step
 
 
 @_jit
@@ -695,7 +657,8 @@ def greedy_from_list(w, cap, mass, near_i, near_d, n, idx_out, units_out, d_out)
 
 @_jit
 def apply_plan_logged(view, viewf, idx, units, n, depleted_at, step, log_j, log_len, log):
-    """:func:`apply_plan` over the first ``n`` entries; with ``log``, append each index to ``log_j``.
+    """``view[idx[:n]] -= units[:n]`` (and its float64 mirror), recording points first emptied at ``step``;
+    with ``log``, append each index to ``log_j``.
 
     ``log_j[:log_len]`` lists every entry changed by a hand-out since the start
     of the run (the caller keeps it long enough); :func:`merge_views_logged`

@@ -9,7 +9,7 @@ kernel                          reference
 ==============================  ==================================================
 :func:`best_goal_dp`            ``cands[best_path(..., method="dp").order[0]]``
 :func:`best_order_dp`           :func:`otbench.planner.best_path` (order and cost)
-:func:`leg_tables`              the ``first`` / ``legs`` tables of ``path_costs``
+:func:`leg_tables`              the ``first`` / ``legs`` tables of ``path_costs`` (from ``_kernels``)
 :func:`search`                  ``otbench.planner._search_dp`` (and its fallback)
 ==============================  ==================================================
 
@@ -39,7 +39,7 @@ import math
 import numpy as np
 
 # (one switch for every kernel module: numba's import, OTBENCH_DISABLE_NUMBA and the jit options)
-from ._kernels import AVAILABLE, _jit, numba  # noqa: F401  (numba: for version reports)
+from ._kernels import AVAILABLE, _jit, leg_tables, numba  # noqa: F401  (numba: for version reports)
 
 __all__ = ["AVAILABLE", "MAX_C", "load"]
 
@@ -61,33 +61,6 @@ def load():
     import sys
 
     return sys.modules[__name__] if AVAILABLE else None
-
-
-@_jit
-def leg_tables(ox, oy, Yx, Yy, weights, cands, first, legs):
-    """Fill ``first`` (c,) and ``legs`` (c, c) as :func:`otbench._kernels.best_first` does; return whether any is NaN.
-
-    ``first[a] = hypot(x_a - ox, y_a - oy) / w_a`` and
-    ``legs[a, b] = hypot(x_a - x_b, y_a - y_b) / w_b`` with ``w = float64(weight)``:
-    the same operations on the same operands as the brute-force kernel.
-    """
-    c = cands.shape[0]
-    px = np.empty(c)
-    py = np.empty(c)
-    w = np.empty(c)
-    for a in range(c):
-        px[a] = Yx[cands[a]]
-        py[a] = Yy[cands[a]]
-        w[a] = np.float64(weights[cands[a]])
-    has_nan = False
-    for a in range(c):
-        first[a] = math.hypot(px[a] - ox, py[a] - oy) / w[a]
-        has_nan |= math.isnan(first[a])
-    for a in range(c):
-        for b in range(c):
-            legs[a, b] = math.hypot(px[a] - px[b], py[a] - py[b]) / w[b]
-            has_nan |= math.isnan(legs[a, b])
-    return has_nan
 
 
 @_jit

@@ -389,7 +389,6 @@ def explore(
         k_candidates, k_nearest, k_goal = kern.candidates_into, kern.nearest_positive, kern.best_goal
         k_hypot_nearest, k_apply_log = kern.hypot_nearest, kern.apply_plan_logged
         k_contact = kern.contact_group
-        no_active = np.empty(0, np.int64)
         if "dp" in methods.values():
             from ._plan_kernels import best_goal_dp as k_goal_dp
     clock = time.perf_counter
@@ -550,7 +549,7 @@ def explore(
             else:
                 if kern is not None:
                     # (not moved: dk already holds these distances, bit for bit)
-                    code = k_hypot_nearest(Yc, new[0], new[1], view, dk, no_active, -1, new != prev, near_buf[k])
+                    code = k_hypot_nearest(Yc, new[0], new[1], view, dk, new != prev, near_buf[k])
                     n_pos = code if code >= 0 else -1 - code
                     if code > 0:
                         near_cnt[k], complete[k] = min(n_pos, n_near), n_pos <= n_near
