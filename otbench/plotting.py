@@ -453,3 +453,52 @@ def plot_bench_panels(
         fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     return fig
+
+
+def plot_bound_trace(frame, *, title: str = ""):
+    """Theorem 1 at every step: per agent ``W_UB`` and the literal ``W``; the team's ``W`` and its bound.
+
+    ``frame`` is :attr:`otbench.transport.trace.BoundTrace.frame`. The true W is
+    drawn as its certified interval (a line where the interval is narrow);
+    steps with a merge (contact) are marked along the bottom of each panel.
+    Returns a matplotlib ``Figure`` (Agg canvas, no pyplot).
+    """
+    agents = sorted(int(a) for a in frame["agent"].unique() if a >= 0)
+    team = frame[frame["agent"] < 0]
+    panels = len(agents) + (1 if len(team) else 0)
+    fig = _figure((6.4, 2.3 * max(1, panels)))
+    axes = [fig.add_subplot(max(1, panels), 1, i + 1) for i in range(max(1, panels))]
+    for ax, k in zip(axes, agents):
+        g = frame[frame["agent"] == k].sort_values("step")
+        _trace_panel(ax, g, _colour(k), f"agent {k}: W_UB (eq. 7)", f"agent {k}: literal W (Assumption 1)")
+        viol = g[g["violation"]]
+        if len(viol):
+            ax.set_title(f"agent {k}: W_UB fails at {len(viol)} of {len(g)} steps (from t = {int(viol['step'].min())})",
+                         fontsize=8)
+    if len(team):
+        ax = axes[len(agents)]
+        for reading, colour in (("assumption1", "tab:purple"), ("empirical", "tab:brown")):
+            g = team[team["reading"] == reading].sort_values("step")
+            if len(g):
+                _trace_panel(ax, g, colour, f"team bound ({reading})", f"team W ({reading})")
+    for ax in axes:
+        ax.set_yscale("log")
+        ax.set_ylabel("mass x distance", fontsize=8)
+        ax.legend(fontsize=7, loc="upper right")
+        ax.tick_params(labelsize=7)
+    axes[-1].set_xlabel("step t", fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _trace_panel(ax, g, colour, bound_label, w_label) -> None:
+    steps = g["step"].to_numpy()
+    ax.plot(steps, g["bound"], color=colour, lw=1.2, label=bound_label)
+    ax.plot(steps, g["w"], color="k", lw=0.8, ls="--", label=w_label)
+    ax.fill_between(steps, g["w_lower"], g["w_upper"], color="0.6", alpha=0.4, lw=0)
+    contact = steps[g["contact"].to_numpy(bool)]
+    if len(contact):
+        ax.plot(contact, np.full(len(contact), 0.02), transform=ax.get_xaxis_transform(), ls="none",
+                marker="|", color="tab:red", ms=4, label="contact (merge)")

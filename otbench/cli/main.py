@@ -32,6 +32,9 @@ from .solvers import cmd_solvers as _cmd_solvers
 from .solvers import register as _register_solvers
 from .sweep import register as _register_sweep
 from .wasserstein import cmd_wasserstein as _cmd_wasserstein
+from ._scenario import scenario_from_args
+from .bound_trace import cmd_bound_trace as _cmd_bound_trace
+from .bound_trace import register as _register_bound_trace
 from .wasserstein import register as _register_wasserstein
 
 __all__ = ["main", "build_parser", "PROGRESS_SECONDS", "EXIT_USAGE"]
@@ -214,43 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
     _register_sweep(sub)
     _register_bench(sub)
     _register_wasserstein(sub)
+    _register_bound_trace(sub)
     return p
-
-
-def _scenario(args: argparse.Namespace):
-    from .._checks import check_int, check_run_size
-    from ..io import load_samples, load_scenario
-    from ..scenario import preset
-
-    sc = load_scenario(args.config) if args.config else preset(args.preset)
-    changes = {}
-    for name, field in (("seed", "seed"), ("h", "h"), ("M", "M"), ("N", "N"), ("r_comm", "r_comm")):
-        v = getattr(args, name)
-        if v is not None:
-            changes[field] = v
-    for name in ("comm", "neighbours", "motion", "bound"):
-        v = getattr(args, name)
-        if v is not None:
-            changes[name] = v
-    starts = args.starts if args.starts is not None else sc.starts
-    if args.n_agents is not None:
-        check_int("--n-agents", args.n_agents, low=1, high=len(starts))
-        starts = starts[: args.n_agents]
-    changes["starts"] = tuple(starts)
-    n = args.N if args.N is not None else sc.N
-    check_run_size(args.M if args.M is not None else sc.M, n, len(starts),
-                   names={"M": "--M", "N": "--N", "n_agents": "the number of agents"})
-    sc = sc.replace(**changes)
-    samples = None
-    sample_path = args.samples or (Path(sc.samples_file) if sc.samples_file else None)
-    if sample_path is not None:
-        samples = load_samples(sample_path, domain=sc.domain)
-        if args.N is not None and args.N != len(samples):
-            raise ValueError(f"--N {args.N} disagrees with the {len(samples)} rows of samples file "
-                             f"{str(sample_path)!r}")
-        check_run_size(sc.M, len(samples), sc.n_agents, names={"N": "the samples file's rows"})
-        sc = sc.replace(N=len(samples), samples_file=str(sample_path))
-    return sc, samples
 
 
 class _Progress:
@@ -311,7 +279,7 @@ def _cmd_explore(args: argparse.Namespace) -> int:
     from ..outdir import check_out_dir
     from ..registry import get_solver
 
-    sc, samples = _scenario(args)
+    sc, samples = scenario_from_args(args)
     solver = get_solver(args.solver)
     check_int("--agent", args.agent, low=0, high=sc.n_agents - 1)
     if args.snapshots and max(args.snapshots) > sc.M:
@@ -437,6 +405,7 @@ COMMANDS = {
     "sweep": _cmd_sweep,
     "bench": _cmd_bench,
     "wasserstein": _cmd_wasserstein,
+    "bound-trace": _cmd_bound_trace,
 }
 
 

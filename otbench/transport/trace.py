@@ -1,0 +1,292 @@
+"""Theorem 1 checked literally at every step of a run: the true W beside ``W_UB``, per agent and for the team.
+
+:func:`bound_trace` runs one exploration with a :class:`Recorder` observer and
+then, step after step, certifies the true W of each series (``docs/bound.md``):
+
+``"literal"`` (agent ``k`` at its step ``t``)
+    Assumption 1 as written: ``x_1 .. x_t`` with ``1/M`` each plus the unspent
+    ``1 - t/M`` at ``x_t``, against the whole reference; the bound is the
+    engine's ``W_UB^k(t)`` (eq. 7). It holds until a merge removes from the view
+    what others covered; the trace counts where it fails.
+``"assumption1"`` and ``"empirical"`` (the team, ``agent = -1``, after every agent's turn of step ``t``)
+    The team's measures of :data:`otbench.transport.team.TEAM_READINGS` against
+    the reference; the bound is :func:`otbench.transport.team.team_bound`.
+
+Each step's W is first bounded by the interval the last exact solve carries
+(:class:`otbench.transport.carry.CarriedCertificate`); a solve (any registered
+exact transport solver) happens only where that interval leaves the verdict
+(``W <= bound`` or not) open or is wider than ``rtol`` of W.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .._checks import check_choice, check_int
+from .carry import CarriedCertificate
+from .problem import TransportProblem
+from .team import TEAM_READINGS, team_bound, team_masses
+
+__all__ = ["Recorder", "BoundTrace", "bound_trace", "agent_series", "team_series", "certify_series",
+           "SERIES", "COLUMNS"]
+
+#: Every series a trace can hold: the per-agent literal reading and the team's two.
+SERIES = ("literal",) + TEAM_READINGS
+#: Columns of :attr:`BoundTrace.frame`.
+COLUMNS = ("step", "agent", "reading", "w", "w_lower", "w_upper", "bound", "ratio", "violation", "decided",
+           "solved", "contact", "routing", "seconds")
+
+
+class Recorder:
+    """Observer that keeps what a trace needs from each agent-step (positions, hand-outs, groups, ``W_UB``)."""
+
+    def __init__(self, starts) -> None:
+        self.starts = np.array(starts, dtype=np.float64)
+        self.step: list[int] = []
+        self.agent: list[int] = []
+        self.position: list[tuple[float, float]] = []
+        self.indices: list[np.ndarray] = []
+        self.units: list[np.ndarray] = []
+        self.contact: list[bool] = []
+        self.w_ub: list[float] = []
+
+    def __call__(self, state) -> None:
+        self.step.append(state.step)
+        self.agent.append(state.agent)
+        self.position.append(tuple(state.position))
+        self.indices.append(np.array(state.plan.indices, dtype=np.int64))
+        self.units.append(np.array(state.plan.units, dtype=np.int64))
+        self.contact.append(len(state.group) > 1)
+        self.w_ub.append(float(state.w_ub))
+
+
+@dataclass(frozen=True)
+class _Item:
+    """One step of one series: its problem and its bound."""
+
+    step: int
+    agent: int
+    reading: str
+    problem: TransportProblem
+    bound: float
+    contact: bool
+    routing: float = math.nan
+
+
+def agent_series(rec: Recorder, k: int, samples: np.ndarray, M: int, every: int = 1):
+    """Agent ``k``'s literal problems (Assumption 1), every ``every``-th of its steps, and ``W_UB^k``.
+
+    Row 0 is the unspent mass ``1 - t/M`` at ``x_t``; rows ``1 .. t`` are ``x_1 .. x_t`` with ``1/M``.
+    """
+    rows = [i for i, a in enumerate(rec.agent) if a == k]
+    N = len(samples)
+    b = np.full(N, 1.0 / N)
+    pts = np.array([rec.position[i] for i in rows]).reshape(-1, 2)
+    for t in range(1, len(rows) + 1):
+        if t % every and t != len(rows):
+            continue
+        i = rows[t - 1]
+        x = np.vstack([pts[t - 1: t], pts[:t]])
+        a = np.concatenate([[max(0.0, 1.0 - t / M)], np.full(t, 1.0 / M)])
+        a *= 1.0 / a.sum()  # (t > M cannot happen for one budget; this keeps the total at 1 to rounding)
+        yield _Item(rec.step[i], k, "literal", TransportProblem(x, a, samples, b), rec.w_ub[i], rec.contact[i])
+
+
+def _handout_tables(rec: Recorder, samples: np.ndarray, M: int, N: int):
+    unit = 1.0 / (M * N)
+    entry_row = np.concatenate([np.full(len(ix), r, np.int64) for r, ix in enumerate(rec.indices)])
+    entry_col = np.concatenate(rec.indices) if rec.indices else np.empty(0, np.int64)
+    entry_mass = np.concatenate(rec.units).astype(np.float64) * unit if rec.units else np.empty(0)
+    pos = np.asarray(rec.position, dtype=np.float64).reshape(-1, 2)
+    d = np.hypot(pos[entry_row, 0] - samples[entry_col, 0], pos[entry_row, 1] - samples[entry_col, 1])
+    n = len(rec.step)
+    return (entry_row, entry_col, entry_mass, np.bincount(entry_row, entry_mass, minlength=n),
+            np.bincount(entry_row, entry_mass * d, minlength=n), pos)
+
+
+def _scalings(w: float, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """How much of its hand-out each robot point sends: at most all of it (``min(1, w/m)``, the rest left at
+    the point), or all of its mass along the hand-out's pattern (``w/m``); a point that handed out nothing
+    sends nothing."""
+    ratio = np.divide(w, m, out=np.zeros(len(m)), where=m > 0)
+    return np.minimum(1.0, ratio), ratio
+
+
+def team_series(rec: Recorder, reading: str, samples: np.ndarray, M: int, every: int = 1):
+    """The team's problems under ``reading`` after every agent's turn of each ``every``-th step, and the team bound.
+
+    Rows ``0 .. n_agents-1`` are the agents' unspent masses at their positions
+    (zero under ``"empirical"``), then the placed robot points in the order placed.
+    """
+    check_choice("reading", reading, TEAM_READINGS)
+    N, n_agents = len(samples), len(rec.starts)
+    b = np.full(N, 1.0 / N)
+    e_row, e_col, e_mass, m_row, cost_row, pos = _handout_tables(rec, samples, M, N)
+    steps = np.asarray(rec.step)
+    last = int(steps.max()) if len(steps) else 0
+    for t in range(1, last + 1):
+        if t % every and t != last:
+            continue
+        P = int(np.searchsorted(steps, t, side="right"))  # rows are in step order
+        w, u = team_masses(reading, P, M, n_agents)
+        here = rec.starts.copy()
+        for r in range(P):
+            here[rec.agent[r]] = pos[r]
+        sel = e_row < P
+        src = np.vstack([here, pos[:P]])
+        bound, routing = math.inf, math.nan
+        for f in _scalings(w, m_row[:P]):  # each a feasible plan: keep the cheaper
+            supplied = np.bincount(e_col[sel], e_mass[sel] * f[e_row[sel]], minlength=N)
+            src_mass = np.concatenate([np.full(n_agents, u), np.maximum(w - f * m_row[:P], 0.0)])
+            b_f, r_f = team_bound(samples, supplied, src, src_mass, float(np.dot(f, cost_row[:P])), n_agents)
+            if b_f < bound:
+                bound, routing = b_f, r_f
+        a = np.concatenate([np.full(n_agents, u), np.full(P, w)])
+        contact = bool(np.any(np.asarray(rec.contact)[steps == t]))
+        yield _Item(t, -1, reading, TransportProblem(src, a, samples, b), bound, contact, routing)
+
+
+def _verdict(lower: float, upper: float, bound: float, tol: float) -> tuple[bool, bool]:
+    """``(decided, violation)``: the interval decides ``W <= bound`` when it lies on one side of it."""
+    slack = tol * max(1.0, abs(bound))
+    if upper <= bound + slack:
+        return True, False
+    if lower > bound + slack:
+        return True, True
+    return False, False
+
+
+def _solve(problem, solver, carried):
+    from . import solve
+    from ..registry import get_solver
+
+    params = {}
+    if "plan_init" in get_solver(solver).parameters and carried.ready:
+        params["plan_init"] = carried.plan_init(problem)
+    res = solve(problem, solver, **params)
+    if res.plan is None or res.potentials is None:
+        raise RuntimeError(f"solver {solver!r} returned no plan or potentials to carry: {res.message}")
+    carried.keep(problem, res.plan, res.potentials[1])
+    return res
+
+
+def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 1e-3, tol: float = 1e-9,
+                   on_row=None) -> list[dict[str, Any]]:
+    """Certify each item's W: the carried interval, or an exact solve where it is not decisive.
+
+    A row's ``w`` is the solve's value where ``solved``, else the midpoint of
+    the certified interval (within ``rtol`` of W, relative to ``w_upper``).
+    """
+    carried, out = CarriedCertificate(), []
+    for it in items:
+        t0 = time.perf_counter()
+        lower, upper = carried.interval(it.problem)
+        decided, violation = _verdict(lower, upper, it.bound, tol)
+        solved = not decided or not (upper - lower <= rtol * abs(upper))
+        w = 0.5 * (lower + upper)
+        if solved:
+            res = _solve(it.problem, solver, carried)
+            if not res.certified:
+                raise RuntimeError(f"exact solver {solver!r} did not certify step {it.step}: {res.message}")
+            w, lower, upper = res.value, max(lower, res.lower), min(upper, res.upper)
+            decided, violation = _verdict(lower, upper, it.bound, tol)
+        out.append({"step": it.step, "agent": it.agent, "reading": it.reading, "w": w, "w_lower": lower,
+                    "w_upper": upper, "bound": it.bound,
+                    "ratio": it.bound / w if w > 0 else (1.0 if it.bound == 0 else math.inf),
+                    "violation": violation, "decided": decided, "solved": solved, "contact": it.contact,
+                    "routing": it.routing, "seconds": time.perf_counter() - t0})
+        if on_row is not None:
+            on_row(out[-1])
+    return out
+
+
+@dataclass(frozen=True)
+class BoundTrace:
+    """A run's trace: one row per (series, step), and how long each part took.
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        :data:`COLUMNS`; ``agent = -1`` for the team.
+    seconds : dict
+        ``explore``, ``certify`` (all series) and per series.
+    params : dict
+        What produced it (solver, rtol, every, readings).
+    """
+
+    frame: Any
+    seconds: dict = field(default_factory=dict)
+    params: dict = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """Per series: steps, exact solves, literal violations and the largest excess, tightness (median/max ratio)."""
+        out = {}
+        for (agent, reading), g in self.frame.groupby(["agent", "reading"], sort=True):
+            key = f"team/{reading}" if agent < 0 else f"agent {agent}/{reading}"
+            excess = (g["w_lower"] - g["bound"]).clip(lower=0)
+            out[key] = {"steps": int(len(g)), "solved": int(g["solved"].sum()),
+                        "violations": int(g["violation"].sum()), "undecided": int((~g["decided"]).sum()),
+                        "max_excess": float(excess.max()),
+                        "first_violation_step": int(g.loc[g["violation"], "step"].min()) if g["violation"].any()
+                        else None,
+                        "ratio_median": float(g["ratio"].median()), "ratio_max": float(g["ratio"].max()),
+                        "ratio_min": float(g["ratio"].min())}
+        return out
+
+
+def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-shortlist", rtol: float = 1e-3,
+                every: int = 1, progress=None, **explore_kw) -> BoundTrace:
+    """Run ``scenario`` once and certify the true W beside each bound at every (``every``-th) step.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    samples : array, shape (N, 2), optional
+        Default: :func:`otbench.scenario.draw_samples`.
+    series : sequence of str
+        Among :data:`SERIES`: ``"literal"`` (every agent) and the team readings.
+    solver : str
+        A registered exact transport solver for the steps the carried interval does not decide.
+    rtol : float
+        Largest relative width ``(w_upper - w_lower) / w_upper`` accepted without a solve.
+    every : int
+        Trace every ``every``-th step of each series (and always its last).
+    progress : callable, optional
+        Called with each row (dict) as it is certified.
+    **explore_kw
+        Passed to :func:`otbench.explore`.
+
+    Returns
+    -------
+    BoundTrace
+    """
+    import pandas as pd
+
+    from ..engine import explore
+    from ..scenario import draw_samples
+
+    series = tuple(check_choice("series", s, SERIES) for s in series)
+    check_int("every", every)
+    if not (isinstance(rtol, (int, float)) and 0 <= rtol < 1):
+        raise ValueError(f"rtol must be a number in [0, 1), got {rtol!r}")
+    Y = np.asarray(draw_samples(scenario) if samples is None else samples, dtype=np.float64)
+    rec = Recorder(scenario.starts)
+    t0 = time.perf_counter()
+    explore(scenario, Y, observers=[rec], **explore_kw)
+    seconds = {"explore": time.perf_counter() - t0}
+    rows = []
+    for s in series:
+        t1 = time.perf_counter()
+        groups = ([agent_series(rec, k, Y, scenario.M, every) for k in range(len(rec.starts))] if s == "literal"
+                  else [team_series(rec, s, Y, scenario.M, every)])
+        for g in groups:
+            rows += certify_series(g, solver=solver, rtol=rtol, on_row=progress)
+        seconds[s] = time.perf_counter() - t1
+    seconds["certify"] = sum(seconds[s] for s in series)
+    frame = pd.DataFrame(rows, columns=list(COLUMNS))
+    return BoundTrace(frame, seconds, {"solver": solver, "rtol": rtol, "every": every, "series": list(series)})
