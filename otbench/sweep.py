@@ -2,7 +2,7 @@
 
 A sweep is a TOML file with three parts::
 
-    task = "explore"            # or "validate-bound"
+    task = "explore"            # or "validate-bound", "bound-trace"
     task_timeout = 600          # optional: seconds per task (the CLI's --task-timeout wins)
 
     [base]                      # the base scenario: any key of Scenario.from_dict
@@ -24,7 +24,9 @@ Grid keys (a key may appear once; ``seeds`` is accepted for ``seed``):
   than it has is an error of that task);
 * ``explore`` only: ``solver`` (default ``"greedy"``);
 * ``validate-bound`` only: ``definition`` (default ``"share"``), ``every``
-  (default 1), ``backend`` (default ``"pot"``).
+  (default 1), ``backend`` (default ``"pot"``);
+* ``bound-trace`` only: ``every`` (default 1) and ``rtol`` (default 2e-3) of
+  :func:`otbench.transport.trace.bound_trace`.
 
 Limits: a sweep of more than :data:`DEFAULT_MAX_TASKS` tasks (or the file's
 ``max_tasks``, or ``run_sweep(max_tasks=...)`` / ``--max-tasks``) is refused when
@@ -65,7 +67,10 @@ Rows
 ``first_contact_t``, ``final_w_ub_mean``, ``wall_seconds``, and ``M``,
 ``n_agents``, ``run_status`` for the summary). ``validate-bound``: the fields of
 :func:`otbench.experiments.bound_row` (``instance`` is the task's index in the
-grid, ``kind`` is ``"sweep"``).
+grid, ``kind`` is ``"sweep"``). ``bound-trace``: per run, the literal reading's
+steps, violations (certified), agents failing, largest excess and first
+violation; the team bound's median and largest ratio to the exact team W
+under each reading; exact solves and seconds.
 
 Files
 -----
@@ -109,7 +114,7 @@ __all__ = [
     "run_sweep", "sweep_status", "summarize_sweep", "read_records",
 ]
 
-TASK_KINDS = ("explore", "validate-bound")
+TASK_KINDS = ("explore", "validate-bound", "bound-trace")
 
 #: Largest sweep run without ``--max-tasks`` (or ``max_tasks`` in the file): a grid over it is
 #: refused before anything is expanded or written. Each task leaves a file of about 1 KB.
@@ -120,11 +125,12 @@ DEFAULT_MAX_TASKS = 100_000
 EXIT_DONE, EXIT_USAGE, EXIT_TASKS_FAILED = 0, 2, 3
 
 _INT_KEYS = ("seed", "N", "M", "h", "max_candidates", "n_agents", "every")
-_FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm")
+_FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm", "rtol")
 _STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "backend")
 _BOOL_KEYS = ("finished_agents_communicate",)
 _POINTS_KEYS = ("starts",)
-_ONLY = {"solver": "explore", "definition": "validate-bound", "every": "validate-bound", "backend": "validate-bound"}
+_ONLY = {"solver": ("explore",), "definition": ("validate-bound",), "every": ("validate-bound", "bound-trace"),
+         "backend": ("validate-bound",), "rtol": ("bound-trace",)}
 
 #: Every key a grid may hold.
 GRID_KEYS = _INT_KEYS + _FLOAT_KEYS + _STR_KEYS + _BOOL_KEYS + _POINTS_KEYS
@@ -326,8 +332,9 @@ def parse_sweep(data: Mapping[str, Any]) -> SweepSpec:
     if unknown:
         raise ValueError(f"unknown grid key(s): {', '.join(sorted(unknown))}; allowed: seeds, {', '.join(GRID_KEYS)}")
     for key in grid_in:
-        if key in _ONLY and _ONLY[key] != kind:
-            raise ValueError(f"grid.{key} applies only to task = {_ONLY[key]!r}, not {kind!r}")
+        if key in _ONLY and kind not in _ONLY[key]:
+            allowed = " or ".join(map(repr, _ONLY[key]))
+            raise ValueError(f"grid.{key} applies only to task = {allowed}, not {kind!r}")
     grid = {key: _axis(key, spec) for key, spec in grid_in.items()}
     timeout = data.get("task_timeout")
     if timeout is not None:
@@ -449,6 +456,8 @@ def _execute(task: Mapping[str, Any]) -> dict:
             "final_w_ub_mean": float(sum(w) / len(w)), "wall_seconds": float(r.timings["wall_seconds"]),
             "M": sc.M, "n_agents": sc.n_agents, "run_status": r.status,
         }
+    if task["kind"] == "bound-trace":
+        return _bound_trace_row(sc, params)
     from .transport.bound import BoundObserver
     from .engine import explore
     from .experiments import bound_row
@@ -461,6 +470,31 @@ def _execute(task: Mapping[str, Any]) -> dict:
     result = explore(sc, samples, observers=[obs])
     row = bound_row(task["index"], "sweep", definition, sc, result, obs.frame())
     return {k: (v.item() if hasattr(v, "item") else v) for k, v in row.items()}
+
+
+def _bound_trace_row(sc, params: Mapping[str, Any]) -> dict:
+    """A ``bound-trace`` task's row: the literal reading's failures and the team bound's tightness."""
+    from .transport.trace import bound_trace
+
+    tr = bound_trace(sc, every=int(params.get("every", 1)), rtol=float(params.get("rtol", 2e-3)))
+    f = tr.frame
+    lit, row = f[f["reading"] == "literal"], {"T": int(f["step"].max()), "n_agents": sc.n_agents}
+    bad = lit[lit["violation"]]
+    row.update({
+        "literal_steps": len(lit), "literal_violations": len(bad),
+        "literal_agents_failing": int(bad["agent"].nunique()),
+        "literal_max_excess": float((lit["w_lower"] - lit["bound"]).clip(lower=0).max()),
+        "literal_first_violation": int(bad["step"].min()) if len(bad) else None,
+        "first_contact": int(f.loc[f["contact"], "step"].min()) if f["contact"].any() else None,
+    })
+    for reading in ("assumption1", "empirical"):
+        g = f[f["reading"] == reading]
+        row[f"team_{reading}_ratio_median"] = float(g["ratio"].median())
+        row[f"team_{reading}_ratio_max"] = float(g["ratio"].max())
+        row[f"team_{reading}_violations"] = int(g["violation"].sum())
+    row.update({"exact_solves": int(f["solved"].sum()), "rows": len(f),
+                "wall_seconds": float(tr.seconds["explore"] + tr.seconds["certify"])})
+    return row
 
 
 def run_task(task: Mapping[str, Any]) -> dict:
@@ -538,6 +572,10 @@ def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping
     if kind == "explore":
         lines += ["| configuration | tasks | done | failed | timeout | pending | T min | T median | T max "
                   "| share T < 1.5 M/n_a |", "|" + " --- |" * 10]
+    elif kind == "bound-trace":
+        lines += ["| configuration | tasks | done | failed | timeout | pending | runs with a literal violation "
+                  "| share of literal steps violating | largest excess | team bound / W median (assumption1, "
+                  "empirical) |", "|" + " --- |" * 10]
     else:
         lines += ["| configuration | tasks | done | failed | timeout | pending | steps checked | violations "
                   "| instances violating | max W - W_UB |", "|" + " --- |" * 10]
@@ -547,7 +585,9 @@ def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping
         pending = len(ts) - len(recs)
         rows = [r["row"] for r in recs if r["status"] == "done"]
         head = f"| {cfg} | {len(ts)} | {counts['done']} | {counts['failed']} | {counts['timeout']} | {pending} |"
-        if kind == "explore":
+        if kind == "bound-trace":
+            tail = _trace_tail(rows)
+        elif kind == "explore":
             Ts = [r["T"] for r in rows]
             if Ts:
                 share = sum(r["T"] < 1.5 * r["M"] / r["n_agents"] for r in rows) / len(rows)
@@ -563,6 +603,18 @@ def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping
                 tail = " - | - | - | - |"
         lines.append(head + tail)
     return "\n".join(lines) + "\n"
+
+
+def _trace_tail(rows) -> str:
+    import statistics
+
+    if not rows:
+        return " - | - | - | - |"
+    steps = sum(r["literal_steps"] for r in rows)
+    share = sum(r["literal_violations"] for r in rows) / steps if steps else float("nan")
+    med = [statistics.median(r[f"team_{x}_ratio_median"] for r in rows) for x in ("assumption1", "empirical")]
+    return (f" {sum(r['literal_violations'] > 0 for r in rows)} of {len(rows)} | {share:.3f} | "
+            f"{max(r['literal_max_excess'] for r in rows):.4g} | {med[0]:.3g}, {med[1]:.3g} |")
 
 
 # -- I/O: files and the cluster ------------------------------------------------

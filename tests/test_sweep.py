@@ -120,6 +120,24 @@ def test_validate_bound_task_on_cluster(cluster, tmp_path):
     assert {"violations", "steps_checked", "ratio_max"} <= set(recs[0]["row"])
 
 
+def test_bound_trace_task_on_cluster(cluster, tmp_path):
+    """A bound-trace sweep records the literal failures and the team tightness of a direct trace, and summarizes them."""
+    text = ('task = "bound-trace"\n[base]\npreset = "paper"\nN = 30\nM = 45\nr_comm = 400.0\n'
+            '[grid]\nseed = [0, 1]\nevery = [3]\n')
+    path = _write(tmp_path, text)
+    out = tmp_path / "out"
+    assert run_sweep(path, out, scheduler=cluster.scheduler_address, progress=False, log=_quiet)["done"] == 2
+    spec = load_sweep(path)
+    recs = read_records(out, expand(spec))
+    assert {r["id"]: _strip(r) for r in recs} == _direct(spec)
+    row = recs[0]["row"]
+    assert row["literal_steps"] > 0 and row["team_empirical_ratio_median"] >= 1.0
+    summarize_sweep(out)
+    assert "runs with a literal violation" in (out / "summary.md").read_text()
+    with pytest.raises(ValueError, match="rtol applies only"):
+        parse_sweep({"task": "explore", "grid": {"rtol": [0.01]}})
+
+
 @pytest.fixture(scope="module")
 def failing_sweep(cluster, tmp_path_factory):
     """A sweep whose n_agents = 5 tasks fail (the base has three starts), run on the cluster."""

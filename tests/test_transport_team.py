@@ -1,0 +1,102 @@
+"""The team bound's parts: the dominating tree and grid routings, the team's masses, the bound itself."""
+
+from __future__ import annotations
+
+import numpy as np
+import ot
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import otbench
+from otbench.transport.team import TEAM_READINGS, grid_w1, routing_cost, team_masses, tree_w1
+from otbench.transport.trace import Recorder, team_series
+
+
+@st.composite
+def signed_clouds(draw, max_n: int = 25):
+    """Points with a signed mass (sources > 0, sinks < 0) of total 0."""
+    n = draw(st.integers(2, max_n))
+    seed = draw(st.integers(0, 2**31))
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(0, draw(st.sampled_from([1.0, 100.0, 1500.0])), size=(n, 2))
+    net = rng.uniform(0.01, 1, size=n) * rng.choice([-1, 1], size=n)
+    net[0], net[1] = 1.0, -1.0
+    pos, neg = net[net > 0].sum(), -net[net < 0].sum()
+    net[net > 0] /= pos
+    net[net < 0] /= neg
+    return pts, net
+
+
+def _exact_w1(pts, net):
+    src, snk = net > 0, net < 0
+    C = ot.dist(pts[src], pts[snk], metric="euclidean")
+    return float(ot.emd2(net[src], -net[snk], C))
+
+
+@settings(max_examples=60, deadline=None)
+@given(signed_clouds())
+def test_tree_and_grid_routings_bound_the_euclidean_w1_from_above(cloud):
+    """Both closed-form routings are feasible plans in a metric >= Euclidean, so never below the exact W1."""
+    pts, net = cloud
+    exact = _exact_w1(pts, net)
+    lo = pts.min(axis=0)
+    side = 2 * max(float(np.ptp(pts, axis=0).max()), 1e-9)
+    assert tree_w1(pts, net, origin=lo, side=side) >= exact * (1 - 1e-12) - 1e-12
+    for cells in (1, 3, 16):
+        assert grid_w1(pts, net, cells) >= exact * (1 - 1e-9) - 1e-12
+
+
+def test_tree_w1_of_two_points_is_at_least_their_distance_and_zero_without_flow():
+    """One unit between two points costs at least their distance in the tree; nothing moved costs nothing."""
+    pts = np.array([[0.1, 0.2], [0.9, 0.7]])
+    d = float(np.hypot(*(pts[1] - pts[0])))
+    assert tree_w1(pts, np.array([1.0, -1.0]), origin=(0, 0), side=1.0) >= d
+    assert tree_w1(pts, np.zeros(2), origin=(0, 0), side=1.0) == 0.0
+
+
+def test_tree_w1_refuses_points_outside_its_root_cell():
+    """A point outside the root cell is an error naming the cell, not a wrong number."""
+    with pytest.raises(ValueError, match="root cell"):
+        tree_w1(np.array([[2.0, 0.0]]), np.array([0.0]), origin=(0, 0), side=1.0)
+
+
+@pytest.mark.parametrize("reading", TEAM_READINGS)
+@pytest.mark.parametrize("placed", [1, 7, 300, 3000, 3284])
+def test_team_masses_make_a_probability_measure(reading, placed):
+    """P robot points of mass w plus n_a unspent masses u sum to 1 under both readings, before and past M."""
+    w, u = team_masses(reading, placed, 3000, 3)
+    assert placed * w + 3 * u == pytest.approx(1.0, abs=1e-12)
+    assert w > 0 and u >= 0
+
+
+def test_team_masses_refuse_bad_input():
+    """An unknown reading or no placed point is one ValueError naming the field."""
+    with pytest.raises(ValueError, match="reading"):
+        team_masses("share", 3, 10, 2)
+    with pytest.raises(ValueError, match="placed"):
+        team_masses("empirical", 0, 10, 2)
+
+
+def test_routing_cost_sends_a_lone_unspent_mass_exactly():
+    """With nothing handed out and one agent, the exact-nearest routing is the exact W of its mass to the map."""
+    rng = np.random.default_rng(3)
+    Y = rng.uniform(0, 100, size=(40, 2))
+    x = np.array([[50.0, 50.0]])
+    cost = routing_cost(Y, np.zeros(40), x, np.array([1.0]), n_star=1)
+    assert cost == pytest.approx(float(np.hypot(*(Y - x).T).mean()), rel=1e-9)
+
+
+@pytest.mark.parametrize("reading", TEAM_READINGS)
+def test_team_bound_is_never_below_the_exact_team_w_of_a_run_with_merges(reading):
+    """Consistency check (the bound is a feasible plan's cost): W_team <= bound at every step of a run with merges."""
+    sc = otbench.paper_scenario().replace(M=60, N=50, seed=4, r_comm=500.0)
+    Y = otbench.draw_samples(sc)
+    rec = Recorder(sc.starts)
+    otbench.explore(sc, Y, observers=[rec])
+    assert any(rec.contact) and not all(rec.contact)  # merges, and double coverage before them
+    for item in team_series(rec, reading, Y, sc.M):
+        p = item.problem
+        exact = float(ot.emd2(p.a, p.b, p.cost_matrix()))
+        assert exact <= item.bound * (1 + 1e-9)
+        assert item.routing >= 0

@@ -1,0 +1,123 @@
+"""bound-trace's certified series: exact values equal cold ot.emd, intervals hold the truth, verdicts are right."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import ot
+import pytest
+
+import otbench
+from otbench.transport.trace import SERIES, Recorder, agent_series, bound_trace, team_series
+
+
+@pytest.fixture(scope="module")
+def small_trace():
+    sc = otbench.paper_scenario().replace(M=60, N=50, seed=4, r_comm=500.0)
+    Y = otbench.draw_samples(sc)
+    return sc, Y, bound_trace(sc, Y, rtol=2e-3)
+
+
+def _cold(problem) -> float:
+    return float(ot.emd2(problem.a, problem.b, problem.cost_matrix(), numItermax=10**8))
+
+
+def _items(sc, Y):
+    rec = Recorder(sc.starts)
+    otbench.explore(sc, Y, observers=[rec])
+    items = [it for k in range(sc.n_agents) for it in agent_series(rec, k, Y, sc.M)]
+    return items + [it for r in SERIES[1:] for it in team_series(rec, r, Y, sc.M)]
+
+
+def test_every_exact_value_equals_a_cold_emd_solve_and_every_interval_holds_it(small_trace):
+    """Where solved, w is a cold ot.emd's W to 1e-9 relative; elsewhere the cold W lies in [w_lower, w_upper]."""
+    sc, Y, trace = small_trace
+    f = trace.frame
+    items = _items(sc, Y)
+    assert len(items) == len(f)
+    for (_, row), it in zip(f.iterrows(), items):
+        assert (row["step"], row["agent"], row["reading"]) == (it.step, it.agent, it.reading)
+        cold = _cold(it.problem)
+        if row["solved"]:
+            assert row["w"] == pytest.approx(cold, rel=1e-9)
+        assert row["w_lower"] <= cold * (1 + 1e-9) and cold <= row["w_upper"] * (1 + 1e-9)
+        assert row["w_upper"] - row["w_lower"] <= 2e-3 * row["w_upper"] + 1e-9
+
+
+def test_verdicts_follow_the_certified_interval(small_trace):
+    """A violation is certified (w_lower above the bound); a step that holds has w_upper at or below it."""
+    f = small_trace[2].frame
+    assert f["decided"].all()
+    assert (f.loc[f["violation"], "w_lower"] > f.loc[f["violation"], "bound"]).all()
+    ok = f[~f["violation"]]
+    assert (ok["w_upper"] <= ok["bound"] * (1 + 1e-9) + 1e-9).all()
+
+
+def test_the_team_bound_holds_and_the_literal_bound_fails_only_after_a_merge(small_trace):
+    """Team rows never violate (a feasible plan, consistency check); literal violations start at a contact or later."""
+    f = small_trace[2].frame
+    assert not f.loc[f["agent"] < 0, "violation"].any()
+    for k in range(3):
+        g = f[(f["agent"] == k)].sort_values("step")
+        if g["violation"].any():
+            first_bad = int(g.loc[g["violation"], "step"].min())
+            first_contact = int(g.loc[g["contact"], "step"].min())
+            assert first_contact <= first_bad
+
+
+def test_literal_bound_holds_at_every_step_for_one_agent():
+    """Theorem 1 for one agent (Assumption 1): no literal violation at any step."""
+    sc = otbench.paper_scenario().replace(M=40, N=30, starts=((1000.0, 200.0),), seed=2)
+    trace = bound_trace(sc, series=("literal",))
+    assert len(trace.frame) == 40 and not trace.frame["violation"].any()
+
+
+def test_the_minimal_counterexample_is_reported_with_its_excess():
+    """docs/bound.md's N = 1, M = 2 case: agent 1's literal W is twice its W_UB after the merge."""
+    y = np.array([[87.0, 29.0]])
+    sc = otbench.paper_scenario().replace(N=1, M=2, starts=((60.0, 78.0), (72.0, 92.0)), r_comm=30.0,
+                                          domain=(100.0, 100.0))
+    trace = bound_trace(sc, y, series=("literal",))
+    bad = trace.frame[trace.frame["violation"]]
+    assert list(bad["agent"]) == [1]
+    assert bad["w"].iloc[0] == pytest.approx(2 * bad["bound"].iloc[0], rel=1e-9)
+    s = trace.summary()["agent 1/literal"]
+    assert s["violations"] == 1 and s["max_excess"] == pytest.approx(bad["bound"].iloc[0], rel=1e-9)
+
+
+def test_summary_counts_match_the_frame(small_trace):
+    """The summary's per-series counts are those of the frame."""
+    f = small_trace[2].frame
+    s = small_trace[2].summary()
+    assert set(s) == {"agent 0/literal", "agent 1/literal", "agent 2/literal", "team/assumption1",
+                      "team/empirical"}
+    g = f[(f["agent"] == 0) & (f["reading"] == "literal")]
+    assert s["agent 0/literal"]["steps"] == len(g) and s["agent 0/literal"]["violations"] == int(g["violation"].sum())
+    assert s["team/empirical"]["ratio_median"] == pytest.approx(
+        float(f.loc[f["reading"] == "empirical", "ratio"].median()))
+
+
+def test_every_keeps_each_series_last_step():
+    """every = 7 traces every 7th step of each series and always its last."""
+    sc = otbench.paper_scenario().replace(M=40, N=30, seed=1)
+    f = bound_trace(sc, series=("literal", "empirical"), every=7).frame
+    team = f[f["agent"] < 0]["step"].tolist()
+    assert team[:-1] == list(range(7, team[-1], 7))[: len(team) - 1] and team[-1] == f["step"].max()
+
+
+@pytest.mark.parametrize("kw, match", [({"rtol": 1.5}, "rtol"), ({"series": ("share",)}, "series"),
+                                       ({"every": 0}, "every")])
+def test_bad_arguments_are_refused_before_any_work(kw, match):
+    """An out-of-range rtol, an unknown series or every < 1 is one ValueError naming the field."""
+    sc = otbench.paper_scenario().replace(M=20, N=20)
+    with pytest.raises(ValueError, match=match):
+        bound_trace(sc, **kw)
+
+
+def test_ratio_is_bound_over_w(small_trace):
+    """ratio = bound / w on every row (w > 0 here)."""
+    f = small_trace[2].frame
+    assert (f["w"] > 0).all()
+    assert np.allclose(f["ratio"], f["bound"] / f["w"], rtol=1e-12)
+    assert all(math.isfinite(v) for v in f["seconds"])
