@@ -106,8 +106,32 @@ class ExplorationResult:
         return self.steps["step"][rows], self.steps["w_ub"][rows]
 
     def final_w_ub(self) -> list[float]:
-        """Each agent's last computed W_UB (after its last step, when W_UB is computed at every step)."""
-        return [float(self.w_ub(k)[1][-1]) for k in range(self.scenario.n_agents)]
+        """Each agent's ``W_UB^k(T)`` (Theorem 1, eq. 7) at the end of the run, in mass x distance.
+
+        ``W_UB^k(T) = sum_{q in N_k} [sum_{i<=T} W~^q(i) + sum_j n^q_T(y_j) ||x^q_T - y_j||]``
+        with the views :attr:`final_weights`, each agent's last position and,
+        under ``readings.bound = "component"``, ``k``'s contact group at those
+        positions (who is present as in the run). This is not the last logged
+        ``w_ub`` of the table where a merge emptied (or shrank) an agent's view
+        after its last step: the table's value used the view before that merge.
+        """
+        sc = self.scenario
+        cum = [sum(self.steps["w_tilde"][self._agent_rows(q)].tolist()) for q in range(sc.n_agents)]  # (in step order)
+        ends = [tuple(self.positions(q)[-1]) for q in range(sc.n_agents)]
+        rest = [float(np.dot(self.final_weights[q], np.hypot(self.samples[:, 0] - x, self.samples[:, 1] - y)))
+                * sc.unit_scale for q, (x, y) in enumerate(ends)]
+        return [sum(cum[q] + rest[q] for q in self._bound_group(k, ends)) for k in range(sc.n_agents)]
+
+    def _bound_group(self, k: int, ends: list[tuple[float, float]]) -> list[int]:
+        """``N_k`` at ``T``: ``k`` alone (``bound = "own"``) or its contact group at the final positions."""
+        from .engine.contact import contact_group
+
+        rd = self.scenario.readings
+        if rd.bound == "own":
+            return [k]
+        present = [rd.finished_agents_communicate or bool(self.final_weights[q].any()) for q in range(len(ends))]
+        present[k] = True
+        return contact_group(k, ends, present, self.scenario.r_comm, rd.comm)
 
     def to_frame(self):
         """The per-step table as a pandas DataFrame."""

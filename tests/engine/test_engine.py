@@ -695,9 +695,9 @@ def test_w_ub_every_k_logs_the_same_values_at_fewer_rows(ex, every):
     for c in STEP_COLUMNS:
         if c != "w_ub":
             assert np.array_equal(st_[c], full.steps[c])
-    for k in range(sc.n_agents):  # final_w_ub: each agent's last computed value
-        t, w = some.w_ub(k)
-        assert some.final_w_ub()[k] == w[-1] and not np.isnan(w).any()
+    for k in range(sc.n_agents):  # w_ub(k) drops the unlogged rows
+        assert not np.isnan(some.w_ub(k)[1]).any()
+    assert some.final_w_ub() == full.final_w_ub()  # (W_UB at T does not depend on which rows were logged)
 
 
 def test_w_ub_every_auto_is_every_step_at_the_papers_size():
