@@ -338,9 +338,13 @@ def paper_scenario() -> Scenario:
     43 end near ``M/n_a`` (T = 1029..1099, median 1061) when all three agents
     meet while finishing the lower clusters; the others take 1607..3000 steps (median 2357), when
     one agent never meets the others before they finish. The preset's
-    ``seed = 36`` is the draw whose run is closest to the paper's report
-    (T = 1095 against 1092; first contact at t = 784, all three connected at
-    t = 799 against 761 and 799); pass another seed to see another draw.
+    ``seed = 36`` is the draw closest to the paper's report in (T, all three
+    connected): ``max(|T - 1092|, |t_all - 799|) = 3`` (T = 1095, all connected
+    at t = 799), the smallest of seeds 0-99 and the only one, with the first
+    contact (t = 784 against 761) left out. By the summed absolute error over
+    (T, first contact, all connected) seed 17 (1087, 755, 797) is closer (13
+    against 26): ``benchmarks/paper_seed_distance.py``,
+    ``results/paper_seed_distance.csv``. Pass another seed to see another draw.
     """
     return Scenario(
         domain=(1500.0, 1800.0),

@@ -84,8 +84,9 @@ def explore(
     w_ub_every : int or "auto"
         Compute ``W_UB`` (an O(N) sum) at every ``w_ub_every``-th time step and
         at the step where an agent's own hand-out empties its view; other rows
-        hold NaN (an agent emptied by a merge keeps its last computed value:
-        ``ExplorationResult.final_w_ub``). ``"auto"`` (default): every step up
+        hold NaN (the table of an agent emptied by a merge ends at its last
+        computed value; ``ExplorationResult.final_w_ub`` reports W_UB at ``T``,
+        with the views then). ``"auto"`` (default): every step up
         to ``N = 5000``, then every ``ceil(N / 5000)``-th
         (:func:`resolve_w_ub_every`). ``W~`` and its running sum are kept at
         every step whatever this is, so nothing else in the run changes.
