@@ -11,6 +11,7 @@ from .scenario import Scenario
 
 __all__ = [
     "run_seeds", "SEED_COLUMNS", "random_scenario", "check_bound", "validate_bound_batch", "BOUND_COLUMNS",
+    "bound_summary", "what_a_zero_shows",
 ]
 
 SEED_COLUMNS = ("seed", "T", "first_contact_t", "all_connected_t", "steps_min", "steps_max", "final_w_ub_mean", "wall_seconds")
@@ -172,3 +173,42 @@ def validate_bound_batch(
                 if report is not None:
                     report(len(rows), total)
     return pd.DataFrame(rows, columns=list(BOUND_COLUMNS)), kept
+
+
+def what_a_zero_shows(definition: str, n_agents) -> str:
+    """What zero violations of ``definition`` over instances with these agent counts show.
+
+    With one agent every reading is Assumption 1's LP, and ``W <= W_UB`` is
+    Theorem 1. With several, ``"share"`` takes its reference from the marginals
+    of the bound's own plan and ``"team"`` sums ``"share"`` problems, so a zero
+    holds by construction (a consistency check); ``"trajectory"`` is Theorem 1
+    read literally, which merges can break (``docs/bound.md``).
+    """
+    counts = {int(n) for n in n_agents}
+    if counts <= {1}:
+        return "Theorem 1 (one agent, Assumption 1)"
+    if definition == "trajectory":
+        return "Theorem 1 as stated (literal reading; may fail after merges)"
+    several = "consistency check (holds by construction)"
+    return f"Theorem 1 where one agent; {several} where several" if 1 in counts else several
+
+
+def bound_summary(table):
+    """One row per reading of a :data:`BOUND_COLUMNS` table: counts, the largest excess and the tightness.
+
+    ``median_of_instance_medians`` is the median over instances of each
+    instance's median ``W_UB / W`` (not the median over all steps);
+    ``ratio_min`` / ``ratio_max`` are the smallest and largest ``W_UB / W`` of
+    any checked step; ``what_a_zero_shows`` says whether zero violations there
+    are evidence for Theorem 1 or a consistency check (:func:`what_a_zero_shows`).
+    """
+    g = table.groupby("definition").agg(
+        instances=("instance", "count"), steps=("steps_checked", "sum"), violations=("violations", "sum"),
+        instances_violated=("violations", lambda v: int((v > 0).sum())),
+        max_w_minus_ub=("max_w_minus_ub", "max"), ratio_min=("ratio_min", "min"),
+        median_of_instance_medians=("ratio_median", "median"), ratio_max=("ratio_max", "max"),
+        solver_seconds=("solver_seconds", "sum"),
+    )
+    agents = table.groupby("definition")["n_agents"]
+    g["what_a_zero_shows"] = [what_a_zero_shows(d, agents.get_group(d)) for d in g.index]
+    return g

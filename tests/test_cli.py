@@ -125,6 +125,16 @@ def test_validate_bound_writes_table_and_plot(tmp_path):
     assert (out / "bound_0_share.png").stat().st_size > 1000
 
 
+def test_validate_bound_output_labels_consistency_checks_and_the_median(tmp_path, capsys):
+    """The printed summary says which zeros hold by construction and that its median is of per-instance medians."""
+    rc = main(["validate-bound", "--instances", "2", "--agents", "2-3", "--size", "5-12", "--paper-size", "0x0",
+               "--definition", "share", "--definition", "team", "--no-progress", "--out", str(tmp_path / "vb")])
+    out = capsys.readouterr().out
+    assert rc == 0 and "median_of_instance_medians" in out
+    assert "share: 0 violations (consistency check (holds by construction))" in out
+    assert "team: 0 violations (consistency check (holds by construction))" in out
+
+
 @pytest.mark.parametrize("args", [["--instances", "-1"], ["--agents", "0"], ["--paper-size", "3"], ["--every", "0"]])
 def test_validate_bound_bad_input_exits_2(tmp_path, args):
     """Bad validate-bound options exit 2 with a message, no traceback."""

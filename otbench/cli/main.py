@@ -420,12 +420,13 @@ def _write_validate(out: Path, table, records) -> int:
     finally:
         if "matplotlib.pyplot" in sys.modules:  # the bound plots are pyplot figures
             sys.modules["matplotlib.pyplot"].close("all")
-    g = table.groupby("definition").agg(
-        instances=("instance", "count"), steps=("steps_checked", "sum"), violations=("violations", "sum"),
-        max_w_minus_ub=("max_w_minus_ub", "max"), ratio_median=("ratio_median", "median"),
-        ratio_max=("ratio_max", "max"), solver_seconds=("solver_seconds", "sum"),
-    )
-    print(g.to_string())
+    from ..experiments import bound_summary
+
+    g = bound_summary(table)
+    print(g.drop(columns="what_a_zero_shows").to_string())
+    for d, meaning in g["what_a_zero_shows"].items():
+        print(f"{d}: {g.at[d, 'violations']} violations ({meaning})")
+    print("median_of_instance_medians: the median over instances of each instance's median W_UB / W")
     print(f"wrote {out / 'bound.parquet'}, {out / 'bound.csv'}, {len(records)} plot(s) and {out / 'manifest.json'}")
     return 0
 
