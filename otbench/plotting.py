@@ -91,7 +91,11 @@ def _snapshot_panel(ax, result: ExplorationResult, s: int, paths, asked: int) ->
 
 def _bound_panel(ax, result: ExplorationResult, agent: int) -> None:
     t, w = result.w_ub(agent)
+    final = result.final_w_ub()[agent]  # W_UB at T (a merge after the agent's last step can lower it)
     ax.plot(t, w, color=_colour(agent), lw=1.4)
+    if final != w[-1] or t[-1] != result.T:
+        ax.plot([t[-1], result.T], [w[-1], final], ":", color=_colour(agent), lw=1.0)
+        ax.plot([result.T], [final], "o", color=_colour(agent), ms=3)
     spans = _runs(sorted({e.step for e in result.contacts if agent in e.members and len(e.members) > 1}))
     if spans:  # one collection of merged bands, not one patch per step (211 patches took 0.17 s)
         ax.broken_barh([(a - 0.5, b - a + 1) for a, b in spans], (0, 1), transform=ax.get_xaxis_transform(),
@@ -101,7 +105,7 @@ def _bound_panel(ax, result: ExplorationResult, agent: int) -> None:
     ax.set_xlim(0, max(result.T, 1))
     ax.set_xlabel("time step t", fontsize=9)
     ax.set_ylabel("W_UB (mass \u00d7 domain units, log scale)", fontsize=9)
-    ax.set_title(f"bound W_UB of agent {agent}: final {w[-1]:.4g}", fontsize=11, y=1.0, pad=4)
+    ax.set_title(f"bound W_UB of agent {agent}: {final:.4g} at T = {result.T}", fontsize=11, y=1.0, pad=4)
     ax.tick_params(labelsize=8)
     ax.grid(True, which="major", alpha=0.3)
 

@@ -90,3 +90,21 @@ def test_contact_steps_merge_into_bands():
     from otbench.plotting import _runs
 
     assert _runs([1, 2, 3, 7, 9, 10]) == [(1, 3), (7, 7), (9, 10)] and _runs([]) == []
+
+
+def test_bound_panel_ends_at_w_ub_at_T_when_a_merge_lowered_it():
+    """Where a merge empties an agent's view after its last step, the panel ends at W_UB(T) and its title says so."""
+    from otbench.scenario import Scenario
+
+    rng = np.random.default_rng(17)  # (the two-agent run of tests/test_result.py: agent 0's view emptied by a merge)
+    starts = tuple((float(x), float(y)) for x, y in rng.uniform(0, 100, (2, 2)))
+    sc = Scenario(domain=(100.0, 100.0), means=((50.0, 50.0),), covariances=(((400.0, 0.0), (0.0, 400.0)),),
+                  mixture_weights=(1.0,), N=30, M=20, starts=starts, h=3, u_max=5.0, seed=17, r_comm=30.0)
+    r = otbench.explore(sc)
+    final = r.final_w_ub()[0]
+    assert final < r.w_ub(0)[1][-1]
+    fig = figure_paper(r, snapshots=[0, r.T], agent=0)
+    panel = [ax for ax in fig.axes if ax.get_visible() and ax.axison][-1]
+    last = panel.get_lines()[-1]
+    assert (last.get_xdata()[-1], last.get_ydata()[-1]) == (r.T, final)
+    assert panel.get_title() == f"bound W_UB of agent 0: {final:.4g} at T = {r.T}"
