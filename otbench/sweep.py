@@ -526,9 +526,13 @@ def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping
     ``explore``: the distribution of ``T`` over the finished runs (count, min,
     median, max) and the share of runs with ``T < 1.5 M / n_agents``.
     ``validate-bound``: instances, steps checked, violations, instances with a
-    violation and the largest ``W - W_UB``.
+    violation, the largest ``W - W_UB`` and what zero violations there show
+    (:func:`otbench.experiments.what_a_zero_shows`: Theorem 1, or a
+    consistency check that holds by construction).
     """
     import statistics
+
+    from .experiments import what_a_zero_shows
 
     by_id = {r["id"]: r for r in records}
     configs: dict[str, list[Task]] = {}
@@ -540,7 +544,7 @@ def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping
                   "| share T < 1.5 M/n_a |", "|" + " --- |" * 10]
     else:
         lines += ["| configuration | tasks | done | failed | timeout | pending | steps checked | violations "
-                  "| instances violating | max W - W_UB |", "|" + " --- |" * 10]
+                  "| instances violating | max W - W_UB | what a zero shows |", "|" + " --- |" * 11]
     for cfg, ts in configs.items():
         recs = [by_id[t.id] for t in ts if t.id in by_id]
         counts = {s: sum(r["status"] == s for r in recs) for s in ("done", "failed", "timeout")}
@@ -557,10 +561,12 @@ def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping
         else:
             if rows:
                 gaps = [r["max_w_minus_ub"] for r in rows if r["max_w_minus_ub"] == r["max_w_minus_ub"]]
+                meaning = what_a_zero_shows(rows[0]["definition"], [r["n_agents"] for r in rows])
                 tail = (f" {sum(r['steps_checked'] for r in rows)} | {sum(r['violations'] for r in rows)} | "
-                        f"{sum(r['violations'] > 0 for r in rows)} | {max(gaps) if gaps else float('nan'):.3g} |")
+                        f"{sum(r['violations'] > 0 for r in rows)} | {max(gaps) if gaps else float('nan'):.3g} "
+                        f"| {meaning} |")
             else:
-                tail = " - | - | - | - |"
+                tail = " - | - | - | - | - |"
         lines.append(head + tail)
     return "\n".join(lines) + "\n"
 

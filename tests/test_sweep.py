@@ -22,6 +22,7 @@ from otbench.sweep import (
     run_sweep,
     run_task,
     summarize_sweep,
+    summary_markdown,
     sweep_status,
     task_id,
 )
@@ -118,6 +119,9 @@ def test_validate_bound_task_on_cluster(cluster, tmp_path):
     recs = read_records(out, expand(spec))
     assert {r["id"]: _strip(r) for r in recs} == _direct(spec)
     assert {"violations", "steps_checked", "ratio_max"} <= set(recs[0]["row"])
+    summary = summary_markdown("validate-bound", expand(spec), recs).splitlines()
+    assert summary[2].endswith("| what a zero shows |")  # (three agents: share and team hold by construction)
+    assert all(line.endswith("| consistency check (holds by construction) |") for line in summary[4:])
 
 
 @pytest.fixture(scope="module")
