@@ -13,6 +13,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import statistics
 import subprocess
@@ -44,6 +45,8 @@ def main(argv=None) -> None:
         times.append(time.perf_counter() - t0)
         print(f"run {i + 1}: {times[-1]:.2f} s; {out.stdout.strip().splitlines()[-1]}")
     print(f"median of {len(times)}: {statistics.median(times):.2f} s (wall, fresh interpreter each run)")
+    print(f"cores allowed: {sorted(os.sched_getaffinity(0))} of {os.cpu_count()}; "
+          f"load average (1 min) at the end: {os.getloadavg()[0]:.2f} (other processes share the machine)")
 
 
 if __name__ == "__main__":
