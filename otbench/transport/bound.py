@@ -14,9 +14,11 @@ several agents it is not; ``definition`` names the reading (derivations in
     Agent ``k``'s own robot points (``1/M`` each) plus its view's remaining
     mass ``V`` at ``x_t``, against its *share* of the reference: what it handed
     out itself plus what its view still holds, ``nu^k = h^k + n^k_t``. The
-    masses agree (``t/M + V``), the bound's plan is feasible for this LP, so
-    ``W <= W_UB`` must hold at every step. With one agent this is exactly
-    Assumption 1.
+    masses agree (``t/M + V``) and the bound's plan is feasible for this LP, so
+    ``W <= W_UB`` holds at every step *by construction*: with several agents
+    its zero violations are a consistency check of the bookkeeping, not
+    evidence for Theorem 1. With one agent this is exactly Assumption 1, and
+    ``W <= W_UB`` is Theorem 1.
 ``"trajectory"``
     Agent ``k``'s own robot points plus ``(M - t)/M`` at ``x_t`` against the
     whole reference (``1/N`` each): how well its trajectory alone matches the
@@ -26,7 +28,9 @@ several agents it is not; ``definition`` names the reading (derivations in
     The sum of the ``"share"`` measures over ``k``'s contact group, against the
     group's bound (each member's own ``W_UB`` summed: eq. 7 with ``N_k`` the
     group, which ``Readings(bound="component")`` reports); by subadditivity of
-    ``W`` the bound holds.
+    ``W`` the bound holds, again by construction (a consistency check). The
+    team's literal W and a bound on it that holds after merges are
+    :mod:`otbench.transport.team` and :mod:`otbench.transport.trace`.
 
 Masses are taken in exact integer units (``1/(M*N)`` of the total) and
 converted to floats only for the backend.
