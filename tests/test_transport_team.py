@@ -100,3 +100,20 @@ def test_team_bound_is_never_below_the_exact_team_w_of_a_run_with_merges(reading
         exact = float(ot.emd2(p.a, p.b, p.cost_matrix()))
         assert exact <= item.bound * (1 + 1e-9)
         assert item.routing >= 0
+
+
+def test_team_bound_table_matches_the_trace_bounds_and_the_tree_routing_is_never_tighter():
+    """team_bound_table gives the trace's bounds ("best"); the quadtree alone is a valid but looser routing."""
+    from otbench.transport.trace import team_bound_table
+
+    sc = otbench.paper_scenario().replace(M=60, N=50, seed=4, r_comm=500.0)
+    Y = otbench.draw_samples(sc)
+    rec = Recorder(sc.starts)
+    otbench.explore(sc, Y, observers=[rec])
+    best = team_bound_table(rec, Y, sc.M, "empirical")
+    tree = team_bound_table(rec, Y, sc.M, "empirical", routing="tree")
+    series = [it.bound for it in team_series(rec, "empirical", Y, sc.M)]
+    assert np.allclose(best["bound"], series, rtol=1e-12)
+    assert (tree["bound"] >= best["bound"] * (1 - 1e-12)).all() and (tree["bound"] > best["bound"]).any()
+    with pytest.raises(ValueError, match="routing"):
+        team_bound_table(rec, Y, sc.M, routing="star")

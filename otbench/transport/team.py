@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-__all__ = ["TEAM_READINGS", "team_masses", "tree_w1", "grid_w1", "routing_cost", "team_bound", "QUADTREE_LEVELS", "QUADTREE_SHIFTS"]
+__all__ = ["TEAM_READINGS", "team_masses", "tree_w1", "grid_w1", "routing_cost", "ROUTINGS", "team_bound", "QUADTREE_LEVELS", "QUADTREE_SHIFTS"]
 
 #: The team's trajectory measures (``docs/bound.md``).
 #:
@@ -92,18 +92,32 @@ def tree_w1(points: np.ndarray, net: np.ndarray, *, origin, side: float, levels:
     p = (np.asarray(points, dtype=np.float64) - np.asarray(origin, dtype=np.float64)) / side
     if np.any(p < 0) or np.any(p >= 1):
         raise ValueError("every point must lie inside the root cell [origin, origin + side)")
+    if not 1 <= levels <= 24:
+        raise ValueError(f"levels must be in [1, 24], got {levels!r}")
     net = np.asarray(net, dtype=np.float64)
     scale = 2**levels
     cell = np.floor(p * scale).astype(np.int64)
     centre = (cell + 0.5) / scale
     total = float(np.dot(np.hypot(*(p - centre).T), np.abs(net))) * side
+    # cells in Morton (Z) order: every coarser cell is a contiguous run of the sorted codes
+    code = _spread_bits(cell[:, 0]) << 1 | _spread_bits(cell[:, 1])
+    order = np.argsort(code, kind="stable")
+    code, net = code[order], net[order]
     for level in range(levels, 0, -1):
-        key = (cell[:, 0] << 32) | cell[:, 1]
-        _, inverse = np.unique(key, return_inverse=True)
-        sums = np.bincount(inverse.ravel(), net)
+        key = code >> (2 * (levels - level))
+        starts = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
+        sums = np.add.reduceat(net, starts)
         total += math.sqrt(2.0) / 4.0 * side / 2 ** (level - 1) * float(np.abs(sums).sum())
-        cell >>= 1
     return total
+
+
+def _spread_bits(v: np.ndarray) -> np.ndarray:
+    """Bits of ``v`` (< 2**24) spread to the even positions (Morton interleave)."""
+    v = v.astype(np.uint64) & np.uint64(0xFFFFFF)
+    out = np.zeros_like(v)
+    for bit in range(24):
+        out |= ((v >> np.uint64(bit)) & np.uint64(1)) << np.uint64(2 * bit)
+    return out.astype(np.int64)
 
 
 def _nearest_share(points: np.ndarray, mass: np.ndarray, samples: np.ndarray, deficit: np.ndarray):
@@ -156,16 +170,23 @@ def grid_w1(points: np.ndarray, net: np.ndarray, cells: int) -> float:
     return cost + float(np.sum(G * C)) * total
 
 
-def _tree(points: np.ndarray, net: np.ndarray) -> float:
-    """The cheapest of the shifted quadtrees and the grids of :data:`GRID_CELLS`."""
+def _quadtrees(points: np.ndarray, net: np.ndarray) -> float:
+    """The cheapest of the shifted quadtrees of :data:`QUADTREE_SHIFTS`."""
     lo, hi = points.min(axis=0), points.max(axis=0)
     side = 2.0 * max(float((hi - lo).max()), 1e-12)
-    tree = min(tree_w1(points, net, origin=lo - np.asarray(shift) * side / 2, side=side) for shift in QUADTREE_SHIFTS)
-    return min([tree] + [grid_w1(points, net, c) for c in GRID_CELLS])
+    return min(tree_w1(points, net, origin=lo - np.asarray(shift) * side / 2, side=side) for shift in QUADTREE_SHIFTS)
+
+
+def _tree(points: np.ndarray, net: np.ndarray) -> float:
+    """The cheapest of the shifted quadtrees and the grids of :data:`GRID_CELLS`."""
+    return min([_quadtrees(points, net)] + [grid_w1(points, net, c) for c in GRID_CELLS])
+
+
+ROUTINGS = ("best", "tree")
 
 
 def routing_cost(samples: np.ndarray, supplied: np.ndarray, sources: np.ndarray, source_mass: np.ndarray,
-                 n_star: int = 0) -> float:
+                 n_star: int = 0, routing: str = "best") -> float:
     """An upper bound on W1 of routing the leftovers onto what is still uncovered.
 
     The leftovers are each sample's double coverage ``(S_j - 1/N)^+`` and the
@@ -175,12 +196,17 @@ def routing_cost(samples: np.ndarray, supplied: np.ndarray, sources: np.ndarray,
     (:func:`grid_w1`, :data:`GRID_CELLS`), or the first
     ``n_star`` sources (the agents' unspent masses) sent exactly onto the
     cheapest part of the uncovered mass (an ``(n_star + 1) x N`` transport
-    problem) and the rest the same way onto what that leaves.
+    problem) and the rest the same way onto what that leaves. ``routing =
+    "tree"`` prices the quadtrees alone (O(N log N)).
     """
+    if routing not in ROUTINGS:
+        raise ValueError(f"routing must be one of {', '.join(ROUTINGS)}, got {routing!r}")
     N = len(samples)
     excess = supplied - 1.0 / N
     deficit = np.maximum(-excess, 0.0)
     pts = np.vstack([samples, sources]) if len(sources) else samples
+    if routing == "tree":
+        return _quadtrees(pts, np.concatenate([excess, source_mass]))
     best = _tree(pts, np.concatenate([excess, source_mass]))
     if n_star and float(source_mass[:n_star].sum()) > 0 and float(deficit.sum()) > 0:
         cost, left = _nearest_share(sources[:n_star], source_mass[:n_star], samples, deficit)
@@ -191,7 +217,7 @@ def routing_cost(samples: np.ndarray, supplied: np.ndarray, sources: np.ndarray,
 
 
 def team_bound(samples: np.ndarray, supplied: np.ndarray, sources: np.ndarray, source_mass: np.ndarray,
-               sent_cost: float, n_star: int = 0) -> tuple[float, float]:
+               sent_cost: float, n_star: int = 0, routing: str = "best") -> tuple[float, float]:
     """The team bound: ``sent_cost`` plus :func:`routing_cost` of the leftovers.
 
     Parameters
@@ -206,12 +232,14 @@ def team_bound(samples: np.ndarray, supplied: np.ndarray, sources: np.ndarray, s
     sent_cost : float
         ``sum_i f_i W~_i``: the cost of the hand-outs as sent.
     n_star : int
-        How many of the first sources :func:`routing_cost` may send in proportion.
+        How many of the first sources :func:`routing_cost` may route exactly.
+    routing : {"best", "tree"}
+        Which routings :func:`routing_cost` prices.
 
     Returns
     -------
     (bound, routing)
         The bound and its routing part (``bound - sent_cost``).
     """
-    routing = routing_cost(samples, supplied, sources, source_mass, n_star)
-    return sent_cost + routing, routing
+    cost = routing_cost(samples, supplied, sources, source_mass, n_star, routing)
+    return sent_cost + cost, cost

@@ -32,7 +32,8 @@ from .carry import CarriedCertificate
 from .problem import TransportProblem
 from .team import TEAM_READINGS, team_bound, team_masses
 
-__all__ = ["Recorder", "BoundTrace", "bound_trace", "agent_series", "team_series", "certify_series",
+__all__ = ["Recorder", "BoundTrace", "bound_trace", "agent_series", "team_series", "team_bound_table",
+           "certify_series",
            "SERIES", "COLUMNS"]
 
 #: Every series a trace can hold: the per-agent literal reading and the team's two.
@@ -117,17 +118,15 @@ def _scalings(w: float, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.minimum(1.0, ratio), ratio
 
 
-def team_series(rec: Recorder, reading: str, samples: np.ndarray, M: int, every: int = 1):
-    """The team's problems under ``reading`` after every agent's turn of each ``every``-th step, and the team bound.
-
-    Rows ``0 .. n_agents-1`` are the agents' unspent masses at their positions
-    (zero under ``"empirical"``), then the placed robot points in the order placed.
-    """
+def _team_steps(rec: Recorder, reading: str, samples: np.ndarray, M: int, every: int, routing: str):
+    """``(t, robot points, robot masses, bound, routing part, contact)`` after every agent's turn of step ``t``."""
     check_choice("reading", reading, TEAM_READINGS)
     N, n_agents = len(samples), len(rec.starts)
-    b = np.full(N, 1.0 / N)
     e_row, e_col, e_mass, m_row, cost_row, pos = _handout_tables(rec, samples, M, N)
-    steps = np.asarray(rec.step)
+    steps, agents = np.asarray(rec.step), np.asarray(rec.agent)
+    rows_of = [np.flatnonzero(agents == k) for k in range(n_agents)]
+    contact_at = np.zeros(int(steps.max()) + 1 if len(steps) else 1, bool)
+    contact_at[steps[np.asarray(rec.contact, bool)]] = True
     last = int(steps.max()) if len(steps) else 0
     for t in range(1, last + 1):
         if t % every and t != last:
@@ -135,20 +134,65 @@ def team_series(rec: Recorder, reading: str, samples: np.ndarray, M: int, every:
         P = int(np.searchsorted(steps, t, side="right"))  # rows are in step order
         w, u = team_masses(reading, P, M, n_agents)
         here = rec.starts.copy()
-        for r in range(P):
-            here[rec.agent[r]] = pos[r]
+        for k, rows in enumerate(rows_of):
+            i = int(np.searchsorted(rows, P)) - 1
+            if i >= 0:
+                here[k] = pos[rows[i]]
         sel = e_row < P
         src = np.vstack([here, pos[:P]])
-        bound, routing = math.inf, math.nan
+        bound, part = math.inf, math.nan
         for f in _scalings(w, m_row[:P]):  # each a feasible plan: keep the cheaper
             supplied = np.bincount(e_col[sel], e_mass[sel] * f[e_row[sel]], minlength=N)
             src_mass = np.concatenate([np.full(n_agents, u), np.maximum(w - f * m_row[:P], 0.0)])
-            b_f, r_f = team_bound(samples, supplied, src, src_mass, float(np.dot(f, cost_row[:P])), n_agents)
+            b_f, r_f = team_bound(samples, supplied, src, src_mass, float(np.dot(f, cost_row[:P])), n_agents,
+                                  routing=routing)
             if b_f < bound:
-                bound, routing = b_f, r_f
-        a = np.concatenate([np.full(n_agents, u), np.full(P, w)])
-        contact = bool(np.any(np.asarray(rec.contact)[steps == t]))
-        yield _Item(t, -1, reading, TransportProblem(src, a, samples, b), bound, contact, routing)
+                bound, part = b_f, r_f
+        yield t, src, np.concatenate([np.full(n_agents, u), np.full(P, w)]), bound, part, bool(contact_at[t])
+
+
+def team_series(rec: Recorder, reading: str, samples: np.ndarray, M: int, every: int = 1):
+    """The team's problems under ``reading`` after every agent's turn of each ``every``-th step, and the team bound.
+
+    Rows ``0 .. n_agents-1`` are the agents' unspent masses at their positions
+    (zero under ``"empirical"``), then the placed robot points in the order placed.
+    """
+    b = np.full(len(samples), 1.0 / len(samples))
+    for t, src, a, bound, part, contact in _team_steps(rec, reading, samples, M, every, "best"):
+        yield _Item(t, -1, reading, TransportProblem(src, a, samples, b), bound, contact, part)
+
+
+def team_bound_table(rec: Recorder, samples, M: int, reading: str = "empirical", *, every: int = 1,
+                     routing: str = "best"):
+    """The team bound of ``docs/bound.md`` (T) at every (``every``-th) step of a recorded run, without exact W.
+
+    Parameters
+    ----------
+    rec : Recorder
+        The observer that was passed to :func:`otbench.explore`.
+    samples : array, shape (N, 2)
+    M : int
+        The scenario's robot-point budget.
+    reading : {"assumption1", "empirical"}
+        Which team measure the bound is for.
+    every : int
+    routing : {"best", "tree"}
+        :func:`otbench.transport.team.routing_cost`'s choice: ``"tree"`` is the
+        quadtree alone (O(N log N) per step), ``"best"`` also tries the grids and
+        the exact routing of the unspent masses.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``step``, ``bound``, ``routing`` (its routing part), ``contact``.
+    """
+    import pandas as pd
+
+    check_int("every", every)
+    Y = np.asarray(samples, dtype=np.float64)
+    rows = [(t, bound, part, contact) for t, _, _, bound, part, contact in _team_steps(rec, reading, Y, M, every,
+                                                                                           routing)]
+    return pd.DataFrame(rows, columns=["step", "bound", "routing", "contact"])
 
 
 def _verdict(lower: float, upper: float, bound: float, tol: float) -> tuple[bool, bool]:
