@@ -481,10 +481,11 @@ def plot_bound_trace(frame, *, title: str = ""):
                          fontsize=8)
     if len(team):
         ax = axes[len(agents)]
-        for reading, colour in (("assumption1", "tab:purple"), ("empirical", "tab:brown")):
+        for reading, colour, w_colour in (("assumption1", "tab:purple", "plum"), ("empirical", "tab:brown", "tan")):
             g = team[team["reading"] == reading].sort_values("step")
             if len(g):
-                _trace_panel(ax, g, colour, f"team bound ({reading})", f"team W ({reading})")
+                _trace_panel(ax, g, colour, f"team bound ({reading})", f"team W ({reading})", w_colour,
+                             marks=reading == "empirical" or "empirical" not in set(team["reading"]))
     for ax in axes:
         ax.set_yscale("log")
         ax.set_ylabel("mass x distance", fontsize=8)
@@ -497,12 +498,12 @@ def plot_bound_trace(frame, *, title: str = ""):
     return fig
 
 
-def _trace_panel(ax, g, colour, bound_label, w_label) -> None:
+def _trace_panel(ax, g, colour, bound_label, w_label, w_colour="tab:gray", marks=True) -> None:
     steps = g["step"].to_numpy()
     ax.plot(steps, g["bound"], color=colour, lw=1.2, label=bound_label)
-    ax.plot(steps, g["w"], color="k", lw=0.8, ls="--", label=w_label)
+    ax.plot(steps, g["w"], color=w_colour, lw=1.0, ls="--", label=w_label)
     ax.fill_between(steps, g["w_lower"], g["w_upper"], color="0.6", alpha=0.4, lw=0)
     contact = steps[g["contact"].to_numpy(bool)]
-    if len(contact):
+    if marks and len(contact):
         ax.plot(contact, np.full(len(contact), 0.02), transform=ax.get_xaxis_transform(), ls="none",
                 marker="|", color="tab:red", ms=4, label="contact (merge)")

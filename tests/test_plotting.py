@@ -108,3 +108,20 @@ def test_bound_panel_ends_at_w_ub_at_T_when_a_merge_lowered_it():
     last = panel.get_lines()[-1]
     assert (last.get_xdata()[-1], last.get_ydata()[-1]) == (r.T, final)
     assert panel.get_title() == f"bound W_UB of agent 0: {final:.4g} at T = {r.T}"
+
+
+def test_plot_bound_trace_draws_one_panel_per_agent_and_one_for_the_team():
+    """The trace figure has a panel per agent (W_UB, literal W, failures in the title) and one for the team."""
+    import otbench
+    from otbench.plotting import plot_bound_trace
+    from otbench.transport.trace import bound_trace
+
+    sc = otbench.paper_scenario().replace(M=60, N=50, seed=4, r_comm=500.0)
+    frame = bound_trace(sc).frame
+    fig = plot_bound_trace(frame, title="t")
+    axes = fig.get_axes()
+    assert len(axes) == 4
+    labels = [t.get_text() for t in axes[3].get_legend().get_texts()]
+    assert labels.count("contact (merge)") == 1 and "team bound (empirical)" in labels
+    bad = frame[(frame.agent == 0) & frame.violation]
+    assert (f"{len(bad)} of" in axes[0].get_title()) == (len(bad) > 0)
