@@ -25,8 +25,8 @@ Grid keys (a key may appear once; ``seeds`` is accepted for ``seed``):
 * ``explore`` only: ``solver`` (default ``"greedy"``);
 * ``validate-bound`` only: ``definition`` (default ``"share"``), ``every``
   (default 1), ``backend`` (default ``"pot"``);
-* ``bound-trace`` only: ``every`` (default 1) and ``rtol`` (default 2e-3) of
-  :func:`otbench.transport.trace.bound_trace`.
+* ``bound-trace`` only: ``every`` (default 1), ``rtol`` (default 2e-3) and
+  ``team_rtol`` (default 1e-2) of :func:`otbench.transport.trace.bound_trace`.
 
 Limits: a sweep of more than :data:`DEFAULT_MAX_TASKS` tasks (or the file's
 ``max_tasks``, or ``run_sweep(max_tasks=...)`` / ``--max-tasks``) is refused when
@@ -125,12 +125,13 @@ DEFAULT_MAX_TASKS = 100_000
 EXIT_DONE, EXIT_USAGE, EXIT_TASKS_FAILED = 0, 2, 3
 
 _INT_KEYS = ("seed", "N", "M", "h", "max_candidates", "n_agents", "every")
-_FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm", "rtol")
+_FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm", "rtol", "team_rtol")
 _STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "backend")
 _BOOL_KEYS = ("finished_agents_communicate",)
 _POINTS_KEYS = ("starts",)
 _ONLY = {"solver": ("explore",), "definition": ("validate-bound",), "every": ("validate-bound", "bound-trace"),
-         "backend": ("validate-bound",), "rtol": ("bound-trace",)}
+         "backend": ("validate-bound",), "rtol": ("bound-trace",),
+         "team_rtol": ("bound-trace",)}
 
 #: Every key a grid may hold.
 GRID_KEYS = _INT_KEYS + _FLOAT_KEYS + _STR_KEYS + _BOOL_KEYS + _POINTS_KEYS
@@ -476,7 +477,8 @@ def _bound_trace_row(sc, params: Mapping[str, Any]) -> dict:
     """A ``bound-trace`` task's row: the literal reading's failures and the team bound's tightness."""
     from .transport.trace import bound_trace
 
-    tr = bound_trace(sc, every=int(params.get("every", 1)), rtol=float(params.get("rtol", 2e-3)))
+    tr = bound_trace(sc, every=int(params.get("every", 1)), rtol=float(params.get("rtol", 2e-3)),
+                     team_rtol=float(params.get("team_rtol", 1e-2)))
     f = tr.frame
     lit, row = f[f["reading"] == "literal"], {"T": int(f["step"].max()), "n_agents": sc.n_agents}
     bad = lit[lit["violation"]]

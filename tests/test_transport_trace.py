@@ -16,7 +16,7 @@ from otbench.transport.trace import SERIES, Recorder, agent_series, bound_trace,
 def small_trace():
     sc = otbench.paper_scenario().replace(M=60, N=50, seed=4, r_comm=500.0)
     Y = otbench.draw_samples(sc)
-    return sc, Y, bound_trace(sc, Y, rtol=2e-3)
+    return sc, Y, bound_trace(sc, Y)
 
 
 def _cold(problem) -> float:
@@ -42,7 +42,8 @@ def test_every_exact_value_equals_a_cold_emd_solve_and_every_interval_holds_it(s
         if row["solved"]:
             assert row["w"] == pytest.approx(cold, rel=1e-9)
         assert row["w_lower"] <= cold * (1 + 1e-9) and cold <= row["w_upper"] * (1 + 1e-9)
-        assert row["w_upper"] - row["w_lower"] <= 2e-3 * row["w_upper"] + 1e-9
+        width = 2e-3 if row["reading"] == "literal" else 1e-2
+        assert row["w_upper"] - row["w_lower"] <= width * row["w_upper"] + 1e-9
 
 
 def test_verdicts_follow_the_certified_interval(small_trace):
@@ -106,8 +107,8 @@ def test_every_keeps_each_series_last_step():
     assert team[:-1] == list(range(7, team[-1], 7))[: len(team) - 1] and team[-1] == f["step"].max()
 
 
-@pytest.mark.parametrize("kw, match", [({"rtol": 1.5}, "rtol"), ({"series": ("share",)}, "series"),
-                                       ({"every": 0}, "every")])
+@pytest.mark.parametrize("kw, match", [({"rtol": 1.5}, "rtol"), ({"team_rtol": -1.0}, "team_rtol"),
+                                       ({"series": ("share",)}, "series"), ({"every": 0}, "every")])
 def test_bad_arguments_are_refused_before_any_work(kw, match):
     """An out-of-range rtol, an unknown series or every < 1 is one ValueError naming the field."""
     sc = otbench.paper_scenario().replace(M=20, N=20)

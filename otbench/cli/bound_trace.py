@@ -37,8 +37,10 @@ def register(sub) -> None:
                    help="which series to trace; repeat for several (default: all)")
     b.add_argument("--every", type=int, default=1, help="trace every k-th step of each series (default 1: all)")
     b.add_argument("--rtol", type=float, default=2e-3,
-                   help="largest relative width of a certified interval accepted without an exact solve "
+                   help="largest relative width of an agent's certified interval accepted without an exact solve "
                         "(default 2e-3)")
+    b.add_argument("--team-rtol", type=float, default=1e-2,
+                   help="the same for the team's series (default 1e-2)")
     b.add_argument("--solver", default="emd-shortlist",
                    help="exact transport solver for the undecided steps (default emd-shortlist)")
     b.add_argument("--out", type=Path, default=Path("out/bound-trace"), help="output folder (default out/bound-trace)")
@@ -56,6 +58,7 @@ def _check(args) -> None:
 
     check_int("--every", args.every, low=1)
     check_float("--rtol", args.rtol, low=0.0, high=0.5)
+    check_float("--team-rtol", args.team_rtol, low=0.0, high=0.5)
     infos = {i.name: i for i in list_solvers(problem=None)}
     exact = sorted(n for n, i in infos.items() if i.problem == "transport" and i.exact)
     check_choice("--solver", args.solver, exact)
@@ -86,7 +89,8 @@ def cmd_bound_trace(args: argparse.Namespace) -> int:
     bar, on_row = _progress(enabled, total // args.every)
     t0 = time.perf_counter()
     try:
-        trace = bound_trace(sc, samples, series=series, solver=args.solver, rtol=args.rtol, every=args.every,
+        trace = bound_trace(sc, samples, series=series, solver=args.solver, rtol=args.rtol,
+                            team_rtol=args.team_rtol, every=args.every,
                             progress=on_row)
     finally:
         bar.close()

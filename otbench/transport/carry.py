@@ -11,8 +11,8 @@ certify an interval ``lower <= W <= upper`` (weak duality and a feasible plan,
 * the potentials: ``v`` of the samples as carried, and ``v`` with each
   ``v_j`` shifted by how much the distance from ``y_j`` to the moved row it is
   most tightly attached to changed (which keeps that row's reduced costs
-  where they were), each made feasible by two c-transforms; the better of the
-  two lower bounds is kept.
+  where they were), each made feasible by a c-transform (``u = v^c``); the
+  better of the two lower bounds is kept.
 
 Only the steps whose interval does not decide what is asked need a solve.
 """
@@ -62,7 +62,9 @@ class CarriedCertificate:
         distance change of the moved row it is most tightly attached to (the smallest reduced cost
         ``C_ij - u_i - v_j`` at the carried positions, ``u_i`` the carried c-transform)."""
         n = min(len(self.x), problem.n)
-        moved = np.flatnonzero(np.any(self.x[:n] != problem.x[:n], axis=1))
+        carries = np.zeros(n, bool)
+        carries[self.rows[self.rows < n]] = True  # a row that sent nothing constrains nothing
+        moved = np.flatnonzero(np.any(self.x[:n] != problem.x[:n], axis=1) & carries)
         if len(moved) == 0:
             return [self.v]
         y = problem.y
@@ -78,10 +80,10 @@ class CarriedCertificate:
         """``(lower, upper)`` on ``W(problem)`` from what was carried (``(-inf, inf)`` before any solve)."""
         if not self.ready:
             return -np.inf, np.inf
-        from .certificate import dual_value, feasible_potentials, plan_cost, round_to_marginals
+        from .certificate import c_transform_rows, dual_value, plan_cost, round_to_marginals
 
         upper = plan_cost(problem, round_to_marginals(problem, self._plan_for(problem))[0])
-        lower = max(dual_value(problem, *feasible_potentials(problem, v=v)) for v in self._candidate_vs(problem))
+        lower = max(dual_value(problem, c_transform_rows(problem, v), v) for v in self._candidate_vs(problem))
         return lower, upper
 
     def plan_init(self, problem: TransportProblem):

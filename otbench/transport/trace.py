@@ -15,7 +15,8 @@ then, step after step, certifies the true W of each series (``docs/bound.md``):
 Each step's W is first bounded by the interval the last exact solve carries
 (:class:`otbench.transport.carry.CarriedCertificate`); a solve (any registered
 exact transport solver) happens only where that interval leaves the verdict
-(``W <= bound`` or not) open or is wider than ``rtol`` of W.
+(``W <= bound`` or not) open or is wider than ``rtol`` of W (``team_rtol`` for
+the team's series, whose bound is far enough from W that 1 % tells it).
 """
 
 from __future__ import annotations
@@ -219,7 +220,7 @@ def _solve(problem, solver, carried):
     return res
 
 
-def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 1e-3, tol: float = 1e-9,
+def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, tol: float = 1e-9,
                    on_row=None) -> list[dict[str, Any]]:
     """Certify each item's W: the carried interval, or an exact solve where it is not decisive.
 
@@ -283,8 +284,8 @@ class BoundTrace:
         return out
 
 
-def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-shortlist", rtol: float = 1e-3,
-                every: int = 1, progress=None, **explore_kw) -> BoundTrace:
+def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-shortlist", rtol: float = 2e-3,
+                team_rtol: float = 1e-2, every: int = 1, progress=None, **explore_kw) -> BoundTrace:
     """Run ``scenario`` once and certify the true W beside each bound at every (``every``-th) step.
 
     Parameters
@@ -297,7 +298,10 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     solver : str
         A registered exact transport solver for the steps the carried interval does not decide.
     rtol : float
-        Largest relative width ``(w_upper - w_lower) / w_upper`` accepted without a solve.
+        Largest relative width ``(w_upper - w_lower) / w_upper`` accepted without a
+        solve in the per-agent literal series, in ``[0, 1)``.
+    team_rtol : float
+        The same for the team's series.
     every : int
         Trace every ``every``-th step of each series (and always its last).
     progress : callable, optional
@@ -316,8 +320,9 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
 
     series = tuple(check_choice("series", s, SERIES) for s in series)
     check_int("every", every)
-    if not (isinstance(rtol, (int, float)) and 0 <= rtol < 1):
-        raise ValueError(f"rtol must be a number in [0, 1), got {rtol!r}")
+    for name, value in (("rtol", rtol), ("team_rtol", team_rtol)):
+        if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value < 1):
+            raise ValueError(f"{name} must be a number in [0, 1), got {value!r}")
     Y = np.asarray(draw_samples(scenario) if samples is None else samples, dtype=np.float64)
     rec = Recorder(scenario.starts)
     t0 = time.perf_counter()
@@ -329,8 +334,9 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
         groups = ([agent_series(rec, k, Y, scenario.M, every) for k in range(len(rec.starts))] if s == "literal"
                   else [team_series(rec, s, Y, scenario.M, every)])
         for g in groups:
-            rows += certify_series(g, solver=solver, rtol=rtol, on_row=progress)
+            rows += certify_series(g, solver=solver, rtol=rtol if s == "literal" else team_rtol, on_row=progress)
         seconds[s] = time.perf_counter() - t1
     seconds["certify"] = sum(seconds[s] for s in series)
     frame = pd.DataFrame(rows, columns=list(COLUMNS))
-    return BoundTrace(frame, seconds, {"solver": solver, "rtol": rtol, "every": every, "series": list(series)})
+    return BoundTrace(frame, seconds, {"solver": solver, "rtol": rtol, "team_rtol": team_rtol, "every": every,
+                                       "series": list(series)})
