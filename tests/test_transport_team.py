@@ -30,7 +30,8 @@ def signed_clouds(draw, max_n: int = 25):
 
 def _exact_w1(pts, net):
     src, snk = net > 0, net < 0
-    C = ot.dist(pts[src], pts[snk], metric="euclidean")
+    d = pts[src][:, None, :] - pts[snk][None, :, :]
+    C = np.hypot(d[..., 0], d[..., 1])  # (ot.dist's euclidean loses ~1e-8 relative at large scales)
     return float(ot.emd2(net[src], -net[snk], C))
 
 
@@ -62,20 +63,28 @@ def test_tree_w1_refuses_points_outside_its_root_cell():
 
 
 @pytest.mark.parametrize("reading", TEAM_READINGS)
-@pytest.mark.parametrize("placed", [1, 7, 300, 3000, 3284])
-def test_team_masses_make_a_probability_measure(reading, placed):
-    """P robot points of mass w plus n_a unspent masses u sum to 1 under both readings, before and past M."""
-    w, u = team_masses(reading, placed, 3000, 3)
-    assert placed * w + 3 * u == pytest.approx(1.0, abs=1e-12)
-    assert w > 0 and u >= 0
+@pytest.mark.parametrize("steps", [(1, 0, 0), (7, 7, 6), (1000, 1095, 1189), (3000, 3000, 3000), (0, 3000, 12)])
+def test_team_masses_make_a_probability_measure(reading, steps):
+    """Placed points of mass w plus the agents' unspent masses u sum to 1 under both readings."""
+    w, u = team_masses(reading, np.array(steps), 3000)
+    assert sum(steps) * w + u.sum() == pytest.approx(1.0, abs=1e-12)
+    assert w > 0 and (u >= 0).all() and len(u) == 3
+
+
+def test_assumption1_team_is_the_mean_of_the_agents_assumption1_measures():
+    """Each point weighs 1/(n_a M) and agent k keeps (1 - t_k/M)/n_a at its position (the paper: M per agent)."""
+    w, u = team_masses("assumption1", np.array([10, 0, 30]), 100)
+    assert w == pytest.approx(1 / 300) and np.allclose(u, [0.9 / 3, 1 / 3, 0.7 / 3])
 
 
 def test_team_masses_refuse_bad_input():
-    """An unknown reading or no placed point is one ValueError naming the field."""
+    """An unknown reading, no placed point or more steps than M is one ValueError naming the field."""
     with pytest.raises(ValueError, match="reading"):
-        team_masses("share", 3, 10, 2)
-    with pytest.raises(ValueError, match="placed"):
-        team_masses("empirical", 0, 10, 2)
+        team_masses("share", np.array([3, 1]), 10)
+    with pytest.raises(ValueError, match="steps"):
+        team_masses("empirical", np.array([0, 0]), 10)
+    with pytest.raises(ValueError, match="steps"):
+        team_masses("assumption1", np.array([11, 0]), 10)
 
 
 def test_routing_cost_sends_a_lone_unspent_mass_exactly():
@@ -92,14 +101,13 @@ def test_team_bound_is_never_below_the_exact_team_w_of_a_run_with_merges(reading
     """Consistency check (the bound is a feasible plan's cost): W_team <= bound at every step of a run with merges."""
     sc = otbench.paper_scenario().replace(M=60, N=50, seed=4, r_comm=500.0)
     Y = otbench.draw_samples(sc)
-    rec = Recorder(sc.starts)
+    rec = Recorder.for_scenario(sc)
     otbench.explore(sc, Y, observers=[rec])
     assert any(rec.contact) and not all(rec.contact)  # merges, and double coverage before them
     for item in team_series(rec, reading, Y, sc.M):
         p = item.problem
         exact = float(ot.emd2(p.a, p.b, p.cost_matrix()))
         assert exact <= item.bound * (1 + 1e-9)
-        assert item.routing >= 0
 
 
 def test_team_bound_table_matches_the_trace_bounds_and_the_tree_routing_is_never_tighter():
@@ -108,7 +116,7 @@ def test_team_bound_table_matches_the_trace_bounds_and_the_tree_routing_is_never
 
     sc = otbench.paper_scenario().replace(M=60, N=50, seed=4, r_comm=500.0)
     Y = otbench.draw_samples(sc)
-    rec = Recorder(sc.starts)
+    rec = Recorder.for_scenario(sc)
     otbench.explore(sc, Y, observers=[rec])
     best = team_bound_table(rec, Y, sc.M, "empirical")
     tree = team_bound_table(rec, Y, sc.M, "empirical", routing="tree")

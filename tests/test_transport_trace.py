@@ -24,9 +24,10 @@ def _cold(problem) -> float:
 
 
 def _items(sc, Y):
-    rec = Recorder(sc.starts)
-    otbench.explore(sc, Y, observers=[rec])
-    items = [it for k in range(sc.n_agents) for it in agent_series(rec, k, Y, sc.M)]
+    rec = Recorder.for_scenario(sc)
+    result = otbench.explore(sc, Y, observers=[rec])
+    final = result.final_w_ub()
+    items = [it for k in range(sc.n_agents) for it in agent_series(rec, k, Y, sc.M, final=(result.T, final[k]))]
     return items + [it for r in SERIES[1:] for it in team_series(rec, r, Y, sc.M)]
 
 
@@ -47,7 +48,7 @@ def test_every_exact_value_equals_a_cold_emd_solve_and_every_interval_holds_it(s
 
 
 def test_verdicts_follow_the_certified_interval(small_trace):
-    """A violation is certified (w_lower above the bound); a step that holds has w_upper at or below it."""
+    """Consistency check of the verdict logic: a violation has w_lower above the bound, a hold w_upper below."""
     f = small_trace[2].frame
     assert f["decided"].all()
     assert (f.loc[f["violation"], "w_lower"] > f.loc[f["violation"], "bound"]).all()
@@ -55,16 +56,62 @@ def test_verdicts_follow_the_certified_interval(small_trace):
     assert (ok["w_upper"] <= ok["bound"] * (1 + 1e-9) + 1e-9).all()
 
 
-def test_the_team_bound_holds_and_the_literal_bound_fails_only_after_a_merge(small_trace):
-    """Team rows never violate (a feasible plan, consistency check); literal violations start at a contact or later."""
+def test_the_team_bound_holds_and_the_literal_bound_fails_only_after_the_view_lost_mass(small_trace):
+    """Team rows never violate (a feasible plan: a consistency check); an agent's first literal violation comes
+    at or after the first step where a merge (its own or another agent's) took mass from its view."""
     f = small_trace[2].frame
     assert not f.loc[f["agent"] < 0, "violation"].any()
+    assert f.loc[f["agent"] >= 0, "violation"].any()
     for k in range(3):
         g = f[(f["agent"] == k)].sort_values("step")
         if g["violation"].any():
-            first_bad = int(g.loc[g["violation"], "step"].min())
-            first_contact = int(g.loc[g["contact"], "step"].min())
-            assert first_contact <= first_bad
+            assert g["contact"].any()
+            assert int(g.loc[g["contact"], "step"].min()) <= int(g.loc[g["violation"], "step"].min())
+
+
+def test_contact_flags_a_merge_another_agent_started():
+    """The review's case: agent 0's exchange cuts agent 1's view, agent 1 then fails with no exchange of its own."""
+    sc = otbench.paper_scenario().replace(M=2, N=3, seed=620, r_comm=20.0, starts=((552.0, 908.0), (548.0, 927.0)))
+    f = bound_trace(sc, series=("literal",)).frame
+    bad = f[f["violation"]]
+    assert 1 in set(bad["agent"])
+    assert f[(f["agent"] == 1) & (f["step"] <= int(bad["step"].min()))]["contact"].any()
+
+
+def test_a_bound_lowered_after_an_agents_last_step_is_checked_at_T():
+    """docs/bound.md's N = 1, M = 2 case: both agents fail at the end, agent 0 only through W_UB^0(T)."""
+    y = np.array([[87.0, 29.0]])
+    sc = otbench.paper_scenario().replace(N=1, M=2, starts=((60.0, 78.0), (72.0, 92.0)), r_comm=30.0,
+                                          domain=(100.0, 100.0))
+    f = bound_trace(sc, y, series=("literal",)).frame
+    last = f.sort_values("step").groupby("agent").tail(1)
+    assert set(last["step"]) == {int(f["step"].max())}
+    assert last["violation"].all()
+    assert last["w"].to_numpy() == pytest.approx(2 * last["bound"].to_numpy(), rel=1e-9)
+
+
+def test_w_ub_every_other_than_one_is_refused():
+    """A trace needs W_UB at every step: w_ub_every = 2 is one ValueError, not NaN bounds."""
+    with pytest.raises(ValueError, match="w_ub_every"):
+        bound_trace(otbench.paper_scenario().replace(M=20, N=20), w_ub_every=2)
+
+
+def test_an_inexact_or_unknown_solver_is_refused_before_the_exploration(monkeypatch):
+    """solver is checked before any work: explore is never called."""
+    import otbench.engine
+
+    monkeypatch.setattr(otbench.engine, "explore", lambda *a, **k: pytest.fail("explored"))
+    for name in ("nope", "sinkhorn-log"):
+        with pytest.raises(ValueError, match="solver"):
+            bound_trace(otbench.paper_scenario().replace(M=20, N=20), solver=name)
+
+
+def test_progress_reports_the_true_row_count():
+    """progress(done, total) ends with done == total == the frame's rows."""
+    seen = []
+    sc = otbench.paper_scenario().replace(M=60, N=50, seed=4, r_comm=500.0)
+    f = bound_trace(sc, progress=lambda d, t: seen.append((d, t))).frame
+    assert seen[-1] == (len(f), len(f)) and len({t for _, t in seen}) == 1
 
 
 def test_literal_bound_holds_at_every_step_for_one_agent():
@@ -72,19 +119,6 @@ def test_literal_bound_holds_at_every_step_for_one_agent():
     sc = otbench.paper_scenario().replace(M=40, N=30, starts=((1000.0, 200.0),), seed=2)
     trace = bound_trace(sc, series=("literal",))
     assert len(trace.frame) == 40 and not trace.frame["violation"].any()
-
-
-def test_the_minimal_counterexample_is_reported_with_its_excess():
-    """docs/bound.md's N = 1, M = 2 case: agent 1's literal W is twice its W_UB after the merge."""
-    y = np.array([[87.0, 29.0]])
-    sc = otbench.paper_scenario().replace(N=1, M=2, starts=((60.0, 78.0), (72.0, 92.0)), r_comm=30.0,
-                                          domain=(100.0, 100.0))
-    trace = bound_trace(sc, y, series=("literal",))
-    bad = trace.frame[trace.frame["violation"]]
-    assert list(bad["agent"]) == [1]
-    assert bad["w"].iloc[0] == pytest.approx(2 * bad["bound"].iloc[0], rel=1e-9)
-    s = trace.summary()["agent 1/literal"]
-    assert s["violations"] == 1 and s["max_excess"] == pytest.approx(bad["bound"].iloc[0], rel=1e-9)
 
 
 def test_summary_counts_match_the_frame(small_trace):
@@ -100,11 +134,15 @@ def test_summary_counts_match_the_frame(small_trace):
 
 
 def test_every_keeps_each_series_last_step():
-    """every = 7 traces every 7th step of each series and always its last."""
+    """every = 7 traces every 7th step of each series and always its last (T for the team and every agent)."""
     sc = otbench.paper_scenario().replace(M=40, N=30, seed=1)
     f = bound_trace(sc, series=("literal", "empirical"), every=7).frame
+    T = int(f["step"].max())
     team = f[f["agent"] < 0]["step"].tolist()
-    assert team[:-1] == list(range(7, team[-1], 7))[: len(team) - 1] and team[-1] == f["step"].max()
+    assert team == [t for t in range(1, T + 1) if t % 7 == 0 or t == T]
+    for k in range(3):
+        steps = f[f["agent"] == k]["step"].tolist()
+        assert steps[-1] == T and all(s % 7 == 0 for s in steps[:-1])
 
 
 @pytest.mark.parametrize("kw, match", [({"rtol": 1.5}, "rtol"), ({"team_rtol": -1.0}, "team_rtol"),
@@ -117,7 +155,7 @@ def test_bad_arguments_are_refused_before_any_work(kw, match):
 
 
 def test_ratio_is_bound_over_w(small_trace):
-    """ratio = bound / w on every row (w > 0 here)."""
+    """Consistency check of the table: ratio = bound / w on every row (w > 0 here)."""
     f = small_trace[2].frame
     assert (f["w"] > 0).all()
     assert np.allclose(f["ratio"], f["bound"] / f["w"], rtol=1e-12)

@@ -66,11 +66,24 @@ def _check(args) -> None:
         raise ValueError(f"--solver: {args.solver!r} is unavailable here ({infos[args.solver].reason})")
 
 
-def _progress(enabled: bool, total: int):
-    from tqdm import tqdm
+class _Bar:
+    """A tqdm bar whose total is set once the run's row count is known."""
 
-    bar = tqdm(total=total, desc="steps certified", unit="step", disable=not enabled, file=sys.stderr)
-    return bar, (lambda row: bar.update(1))
+    def __init__(self, enabled: bool) -> None:
+        self.enabled, self.bar = enabled, None
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc="steps certified", unit="step", file=sys.stderr)
+        self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def cmd_bound_trace(args: argparse.Namespace) -> int:
@@ -84,14 +97,11 @@ def cmd_bound_trace(args: argparse.Namespace) -> int:
     sc, samples = scenario_from_args(args)
     check_out_dir(args.out)
     series = tuple(dict.fromkeys(args.series or SERIES))
-    enabled = sys.stderr.isatty() if args.progress is None else args.progress
-    total = (sc.M * (sc.n_agents if "literal" in series else 0) + sc.M * sum(s != "literal" for s in series))
-    bar, on_row = _progress(enabled, total // args.every)
+    bar = _Bar(sys.stderr.isatty() if args.progress is None else args.progress)
     t0 = time.perf_counter()
     try:
         trace = bound_trace(sc, samples, series=series, solver=args.solver, rtol=args.rtol,
-                            team_rtol=args.team_rtol, every=args.every,
-                            progress=on_row)
+                            team_rtol=args.team_rtol, every=args.every, progress=bar)
     finally:
         bar.close()
     summary = {"scenario": {"preset": args.preset, "seed": sc.seed, "M": sc.M, "N": sc.N, "n_agents": sc.n_agents},
@@ -125,6 +135,7 @@ def _print_summary(summary) -> None:
         line = (f"{key}: {s['steps']} steps, {s['solved']} exact solves, ratio bound/W median "
                 f"{s['ratio_median']:.4g} max {s['ratio_max']:.4g}")
         if key.endswith("literal"):
-            line += f", W_UB fails at {s['violations']} steps (largest excess {s['max_excess']:.4g})"
+            line += (f", W_UB fails at {s['violations']} steps (largest certified excess W - W_UB: "
+                     f"{s['max_excess']:.4g})" if s["violations"] else ", W_UB holds at every step")
         print(line)
     print(f"seconds: {', '.join(f'{k} {v:.1f}' for k, v in summary['seconds'].items())}")

@@ -5,8 +5,9 @@ the team's placed robot points ``x_i`` (every agent-step so far, each with the
 hand-out ``pi_i`` its LP (7) made, of mass ``m_i``) and robot masses ``w_i`` of
 one of the :data:`TEAM_READINGS`, a feasible plan for ``W(mu, nu)`` is
 
-1. each ``x_i`` sends the fraction ``f_i = min(1, w_i / m_i)`` of its hand-out
-   (cost ``f_i * W~_i``);
+1. each ``x_i`` sends the fraction ``f_i`` of its hand-out (cost ``f_i * W~_i``):
+   ``min(1, w_i / m_i)`` (what it handed out, at most its mass) or ``w_i / m_i``
+   (all its mass in the hand-out's pattern), the cheaper of the two kept;
 2. what is left over (a robot's unsent mass ``w_i - f_i m_i``, the unspent mass
    at the agents' positions, and each sample's double coverage
    ``(S_j - 1/N)^+``) is routed to what is still uncovered (``(1/N - S_j)^+``).
@@ -14,8 +15,10 @@ one of the :data:`TEAM_READINGS`, a feasible plan for ``W(mu, nu)`` is
 Routing through the samples is allowed by the triangle inequality, and the
 routing's Euclidean cost is at most its cost in any tree metric that dominates
 the Euclidean one; on a tree, W1 has the closed form ``sum_e w_e |net mass
-below e|``. :func:`tree_w1` is that closed form on a shifted quadtree, O(P log)
-per evaluation; the bound is ``sum_i f_i W~_i + min over shifts of tree_w1``.
+below e|``. :func:`tree_w1` is that closed form on a shifted quadtree,
+O((N + P) log(N + P)) per evaluation; :func:`routing_cost` also prices a grid
+routing and an exact routing of the agents' unspent masses, and keeps the
+cheapest.
 """
 
 from __future__ import annotations
@@ -24,13 +27,14 @@ import math
 
 import numpy as np
 
-__all__ = ["TEAM_READINGS", "team_masses", "tree_w1", "grid_w1", "routing_cost", "ROUTINGS", "team_bound", "QUADTREE_LEVELS", "QUADTREE_SHIFTS"]
+__all__ = ["TEAM_READINGS", "team_masses", "tree_w1", "grid_w1", "routing_cost", "ROUTINGS", "team_bound",
+           "QUADTREE_LEVELS", "QUADTREE_SHIFTS"]
 
 #: The team's trajectory measures (``docs/bound.md``).
 #:
-#: ``"assumption1"``: each placed robot point weighs ``1/M'`` with ``M' = max(M, P)`` (``P``
-#: points placed so far), and the team's unspent budget ``1 - P/M'`` sits, split equally, at
-#: the agents' current positions: Assumption 1 for a team sharing the budget ``M``.
+#: ``"assumption1"``: the paper gives every agent ``M`` robot points of ``1/M`` (Assumption 1);
+#: the team's measure is the mean of the agents' Assumption-1 measures: each placed point weighs
+#: ``1/(n_a M)`` and agent ``k``'s unspent ``(1 - t_k/M) / n_a`` sits at its current position.
 #: ``"empirical"``: the robot points actually placed, ``1/P`` each.
 TEAM_READINGS = ("assumption1", "empirical")
 
@@ -42,25 +46,27 @@ QUADTREE_SHIFTS = ((0.0, 0.0), (0.5, 0.5), (0.25, 0.75), (0.75, 0.25))
 GRID_CELLS = (8, 16, 24)
 
 
-def team_masses(reading: str, placed: int, M: int, n_agents: int) -> tuple[float, float]:
-    """``(w, u)``: the mass of each of ``placed`` robot points and each agent's unspent mass.
+def team_masses(reading: str, steps: np.ndarray, M: int) -> tuple[float, np.ndarray]:
+    """``(w, u)``: the mass of each placed robot point and each agent's unspent mass.
 
     Parameters
     ----------
     reading : {"assumption1", "empirical"}
-    placed : int
-        ``P``, robot points placed by the team so far (``>= 1``).
-    M, n_agents : int
-        The scenario's robot-point budget and team size.
+    steps : int array, shape (n_agents,)
+        ``t_k``, the steps each agent has taken so far (``0 <= t_k <= M``, at least one ``> 0``).
+    M : int
+        The robot points each agent is given (the paper's energy budget).
     """
     if reading not in TEAM_READINGS:
         raise ValueError(f"reading must be one of {', '.join(TEAM_READINGS)}, got {reading!r}")
-    if placed < 1:
-        raise ValueError(f"placed must be >= 1, got {placed!r}")
+    steps = np.asarray(steps, dtype=np.int64)
+    placed = int(steps.sum())
+    if placed < 1 or np.any(steps < 0) or np.any(steps > M):
+        raise ValueError(f"steps must be in [0, M = {M}] with at least one > 0, got {steps.tolist()}")
+    n_agents = len(steps)
     if reading == "empirical":
-        return 1.0 / placed, 0.0
-    budget = max(M, placed)
-    return 1.0 / budget, (1.0 - placed / budget) / n_agents
+        return 1.0 / placed, np.zeros(n_agents)
+    return 1.0 / (n_agents * M), (1.0 - steps / M) / n_agents
 
 
 def tree_w1(points: np.ndarray, net: np.ndarray, *, origin, side: float, levels: int = QUADTREE_LEVELS) -> float:

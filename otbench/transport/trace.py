@@ -45,10 +45,17 @@ COLUMNS = ("step", "agent", "reading", "w", "w_lower", "w_upper", "bound", "rati
 
 
 class Recorder:
-    """Observer that keeps what a trace needs from each agent-step (positions, hand-outs, groups, ``W_UB``)."""
+    """Observer that keeps what a trace needs from each agent-step (positions, hand-outs, merges, ``W_UB``).
 
-    def __init__(self, starts) -> None:
+    ``contact[i]`` is whether the acting agent's view lost mass to an exchange
+    (its own, or one another agent started) since its previous turn: what can
+    make ``W_UB`` fall below the literal W. ``merged_after_last`` says the same
+    for each agent between its last turn and the end of the run.
+    """
+
+    def __init__(self, starts, M: int) -> None:
         self.starts = np.array(starts, dtype=np.float64)
+        self.M = check_int("M", M)
         self.step: list[int] = []
         self.agent: list[int] = []
         self.position: list[tuple[float, float]] = []
@@ -56,15 +63,36 @@ class Recorder:
         self.units: list[np.ndarray] = []
         self.contact: list[bool] = []
         self.w_ub: list[float] = []
+        self._after_turn: np.ndarray | None = None  # each agent's view total right after its last turn
+        self._now: np.ndarray | None = None  # every agent's view total after the latest agent-step
 
     def __call__(self, state) -> None:
+        k = state.agent
+        totals = np.asarray(state.views).sum(axis=1)
+        if self._after_turn is None:  # views start full: M units on each of the N samples
+            self._after_turn = np.full(len(totals), self.M * np.asarray(state.views).shape[1], dtype=np.int64)
+        units = np.array(state.plan.units, dtype=np.int64)
+        self.contact.append(bool(totals[k] < self._after_turn[k] - int(units.sum())))
+        self._after_turn[k] = totals[k]
+        self._now = totals
         self.step.append(state.step)
-        self.agent.append(state.agent)
+        self.agent.append(k)
         self.position.append(tuple(state.position))
         self.indices.append(np.array(state.plan.indices, dtype=np.int64))
-        self.units.append(np.array(state.plan.units, dtype=np.int64))
-        self.contact.append(len(state.group) > 1)
+        self.units.append(units)
         self.w_ub.append(float(state.w_ub))
+
+    @classmethod
+    def for_scenario(cls, scenario) -> Recorder:
+        """A recorder for ``scenario``'s agents and budget."""
+        return cls(scenario.starts, scenario.M)
+
+    @property
+    def merged_after_last(self) -> np.ndarray:
+        """Per agent: whether its view lost mass to an exchange after its last turn."""
+        if self._now is None:
+            return np.zeros(len(self.starts), bool)
+        return self._now < self._after_turn
 
 
 @dataclass(frozen=True)
@@ -80,10 +108,13 @@ class _Item:
     routing: float = math.nan
 
 
-def agent_series(rec: Recorder, k: int, samples: np.ndarray, M: int, every: int = 1):
+def agent_series(rec: Recorder, k: int, samples: np.ndarray, M: int, every: int = 1, final=None):
     """Agent ``k``'s literal problems (Assumption 1), every ``every``-th of its steps, and ``W_UB^k``.
 
     Row 0 is the unspent mass ``1 - t/M`` at ``x_t``; rows ``1 .. t`` are ``x_1 .. x_t`` with ``1/M``.
+    ``final = (T, W_UB^k(T))`` (:meth:`ExplorationResult.final_w_ub`) adds the run's end: after its last
+    step the agent's W no longer changes, but a merge may still lower its bound, so its last row, at
+    ``T``, carries ``W_UB^k(T)`` (a row at ``T`` is added if the agent stopped earlier).
     """
     rows = [i for i, a in enumerate(rec.agent) if a == k]
     N = len(samples)
@@ -96,7 +127,16 @@ def agent_series(rec: Recorder, k: int, samples: np.ndarray, M: int, every: int 
         x = np.vstack([pts[t - 1: t], pts[:t]])
         a = np.concatenate([[max(0.0, 1.0 - t / M)], np.full(t, 1.0 / M)])
         a *= 1.0 / a.sum()  # (t > M cannot happen for one budget; this keeps the total at 1 to rounding)
-        yield _Item(rec.step[i], k, "literal", TransportProblem(x, a, samples, b), rec.w_ub[i], rec.contact[i])
+        item = _Item(rec.step[i], k, "literal", TransportProblem(x, a, samples, b), rec.w_ub[i], rec.contact[i])
+        if t == len(rows) and final is not None:
+            T, bound = final
+            merged = bool(rec.merged_after_last[k])
+            if rec.step[i] == T:
+                item = _Item(T, k, "literal", item.problem, float(bound), item.contact or merged)
+            else:
+                yield item
+                item = _Item(T, k, "literal", item.problem, float(bound), merged)
+        yield item
 
 
 def _handout_tables(rec: Recorder, samples: np.ndarray, M: int, N: int):
@@ -133,23 +173,23 @@ def _team_steps(rec: Recorder, reading: str, samples: np.ndarray, M: int, every:
         if t % every and t != last:
             continue
         P = int(np.searchsorted(steps, t, side="right"))  # rows are in step order
-        w, u = team_masses(reading, P, M, n_agents)
-        here = rec.starts.copy()
+        here, taken = rec.starts.copy(), np.zeros(n_agents, np.int64)
         for k, rows in enumerate(rows_of):
-            i = int(np.searchsorted(rows, P)) - 1
-            if i >= 0:
-                here[k] = pos[rows[i]]
+            taken[k] = int(np.searchsorted(rows, P))
+            if taken[k]:
+                here[k] = pos[rows[taken[k] - 1]]
+        w, u = team_masses(reading, taken, M)
         sel = e_row < P
         src = np.vstack([here, pos[:P]])
         bound, part = math.inf, math.nan
         for f in _scalings(w, m_row[:P]):  # each a feasible plan: keep the cheaper
             supplied = np.bincount(e_col[sel], e_mass[sel] * f[e_row[sel]], minlength=N)
-            src_mass = np.concatenate([np.full(n_agents, u), np.maximum(w - f * m_row[:P], 0.0)])
+            src_mass = np.concatenate([u, np.maximum(w - f * m_row[:P], 0.0)])
             b_f, r_f = team_bound(samples, supplied, src, src_mass, float(np.dot(f, cost_row[:P])), n_agents,
                                   routing=routing)
             if b_f < bound:
                 bound, part = b_f, r_f
-        yield t, src, np.concatenate([np.full(n_agents, u), np.full(P, w)]), bound, part, bool(contact_at[t])
+        yield t, src, np.concatenate([u, np.full(P, w)]), bound, part, bool(contact_at[t])
 
 
 def team_series(rec: Recorder, reading: str, samples: np.ndarray, M: int, every: int = 1):
@@ -250,6 +290,36 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
     return out
 
 
+def _check_exact_solver(name: str) -> None:
+    """``ValueError`` unless ``name`` is a registered, available, exact transport solver."""
+    from ..registry import list_solvers
+
+    infos = {i.name: i for i in list_solvers(problem=None) if i.problem == "transport" and i.exact}
+    if name not in infos:
+        raise ValueError(f"solver must be an exact transport solver, one of {', '.join(sorted(infos))}; got {name!r}")
+    if not infos[name].available:
+        raise ValueError(f"solver {name!r} is unavailable here ({infos[name].reason})")
+
+
+def _selected(n: int, every: int) -> int:
+    """How many of the steps ``1 .. n`` a series keeps: every ``every``-th and the last."""
+    return n // every + (1 if n % every else 0) if n else 0
+
+
+def _row_count(rec: Recorder, series, every: int, T: int) -> int:
+    agents = np.asarray(rec.agent)
+    steps = np.asarray(rec.step)
+    total = 0
+    for s in series:
+        if s != "literal":
+            total += _selected(T, every)
+            continue
+        for k in range(len(rec.starts)):
+            mine = steps[agents == k]
+            total += _selected(len(mine), every) + (1 if len(mine) and mine[-1] < T else 0)
+    return total
+
+
 @dataclass(frozen=True)
 class BoundTrace:
     """A run's trace: one row per (series, step), and how long each part took.
@@ -305,7 +375,8 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     every : int
         Trace every ``every``-th step of each series (and always its last).
     progress : callable, optional
-        Called with each row (dict) as it is certified.
+        ``progress(done, total)`` after each row is certified (``total`` is
+        known once the exploration has run).
     **explore_kw
         Passed to :func:`otbench.explore`.
 
@@ -323,18 +394,31 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     for name, value in (("rtol", rtol), ("team_rtol", team_rtol)):
         if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value < 1):
             raise ValueError(f"{name} must be a number in [0, 1), got {value!r}")
+    _check_exact_solver(solver)
+    if explore_kw.get("w_ub_every", 1) != 1:
+        raise ValueError(f"w_ub_every must be 1 for a trace (W_UB at every step), got {explore_kw['w_ub_every']!r}")
+    explore_kw["w_ub_every"] = 1
     Y = np.asarray(draw_samples(scenario) if samples is None else samples, dtype=np.float64)
-    rec = Recorder(scenario.starts)
+    rec = Recorder.for_scenario(scenario)
     t0 = time.perf_counter()
-    explore(scenario, Y, observers=[rec], **explore_kw)
+    result = explore(scenario, Y, observers=[rec], **explore_kw)
     seconds = {"explore": time.perf_counter() - t0}
+    final = result.final_w_ub()
+    groups = {s: ([agent_series(rec, k, Y, scenario.M, every, (result.T, final[k])) for k in range(len(final))]
+                  if s == "literal" else [team_series(rec, s, Y, scenario.M, every)]) for s in series}
+    total = _row_count(rec, series, every, result.T)
+    done = [0]
+
+    def on_row(row):
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], total)
+
     rows = []
     for s in series:
         t1 = time.perf_counter()
-        groups = ([agent_series(rec, k, Y, scenario.M, every) for k in range(len(rec.starts))] if s == "literal"
-                  else [team_series(rec, s, Y, scenario.M, every)])
-        for g in groups:
-            rows += certify_series(g, solver=solver, rtol=rtol if s == "literal" else team_rtol, on_row=progress)
+        for g in groups[s]:
+            rows += certify_series(g, solver=solver, rtol=rtol if s == "literal" else team_rtol, on_row=on_row)
         seconds[s] = time.perf_counter() - t1
     seconds["certify"] = sum(seconds[s] for s in series)
     frame = pd.DataFrame(rows, columns=list(COLUMNS))
