@@ -26,6 +26,8 @@ from pathlib import Path
 from .. import __version__
 from .bench import cmd_bench as _cmd_bench
 from .bench import register as _register_bench
+from .compare import cmd_compare as _cmd_compare
+from .compare import register as _register_compare
 from .sweep import cmd_sweep as _cmd_sweep
 from .sweep import normalise_argv as _normalise_sweep_argv
 from .solvers import cmd_solvers as _cmd_solvers
@@ -214,6 +216,7 @@ def build_parser() -> argparse.ArgumentParser:
     _register_sweep(sub)
     _register_bench(sub)
     _register_wasserstein(sub)
+    _register_compare(sub)
     return p
 
 
@@ -437,6 +440,7 @@ COMMANDS = {
     "sweep": _cmd_sweep,
     "bench": _cmd_bench,
     "wasserstein": _cmd_wasserstein,
+    "compare": _cmd_compare,
 }
 
 

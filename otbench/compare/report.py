@@ -1,0 +1,105 @@
+"""Statistics over seeds and the markdown report of a comparison (pandas in, pandas or text out)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["mean_ci", "summary_table", "band", "report_markdown", "SUMMARY_METRICS"]
+
+#: The per-run metrics the summary shows, with their label (direction: lower or higher is better).
+SUMMARY_METRICS = {
+    "w": "W1 team (lower)",
+    "w2": "W2 team (lower)",
+    "w_agent_mean": "W1 per agent, mean (lower)",
+    "ergodic": "ergodic metric (lower)",
+    "coverage": "coverage (higher)",
+    "path_length": "path length, team",
+    "contacts": "contact events",
+    "T": "T (last step with a hand-out)",
+    "us_per_agent_step": "µs per agent-step",
+}
+
+
+def mean_ci(values, level: float = 0.95) -> tuple[float, float, float, int]:
+    """Mean and the two-sided Student-t confidence interval of the mean over the finite ``values``."""
+    from scipy import stats
+
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    n = len(v)
+    if n == 0:
+        return math.nan, math.nan, math.nan, 0
+    m = float(v.mean())
+    if n == 1:
+        return m, math.nan, math.nan, 1
+    half = float(stats.t.ppf(0.5 + level / 2, n - 1) * v.std(ddof=1) / math.sqrt(n))
+    return m, m - half, m + half, n
+
+
+def summary_table(runs, level: float = 0.95):
+    """One row per strategy: for each metric its mean and CI over seeds; ``time_to_eps`` as reached/total."""
+    import pandas as pd
+
+    rows = []
+    for name, g in runs.groupby("strategy", sort=False):
+        row = {"strategy": name, "seeds": len(g)}
+        for col in SUMMARY_METRICS:
+            m, lo, hi, _ = mean_ci(g[col], level)
+            row[col], row[f"{col}_lo"], row[f"{col}_hi"] = m, lo, hi
+        reached = g["time_to_eps"].dropna()
+        row["eps_reached"] = len(reached)
+        row["time_to_eps_median"] = float(reached.median()) if len(reached) else math.nan
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def band(curves, column: str = "w", level: float = 0.95):
+    """Per (strategy, step): the mean of ``column`` over seeds and its CI (the figure's band)."""
+    import pandas as pd
+
+    rows = []
+    for (name, step), g in curves.groupby(["strategy", "step"], sort=False):
+        m, lo, hi, n = mean_ci(g[column], level)
+        rows.append({"strategy": name, "step": step, "mean": m, "lo": lo, "hi": hi, "n": n,
+                     "min": float(g[column].min()), "max": float(g[column].max())})
+    return pd.DataFrame(rows)
+
+
+def _fmt(v: float, lo: float, hi: float, digits: int) -> str:
+    if not math.isfinite(v):
+        return "–"
+    if not math.isfinite(lo):
+        return f"{v:.{digits}f}"
+    return f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def report_markdown(summary, settings, scenario: dict, seeds, command: str) -> str:
+    """The comparison table (mean and 95 % CI over seeds) with what was run and how it was measured."""
+    digits = {"coverage": 3, "ergodic": 4, "contacts": 0, "T": 0, "path_length": 0, "us_per_agent_step": 0}
+    head = ["strategy", *[SUMMARY_METRICS[c] for c in SUMMARY_METRICS], f"steps to W1 ≤ {settings.eps:g} (reached)"]
+    lines = [
+        "# Strategy comparison",
+        "",
+        f"Command: `{command}`",
+        "",
+        f"Scenario: N = {scenario['N']}, M = {scenario['M']}, {len(scenario['starts'])} agents, "
+        f"u_max = {scenario['u_max']}, dt = {scenario['dt']}, r_comm = {scenario['r_comm']}, "
+        f"comm = {scenario['readings']['comm']}; seeds {min(seeds)}-{max(seeds)} ({len(seeds)}); each seed draws "
+        "one map that every strategy sees.",
+        f"Metrics (docs/compare.md): exact W1 on the grid of every {settings.every}th step and M; W2, per-agent W1, "
+        f"ergodic metric (K = {settings.K}) and coverage (radius {settings.radius:g}) at step M. "
+        "Cells: mean [95 % Student-t CI] over seeds.",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
+    for _, r in summary.iterrows():
+        cells = [str(r["strategy"])]
+        for c in SUMMARY_METRICS:
+            cells.append(_fmt(r[c], r[f"{c}_lo"], r[f"{c}_hi"], digits.get(c, 1)))
+        med = r["time_to_eps_median"]
+        cells.append(f"{med:.0f} ({r['eps_reached']}/{r['seeds']})" if math.isfinite(med) else f"– (0/{r['seeds']})")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
