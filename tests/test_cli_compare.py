@@ -1,0 +1,91 @@
+"""Tests of ``otbench compare`` (otbench/cli/compare.py) and the runner and report behind it, at small size."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import otbench
+from otbench.cli import main
+from otbench.cli.compare import parse_seeds
+from otbench.compare.metrics import trajectory, w1
+from otbench.compare.report import mean_ci
+from otbench.compare.runner import CompareSettings, compare
+
+SMALL = ["--M", "40", "--N", "60", "--every", "10"]
+
+
+def test_compare_writes_tidy_tables_a_figure_and_a_report(tmp_path, capsys):
+    """Two strategies over two seeds: curves.parquet has one row per strategy, seed and grid step with w and the
+    other metrics, runs.parquet one row per run, the trajectories every agent-step, and the report names both."""
+    out = tmp_path / "cmp"
+    assert main(["compare", "--strategies", "paper,lawnmower", "--seeds", "3-4", *SMALL, "--out", str(out)]) == 0
+    curves = pd.read_parquet(out / "curves.parquet")
+    assert {"strategy", "seed", "step", "w", "ergodic", "coverage", "w_agent0"} <= set(curves.columns)
+    assert len(curves) == 2 * 2 * 4 and sorted(curves["step"].unique()) == [10, 20, 30, 40]
+    runs = pd.read_parquet(out / "runs.parquet")
+    assert len(runs) == 4 and {"w", "w2", "time_to_eps", "path_length", "contacts", "us_per_agent_step"} <= set(runs)
+    tr = pd.read_parquet(out / "trajectories.parquet")
+    assert set(tr["strategy"]) == {"paper", "lawnmower"} and set(tr["seed"]) == {3, 4}
+    text = (out / "report.md").read_text()
+    assert "| paper |" in text and "| lawnmower |" in text and (out / "w_curves.png").stat().st_size > 1000
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_the_table_w_is_the_exact_w1_of_the_saved_trajectory(tmp_path):
+    """The last grid value of w equals an independent exact W1 of the run's visited points re-run through explore
+    (same seed, same map), so the table is the run's."""
+    sc = otbench.paper_scenario().replace(M=40, N=60)
+    cmp = compare(sc, ["d2oc"], [5], CompareSettings(every=20))
+    res = otbench.explore(sc.replace(seed=5), strategy="d2oc")
+    _, P = trajectory(res)
+    last = cmp.curves[cmp.curves["step"] == 40]["w"].iloc[0]
+    assert math.isclose(last, w1(P, res.samples), rel_tol=1e-12)
+    assert cmp.runs["w"].iloc[0] == last
+
+
+def test_every_registered_strategy_runs_by_default(tmp_path):
+    """Without --strategies all registered strategies appear in the runs table."""
+    out = tmp_path / "all"
+    assert main(["compare", "--seeds", "0", "--M", "20", "--N", "30", "--every", "10", "--out", str(out)]) == 0
+    runs = pd.read_parquet(out / "runs.parquet")
+    assert set(runs["strategy"]) == set(otbench.engine.list_strategies())
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--strategies", "paper,nope"], "unknown strategy 'nope'"),
+    (["--strategies", "paper,paper"], "more than once"),
+    (["--strategies", ","], "at least one strategy"),
+    (["--seeds", "5-2"], "--seeds"),
+    (["--seeds", "a-b"], "--seeds"),
+    (["--M", "0"], "--M"),
+    (["--every", "0"], "every"),
+    (["--radius", "-1"], "radius"),
+    (["--eps", "nan"], "eps"),
+    (["--path", "indexed"], "indexed"),
+])
+def test_bad_input_is_one_line_and_exit_2_before_any_work(tmp_path, capsys, args, needle):
+    """Each bad option gives exit code 2 and one error line naming it; the output folder is not created."""
+    out = tmp_path / "never"
+    rc = main(["compare", *SMALL, *args, "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and needle in err[0] and not out.exists()
+
+
+def test_an_output_path_under_a_file_is_refused(tmp_path, capsys):
+    """--out below a regular file is refused (exit 2) before the runs."""
+    f = tmp_path / "f"
+    f.write_text("x")
+    assert main(["compare", *SMALL, "--out", str(f / "sub")]) == 2
+    assert "otbench: error" in capsys.readouterr().err
+
+
+def test_parse_seeds_and_mean_ci():
+    """Seeds 'LO-HI' are inclusive; the CI of [1, 2, 3] is 2 +- t(0.975, 2) * 1 / sqrt(3)."""
+    assert parse_seeds("2-4") == [2, 3, 4] and parse_seeds("7") == [7]
+    m, lo, hi, n = mean_ci([1.0, 2.0, 3.0, float("nan")])
+    assert n == 3 and m == 2.0 and math.isclose(hi - m, 4.302652729911275 / math.sqrt(3), rel_tol=1e-9)
+    assert np.isnan(mean_ci([])[0])
