@@ -24,7 +24,11 @@ Grid keys (a key may appear once; ``seeds`` is accepted for ``seed``):
   than it has is an error of that task);
 * ``explore`` only: ``solver`` (default ``"greedy"``);
 * ``validate-bound`` only: ``definition`` (default ``"share"``), ``every``
-  (default 1), ``backend`` (default ``"pot"``).
+  (default 1), ``backend`` (default ``"pot"``);
+* ``compare`` only: ``strategy`` (default ``"paper"``; see ``strategies/``),
+  ``every`` (the W1 grid, default 25), ``radius`` (default 50), ``eps``
+  (default 100): one strategy on one map measured as ``otbench compare`` does
+  (``docs/compare.md``).
 
 Limits: a sweep of more than :data:`DEFAULT_MAX_TASKS` tasks (or the file's
 ``max_tasks``, or ``run_sweep(max_tasks=...)`` / ``--max-tasks``) is refused when
@@ -61,7 +65,8 @@ timing fields ``wall_seconds``, ``solver_seconds`` and the record's ``seconds``)
 
 Rows
 ----
-``explore``: :data:`EXPLORE_COLUMNS` (``T``, ``steps_per_agent``,
+``compare``: :data:`COMPARE_COLUMNS` and ``w_curve`` (the team's exact W1 on the
+grid, written as comma-separated text). ``explore``: :data:`EXPLORE_COLUMNS` (``T``, ``steps_per_agent``,
 ``first_contact_t``, ``final_w_ub_mean``, ``wall_seconds``, and ``M``,
 ``n_agents``, ``run_status`` for the summary). ``validate-bound``: the fields of
 :func:`otbench.experiments.bound_row` (``instance`` is the task's index in the
@@ -102,14 +107,14 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
-    "TASK_KINDS", "GRID_KEYS", "EXPLORE_COLUMNS", "TIMING_FIELDS", "SweepSpec", "Task",
+    "TASK_KINDS", "GRID_KEYS", "EXPLORE_COLUMNS", "COMPARE_COLUMNS", "TIMING_FIELDS", "SweepSpec", "Task",
     "parse_sweep", "load_sweep", "expand", "iter_tasks", "task_id", "run_task", "check_task_limit",
     "DEFAULT_MAX_TASKS", "EXIT_DONE", "EXIT_USAGE", "EXIT_TASKS_FAILED",
     "records_frame", "summary_markdown",
     "run_sweep", "sweep_status", "summarize_sweep", "read_records",
 ]
 
-TASK_KINDS = ("explore", "validate-bound")
+TASK_KINDS = ("explore", "validate-bound", "compare")
 
 #: Largest sweep run without ``--max-tasks`` (or ``max_tasks`` in the file): a grid over it is
 #: refused before anything is expanded or written. Each task leaves a file of about 1 KB.
@@ -120,11 +125,12 @@ DEFAULT_MAX_TASKS = 100_000
 EXIT_DONE, EXIT_USAGE, EXIT_TASKS_FAILED = 0, 2, 3
 
 _INT_KEYS = ("seed", "N", "M", "h", "max_candidates", "n_agents", "every")
-_FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm")
-_STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "backend")
+_FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm", "radius", "eps")
+_STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "backend", "strategy")
 _BOOL_KEYS = ("finished_agents_communicate",)
 _POINTS_KEYS = ("starts",)
-_ONLY = {"solver": "explore", "definition": "validate-bound", "every": "validate-bound", "backend": "validate-bound"}
+_ONLY = {"solver": ("explore",), "definition": ("validate-bound",), "every": ("validate-bound", "compare"),
+         "backend": ("validate-bound",), "strategy": ("compare",), "radius": ("compare",), "eps": ("compare",)}
 
 #: Every key a grid may hold.
 GRID_KEYS = _INT_KEYS + _FLOAT_KEYS + _STR_KEYS + _BOOL_KEYS + _POINTS_KEYS
@@ -326,8 +332,8 @@ def parse_sweep(data: Mapping[str, Any]) -> SweepSpec:
     if unknown:
         raise ValueError(f"unknown grid key(s): {', '.join(sorted(unknown))}; allowed: seeds, {', '.join(GRID_KEYS)}")
     for key in grid_in:
-        if key in _ONLY and _ONLY[key] != kind:
-            raise ValueError(f"grid.{key} applies only to task = {_ONLY[key]!r}, not {kind!r}")
+        if key in _ONLY and kind not in _ONLY[key]:
+            raise ValueError(f"grid.{key} applies only to task = {' or '.join(map(repr, _ONLY[key]))}, not {kind!r}")
     grid = {key: _axis(key, spec) for key, spec in grid_in.items()}
     timeout = data.get("task_timeout")
     if timeout is not None:
@@ -449,6 +455,8 @@ def _execute(task: Mapping[str, Any]) -> dict:
             "final_w_ub_mean": float(sum(w) / len(w)), "wall_seconds": float(r.timings["wall_seconds"]),
             "M": sc.M, "n_agents": sc.n_agents, "run_status": r.status,
         }
+    if task["kind"] == "compare":
+        return _compare_row(sc, params)
     from .transport.bound import BoundObserver
     from .engine import explore
     from .experiments import bound_row
@@ -461,6 +469,26 @@ def _execute(task: Mapping[str, Any]) -> dict:
     result = explore(sc, samples, observers=[obs])
     row = bound_row(task["index"], "sweep", definition, sc, result, obs.frame())
     return {k: (v.item() if hasattr(v, "item") else v) for k, v in row.items()}
+
+
+#: Columns of a ``compare`` task's row (besides ``w_curve``, the team's exact W1 on the grid, as a list).
+COMPARE_COLUMNS = ("T", "w", "w2", "ergodic", "coverage", "time_to_eps", "path_length", "contacts", "wall_seconds",
+                   "M", "n_agents", "run_status")
+
+
+def _compare_row(sc, params: Mapping[str, Any]) -> dict:
+    """One strategy on one map, measured as ``otbench compare`` does (the grid: every ``every``-th step, default 25)."""
+    from .compare.metrics import run_metrics, step_grid
+    from .engine import explore
+
+    r = explore(sc, strategy=params.get("strategy", "paper"))
+    grid = step_grid(sc.M, params.get("every", 25))
+    rm = run_metrics(r, grid, radius=float(params.get("radius", 50.0)), eps=float(params.get("eps", 100.0)))
+    return {"T": r.T, "w": float(rm.w[-1]), "w2": float(rm.w2), "ergodic": float(rm.ergodic[-1]),
+            "coverage": float(rm.coverage[-1]), "time_to_eps": None if math.isnan(rm.time_to_eps) else rm.time_to_eps,
+            "path_length": float(rm.path_length.sum()), "contacts": rm.contacts,
+            "wall_seconds": float(r.timings["wall_seconds"]), "M": sc.M, "n_agents": sc.n_agents,
+            "run_status": r.status, "w_curve": [float(v) for v in rm.w]}
 
 
 def run_task(task: Mapping[str, Any]) -> dict:
@@ -520,48 +548,54 @@ def records_frame(records: Sequence[Mapping[str, Any]]):
     return pd.DataFrame(rows, columns=cols)
 
 
+_SUMMARY_HEADS = {
+    "explore": "| configuration | tasks | done | failed | timeout | pending | T min | T median | T max "
+               "| share T < 1.5 M/n_a |",
+    "validate-bound": "| configuration | tasks | done | failed | timeout | pending | steps checked | violations "
+                      "| instances violating | max W - W_UB |",
+    "compare": "| configuration | tasks | done | failed | timeout | pending | W1 min | W1 median | W1 max "
+               "| coverage median |",
+}
+
+
+def _summary_tail(kind: str, rows: Sequence[Mapping[str, Any]]) -> str:
+    """The last four cells of a configuration's summary row (``rows``: its finished tasks' rows)."""
+    import statistics
+
+    if kind == "explore":
+        Ts = [r["T"] for r in rows]
+        share = sum(r["T"] < 1.5 * r["M"] / r["n_agents"] for r in rows) / len(rows)
+        return f" {min(Ts)} | {statistics.median(Ts):g} | {max(Ts)} | {share:.2f} |"
+    if kind == "compare":
+        ws = [r["w"] for r in rows]
+        return (f" {min(ws):.4g} | {statistics.median(ws):.4g} | {max(ws):.4g} | "
+                f"{statistics.median(r['coverage'] for r in rows):.3f} |")
+    gaps = [r["max_w_minus_ub"] for r in rows if r["max_w_minus_ub"] == r["max_w_minus_ub"]]
+    return (f" {sum(r['steps_checked'] for r in rows)} | {sum(r['violations'] for r in rows)} | "
+            f"{sum(r['violations'] > 0 for r in rows)} | {max(gaps) if gaps else float('nan'):.3g} |")
+
+
 def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping[str, Any]]) -> str:
     """The sweep summary as Markdown: one table row per configuration.
 
     ``explore``: the distribution of ``T`` over the finished runs (count, min,
     median, max) and the share of runs with ``T < 1.5 M / n_agents``.
     ``validate-bound``: instances, steps checked, violations, instances with a
-    violation and the largest ``W - W_UB``.
+    violation and the largest ``W - W_UB``. ``compare``: the team's exact W1 at
+    step ``M`` (min, median, max) and the median coverage.
     """
-    import statistics
-
     by_id = {r["id"]: r for r in records}
     configs: dict[str, list[Task]] = {}
     for t in tasks:
         configs.setdefault(t.config, []).append(t)
-    lines = [f"# Sweep summary ({kind}, {len(tasks)} tasks)", ""]
-    if kind == "explore":
-        lines += ["| configuration | tasks | done | failed | timeout | pending | T min | T median | T max "
-                  "| share T < 1.5 M/n_a |", "|" + " --- |" * 10]
-    else:
-        lines += ["| configuration | tasks | done | failed | timeout | pending | steps checked | violations "
-                  "| instances violating | max W - W_UB |", "|" + " --- |" * 10]
+    lines = [f"# Sweep summary ({kind}, {len(tasks)} tasks)", "", _SUMMARY_HEADS[kind], "|" + " --- |" * 10]
     for cfg, ts in configs.items():
         recs = [by_id[t.id] for t in ts if t.id in by_id]
         counts = {s: sum(r["status"] == s for r in recs) for s in ("done", "failed", "timeout")}
         pending = len(ts) - len(recs)
         rows = [r["row"] for r in recs if r["status"] == "done"]
         head = f"| {cfg} | {len(ts)} | {counts['done']} | {counts['failed']} | {counts['timeout']} | {pending} |"
-        if kind == "explore":
-            Ts = [r["T"] for r in rows]
-            if Ts:
-                share = sum(r["T"] < 1.5 * r["M"] / r["n_agents"] for r in rows) / len(rows)
-                tail = f" {min(Ts)} | {statistics.median(Ts):g} | {max(Ts)} | {share:.2f} |"
-            else:
-                tail = " - | - | - | - |"
-        else:
-            if rows:
-                gaps = [r["max_w_minus_ub"] for r in rows if r["max_w_minus_ub"] == r["max_w_minus_ub"]]
-                tail = (f" {sum(r['steps_checked'] for r in rows)} | {sum(r['violations'] for r in rows)} | "
-                        f"{sum(r['violations'] > 0 for r in rows)} | {max(gaps) if gaps else float('nan'):.3g} |")
-            else:
-                tail = " - | - | - | - |"
-        lines.append(head + tail)
+        lines.append(head + (_summary_tail(kind, rows) if rows else " - | - | - | - |"))
     return "\n".join(lines) + "\n"
 
 

@@ -223,3 +223,26 @@ def test_sigkill_then_resume(tmp_path):
     assert all((out / "tasks" / name).stat().st_mtime_ns == m for name, m in before.items())  # not redone
     got = {p.stem: _strip(json.loads(p.read_text())) for p in files}
     assert got == _direct(spec)
+
+
+def test_compare_task_on_cluster_matches_otbench_compare(cluster, tmp_path):
+    """A compare sweep (strategy x seed) on the cluster records, per task, the same exact W1 and coverage as
+    otbench.compare.runner.compare on that strategy and seed; its summary has one row per strategy."""
+    from otbench import paper_scenario
+    from otbench.compare.runner import CompareSettings, compare
+
+    text = ('task = "compare"\n[base]\npreset = "paper"\nN = 30\nM = 20\n'
+            '[grid]\nseed = [0, 1]\nstrategy = ["paper", "lawnmower"]\nevery = 10\n')
+    path = _write(tmp_path, text)
+    out = tmp_path / "out"
+    assert run_sweep(path, out, scheduler=cluster.scheduler_address, progress=False, log=_quiet)["done"] == 4
+    recs = read_records(out, expand(load_sweep(path)))
+    ref = compare(paper_scenario().replace(N=30, M=20), ["paper", "lawnmower"], [0, 1], CompareSettings(every=10))
+    for r in recs:
+        want = ref.runs[(ref.runs["strategy"] == r["params"]["strategy"]) & (ref.runs["seed"] == r["params"]["seed"])]
+        assert r["row"]["w"] == want["w"].iloc[0] and r["row"]["coverage"] == want["coverage"].iloc[0]
+        assert len(r["row"]["w_curve"]) == 2
+    md = summarize_sweep(out)["summary"].read_text()
+    assert "W1 median" in md and sum(line.startswith("| strategy=") for line in md.splitlines()) == 2
+    with pytest.raises(ValueError, match="grid.strategy applies only to task = 'compare'"):
+        parse_sweep({"task": "explore", "grid": {"strategy": ["paper"]}})
