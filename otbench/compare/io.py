@@ -13,7 +13,7 @@ __all__ = ["comparison_writers"]
 
 def comparison_writers(result, seeds, command: str) -> dict[str, Callable[[Path], None]]:
     """File name -> writer for every file ``otbench compare`` leaves in its folder."""
-    from .plots import plot_w_curves
+    from .plots import save_w_curves
     from .report import band, report_markdown, summary_table
 
     summary = summary_table(result.runs)
@@ -26,7 +26,7 @@ def comparison_writers(result, seeds, command: str) -> dict[str, Callable[[Path]
         "trajectories.parquet": lambda p: result.trajectories.to_parquet(p, index=False),
         "summary.csv": lambda p: summary.to_csv(p, index=False),
         "w_bands.csv": lambda p: bands.to_csv(p, index=False),
-        "w_curves.png": lambda p: plot_w_curves(bands, p),
+        "w_curves.png": lambda p: save_w_curves(bands, p),
         "report.md": lambda p: p.write_text(text, encoding="utf-8"),
         "compare.json": lambda p: p.write_text(json.dumps(meta, indent=2, default=str), encoding="utf-8"),
     }
