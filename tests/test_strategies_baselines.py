@@ -171,3 +171,13 @@ def test_unknown_parameter_values_are_clear_errors():
         otbench.explore(sc, strategy=get_strategy("lloyd", neighbours="some"))
     with pytest.raises(ValueError, match="random-walk: seed"):
         otbench.explore(sc, strategy=get_strategy("random-walk", seed=-2))
+
+
+@pytest.mark.parametrize("name", ["ergodic", "lloyd", "lawnmower", "random-walk", "d2oc"])
+def test_a_baseline_gives_the_same_run_on_the_compiled_and_the_reference_path(name):
+    """The engine's bookkeeping under a baseline does not depend on the speed path: same positions, views, W_UB."""
+    sc = otbench.paper_scenario().replace(N=150, M=120, seed=4)
+    a, b = otbench.explore(sc, strategy=name, path="reference"), otbench.explore(sc, strategy=name, path="compiled")
+    assert a.T == b.T and np.array_equal(a.steps["x"], b.steps["x"]) and np.array_equal(a.steps["y"], b.steps["y"])
+    assert np.array_equal(a.final_weights, b.final_weights)
+    assert np.allclose(a.steps["w_ub"], b.steps["w_ub"], rtol=1e-12, equal_nan=True)
