@@ -89,3 +89,22 @@ def test_parse_seeds_and_mean_ci():
     m, lo, hi, n = mean_ci([1.0, 2.0, 3.0, float("nan")])
     assert n == 3 and m == 2.0 and math.isclose(hi - m, 4.302652729911275 / math.sqrt(3), rel_tol=1e-9)
     assert np.isnan(mean_ci([])[0])
+
+
+def test_the_report_has_the_paired_table_and_can_be_rewritten_from_the_tables(tmp_path):
+    """report.md holds the paired differences to the paper; rewrite_report re-renders it (and the figure)
+    from the saved tables alone, identically."""
+    from otbench.compare.io import rewrite_report
+
+    out = tmp_path / "cmp"
+    assert main(["compare", "--strategies", "paper,random-walk", "--seeds", "0-2", *SMALL, "--out", str(out)]) == 0
+    text = (out / "report.md").read_text()
+    assert "Paired over seeds" in text and "| random-walk |" in text.split("Paired over seeds")[1]
+    paired = pd.read_csv(out / "paired.csv")
+    runs = pd.read_parquet(out / "runs.parquet").set_index(["strategy", "seed"])
+    d = [runs.loc[("paper", s), "w"] - runs.loc[("random-walk", s), "w"] for s in range(3)]
+    assert math.isclose(paired["w"].iloc[0], float(np.mean(d)), rel_tol=1e-12)
+    (out / "report.md").unlink()
+    (out / "w_curves.png").unlink()
+    assert "report.md" in rewrite_report(out)
+    assert (out / "report.md").read_text() == text and (out / "w_curves.png").stat().st_size > 1000

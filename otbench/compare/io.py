@@ -1,5 +1,6 @@
 """The files of a comparison (parquet tables, the summary, the figure, the report), as writers for
-:func:`otbench.outdir.write_run`."""
+:func:`otbench.outdir.write_run`; and :func:`rewrite_report`, which re-renders the derived files of a saved
+comparison from its tables."""
 
 from __future__ import annotations
 
@@ -8,25 +9,54 @@ from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
-__all__ = ["comparison_writers"]
+__all__ = ["comparison_writers", "derived_writers", "rewrite_report"]
+
+
+def derived_writers(curves, runs, settings, scenario: dict, seeds, command: str) -> dict[str, Callable[[Path], None]]:
+    """The files computed from the tables: ``summary.csv``, ``paired.csv``, ``w_bands.csv``, the figure, the report."""
+    from .plots import save_w_curves
+    from .report import band, paired_table, report_markdown, summary_table
+
+    summary = summary_table(runs)
+    paired = paired_table(runs) if "paper" in set(runs["strategy"]) else None
+    bands = band(curves, "w")
+    text = report_markdown(summary, settings, scenario, seeds, command, paired)
+    out = {
+        "summary.csv": lambda p: summary.to_csv(p, index=False),
+        "w_bands.csv": lambda p: bands.to_csv(p, index=False),
+        "w_curves.png": lambda p: save_w_curves(bands, p),
+        "report.md": lambda p: p.write_text(text, encoding="utf-8"),
+    }
+    if paired is not None:
+        out["paired.csv"] = lambda p: paired.to_csv(p, index=False)
+    return out
 
 
 def comparison_writers(result, seeds, command: str) -> dict[str, Callable[[Path], None]]:
     """File name -> writer for every file ``otbench compare`` leaves in its folder."""
-    from .plots import save_w_curves
-    from .report import band, report_markdown, summary_table
-
-    summary = summary_table(result.runs)
-    bands = band(result.curves, "w")
-    text = report_markdown(summary, result.settings, result.scenario, seeds, command)
     meta = {"command": command, "settings": asdict(result.settings), "scenario": result.scenario, "seeds": list(seeds)}
     return {
         "curves.parquet": lambda p: result.curves.to_parquet(p, index=False),
         "runs.parquet": lambda p: result.runs.to_parquet(p, index=False),
         "trajectories.parquet": lambda p: result.trajectories.to_parquet(p, index=False),
-        "summary.csv": lambda p: summary.to_csv(p, index=False),
-        "w_bands.csv": lambda p: bands.to_csv(p, index=False),
-        "w_curves.png": lambda p: save_w_curves(bands, p),
-        "report.md": lambda p: p.write_text(text, encoding="utf-8"),
+        **derived_writers(result.curves, result.runs, result.settings, result.scenario, seeds, command),
         "compare.json": lambda p: p.write_text(json.dumps(meta, indent=2, default=str), encoding="utf-8"),
     }
+
+
+def rewrite_report(folder) -> list[str]:
+    """Re-render the derived files of a saved comparison from its ``curves.parquet``, ``runs.parquet`` and
+    ``compare.json`` (the tables are not touched); return the names written."""
+    import pandas as pd
+
+    from ..io import write_atomic
+    from .runner import CompareSettings
+
+    folder = Path(folder)
+    meta = json.loads((folder / "compare.json").read_text(encoding="utf-8"))
+    curves, runs = pd.read_parquet(folder / "curves.parquet"), pd.read_parquet(folder / "runs.parquet")
+    writers = derived_writers(curves, runs, CompareSettings(**meta["settings"]), meta["scenario"], meta["seeds"],
+                              meta["command"])
+    for name, write in writers.items():
+        write_atomic(folder / name, write)
+    return sorted(writers)

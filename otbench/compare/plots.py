@@ -30,4 +30,4 @@ def save_w_curves(bands, path, **kwargs) -> None:
     fig = Figure(figsize=(7.5, 4.5), dpi=120)
     plot_w_curves(bands, ax=fig.add_subplot(), **kwargs)
     fig.tight_layout()
-    fig.savefig(path)
+    fig.savefig(path, format="png")

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-__all__ = ["mean_ci", "summary_table", "band", "report_markdown", "SUMMARY_METRICS"]
+__all__ = ["mean_ci", "summary_table", "band", "report_markdown", "paired_table", "paired_markdown", "SUMMARY_METRICS"]
 
 #: The per-run metrics the summary shows, with their label (direction: lower or higher is better).
 SUMMARY_METRICS = {
@@ -75,8 +75,9 @@ def _fmt(v: float, lo: float, hi: float, digits: int) -> str:
     return f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
-def report_markdown(summary, settings, scenario: dict, seeds, command: str) -> str:
-    """The comparison table (mean and 95 % CI over seeds) with what was run and how it was measured."""
+def report_markdown(summary, settings, scenario: dict, seeds, command: str, paired=None) -> str:
+    """The comparison table (mean and 95 % CI over seeds) with what was run and how it was measured, and the
+    paired differences to the paper's method (:func:`paired_table`) when given."""
     digits = {"coverage": 3, "ergodic": 4, "contacts": 0, "T": 0, "path_length": 0, "us_per_agent_step": 0}
     head = ["strategy", *[SUMMARY_METRICS[c] for c in SUMMARY_METRICS], f"steps to W1 ≤ {settings.eps:g} (reached)"]
     lines = [
@@ -102,4 +103,39 @@ def report_markdown(summary, settings, scenario: dict, seeds, command: str) -> s
         med = r["time_to_eps_median"]
         cells.append(f"{med:.0f} ({r['eps_reached']}/{r['seeds']})" if math.isfinite(med) else f"– (0/{r['seeds']})")
         lines.append("| " + " | ".join(cells) + " |")
+    if paired is not None and len(paired):
+        lines += ["", paired_markdown(paired)]
+    return "\n".join(lines) + "\n"
+
+
+def paired_table(runs, reference: str = "paper", columns=("w", "w2", "ergodic", "coverage"), level: float = 0.95):
+    """Per strategy and metric: ``reference − strategy`` on the same seed (same map), its mean and CI over
+    seeds, and on how many seeds the reference is better (lower, or higher for ``coverage``)."""
+    import pandas as pd
+
+    ref = runs[runs["strategy"] == reference].set_index("seed")
+    rows = []
+    for name, g in runs[runs["strategy"] != reference].groupby("strategy", sort=False):
+        g = g.set_index("seed")
+        seeds = ref.index.intersection(g.index)
+        row = {"strategy": name, "seeds": len(seeds)}
+        for c in columns:
+            d = (ref.loc[seeds, c] - g.loc[seeds, c]).to_numpy(dtype=float)
+            m, lo, hi, _ = mean_ci(d, level)
+            better = (d > 0) if c == "coverage" else (d < 0)
+            row[c], row[f"{c}_lo"], row[f"{c}_hi"], row[f"{c}_wins"] = m, lo, hi, int(better.sum())
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def paired_markdown(paired, reference: str = "paper") -> str:
+    """:func:`paired_table` as a markdown table (cells: mean [CI] of the difference, wins of the reference)."""
+    cols = [c for c in ("w", "w2", "ergodic", "coverage") if c in paired]
+    lines = [f"Paired over seeds (the same map): `{reference}` minus each strategy; mean [95 % CI] of the "
+             f"difference, and the seeds where `{reference}` is better.", "",
+             "| strategy | " + " | ".join(f"Δ {SUMMARY_METRICS[c]}" for c in cols) + " |", "|" + "---|" * (len(cols) + 1)]
+    for _, r in paired.iterrows():
+        cells = [f"{_fmt(r[c], r[f'{c}_lo'], r[f'{c}_hi'], 3 if c in ('coverage', 'ergodic') else 1)}, "
+                 f"better on {r[f'{c}_wins']}/{r['seeds']}" for c in cols]
+        lines.append(f"| {r['strategy']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
