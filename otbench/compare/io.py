@@ -20,7 +20,7 @@ def derived_writers(curves, runs, settings, scenario: dict, seeds, command: str)
     summary = summary_table(runs)
     paired = paired_table(runs) if "paper" in set(runs["strategy"]) else None
     bands = band(curves, "w")
-    text = report_markdown(summary, settings, scenario, seeds, command, paired)
+    text = report_markdown(summary, settings, scenario, seeds, command, paired, bands)
     out = {
         "summary.csv": lambda p: summary.to_csv(p, index=False),
         "w_bands.csv": lambda p: bands.to_csv(p, index=False),

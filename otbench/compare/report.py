@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 
-__all__ = ["mean_ci", "summary_table", "band", "report_markdown", "paired_table", "paired_markdown", "SUMMARY_METRICS"]
+__all__ = ["mean_ci", "summary_table", "band", "report_markdown", "paired_table", "paired_markdown", "curve_markdown",
+           "SUMMARY_METRICS"]
 
 #: The per-run metrics the summary shows, with their label (direction: lower or higher is better).
 SUMMARY_METRICS = {
@@ -75,9 +76,10 @@ def _fmt(v: float, lo: float, hi: float, digits: int) -> str:
     return f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
-def report_markdown(summary, settings, scenario: dict, seeds, command: str, paired=None) -> str:
+def report_markdown(summary, settings, scenario: dict, seeds, command: str, paired=None, bands=None) -> str:
     """The comparison table (mean and 95 % CI over seeds) with what was run and how it was measured, and the
-    paired differences to the paper's method (:func:`paired_table`) when given."""
+    paired differences to the paper's method (:func:`paired_table`) and W1 along the run
+    (:func:`curve_markdown` of :func:`band`'s table) when given."""
     digits = {"coverage": 3, "ergodic": 4, "contacts": 0, "T": 0, "path_length": 0, "us_per_agent_step": 0}
     head = ["strategy", *[SUMMARY_METRICS[c] for c in SUMMARY_METRICS], f"steps to W1 ≤ {settings.eps:g} (reached)"]
     lines = [
@@ -105,6 +107,8 @@ def report_markdown(summary, settings, scenario: dict, seeds, command: str, pair
         lines.append("| " + " | ".join(cells) + " |")
     if paired is not None and len(paired):
         lines += ["", paired_markdown(paired)]
+    if bands is not None and len(bands):
+        lines += ["", curve_markdown(bands)]
     return "\n".join(lines) + "\n"
 
 
@@ -138,4 +142,17 @@ def paired_markdown(paired, reference: str = "paper") -> str:
         cells = [f"{_fmt(r[c], r[f'{c}_lo'], r[f'{c}_hi'], 3 if c in ('coverage', 'ergodic') else 1)}, "
                  f"better on {r[f'{c}_wins']}/{r['seeds']}" for c in cols]
         lines.append(f"| {r['strategy']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def curve_markdown(bands, n_steps: int = 6) -> str:
+    """W1 at ``n_steps`` steps of the grid spread evenly over it (mean [95 % CI] over seeds), one row per strategy."""
+    steps = np.unique(bands["step"].to_numpy())
+    pick = steps[np.unique(np.linspace(0, len(steps) - 1, min(n_steps, len(steps))).round().astype(int))]
+    lines = ["W1 (team) along the run, mean [95 % CI] over seeds:", "",
+             "| strategy | " + " | ".join(f"t = {int(t)}" for t in pick) + " |", "|" + "---|" * (len(pick) + 1)]
+    for name, g in bands.groupby("strategy", sort=False):
+        g = g.set_index("step")
+        lines.append(f"| {name} | " + " | ".join(_fmt(g.loc[t, "mean"], g.loc[t, "lo"], g.loc[t, "hi"], 1)
+                                                  for t in pick) + " |")
     return "\n".join(lines) + "\n"
