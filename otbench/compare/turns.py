@@ -11,7 +11,7 @@ import numpy as np
 from ..engine.contact import contact_group
 from ..engine.state import Turn
 
-__all__ = ["hand_out_turn", "clamp_step", "known_group", "NO_GOAL"]
+__all__ = ["hand_out_turn", "clamp_step", "known_group", "rng_for", "NO_GOAL"]
 
 #: The ``goal`` of a turn whose target is not a sample point.
 NO_GOAL = -1
