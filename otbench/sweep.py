@@ -27,6 +27,10 @@ Grid keys (a key may appear once; ``seeds`` is accepted for ``seed``):
   (default 1), ``backend`` (default ``"pot"``);
 * ``bound-trace`` only: ``every`` (default 1), ``rtol`` (default 2e-3) and
   ``team_rtol`` (default 1e-2) of :func:`otbench.transport.trace.bound_trace`.
+* ``compare`` only: ``strategy`` (default ``"paper"``; see ``strategies/``),
+  ``every`` (the W1 grid, default 25), ``radius`` (default 50), ``eps``
+  (default 100): one strategy on one map measured as ``otbench compare`` does
+  (``docs/compare.md``).
 
 Limits: a sweep of more than :data:`DEFAULT_MAX_TASKS` tasks (or the file's
 ``max_tasks``, or ``run_sweep(max_tasks=...)`` / ``--max-tasks``) is refused when
@@ -63,7 +67,8 @@ timing fields ``wall_seconds``, ``solver_seconds`` and the record's ``seconds``)
 
 Rows
 ----
-``explore``: :data:`EXPLORE_COLUMNS` (``T``, ``steps_per_agent``,
+``compare``: :data:`COMPARE_COLUMNS` and ``w_curve`` (the team's exact W1 on the
+grid, written as comma-separated text). ``explore``: :data:`EXPLORE_COLUMNS` (``T``, ``steps_per_agent``,
 ``first_contact_t``, ``final_w_ub_mean``, ``wall_seconds``, and ``M``,
 ``n_agents``, ``run_status`` for the summary). ``validate-bound``: the fields of
 :func:`otbench.experiments.bound_row` (``instance`` is the task's index in the
@@ -107,14 +112,14 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
-    "TASK_KINDS", "GRID_KEYS", "EXPLORE_COLUMNS", "TIMING_FIELDS", "SweepSpec", "Task",
+    "TASK_KINDS", "GRID_KEYS", "EXPLORE_COLUMNS", "COMPARE_COLUMNS", "TIMING_FIELDS", "SweepSpec", "Task",
     "parse_sweep", "load_sweep", "expand", "iter_tasks", "task_id", "run_task", "check_task_limit",
     "DEFAULT_MAX_TASKS", "EXIT_DONE", "EXIT_USAGE", "EXIT_TASKS_FAILED",
     "records_frame", "summary_markdown",
     "run_sweep", "sweep_status", "summarize_sweep", "read_records",
 ]
 
-TASK_KINDS = ("explore", "validate-bound", "bound-trace")
+TASK_KINDS = ("explore", "validate-bound", "bound-trace", "compare")
 
 #: Largest sweep run without ``--max-tasks`` (or ``max_tasks`` in the file): a grid over it is
 #: refused before anything is expanded or written. Each task leaves a file of about 1 KB.
@@ -125,13 +130,13 @@ DEFAULT_MAX_TASKS = 100_000
 EXIT_DONE, EXIT_USAGE, EXIT_TASKS_FAILED = 0, 2, 3
 
 _INT_KEYS = ("seed", "N", "M", "h", "max_candidates", "n_agents", "every")
-_FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm", "rtol", "team_rtol")
-_STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "backend")
+_FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm", "rtol", "team_rtol", "radius", "eps")
+_STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "backend", "strategy")
 _BOOL_KEYS = ("finished_agents_communicate",)
 _POINTS_KEYS = ("starts",)
-_ONLY = {"solver": ("explore",), "definition": ("validate-bound",), "every": ("validate-bound", "bound-trace"),
-         "backend": ("validate-bound",), "rtol": ("bound-trace",),
-         "team_rtol": ("bound-trace",)}
+_ONLY = {"solver": ("explore",), "definition": ("validate-bound",),
+         "every": ("validate-bound", "bound-trace", "compare"), "backend": ("validate-bound",), "rtol": ("bound-trace",), "team_rtol": ("bound-trace",),
+         "strategy": ("compare",), "radius": ("compare",), "eps": ("compare",)}
 
 #: Every key a grid may hold.
 GRID_KEYS = _INT_KEYS + _FLOAT_KEYS + _STR_KEYS + _BOOL_KEYS + _POINTS_KEYS
@@ -459,6 +464,8 @@ def _execute(task: Mapping[str, Any]) -> dict:
         }
     if task["kind"] == "bound-trace":
         return _bound_trace_row(sc, params)
+    if task["kind"] == "compare":
+        return _compare_row(sc, params)
     from .transport.bound import BoundObserver
     from .engine import explore
     from .experiments import bound_row
@@ -497,6 +504,26 @@ def _bound_trace_row(sc, params: Mapping[str, Any]) -> dict:
     row.update({"exact_solves": int(f["solved"].sum()), "rows": len(f),
                 "wall_seconds": float(tr.seconds["explore"] + tr.seconds["certify"])})
     return row
+
+
+#: Columns of a ``compare`` task's row (besides ``w_curve``, the team's exact W1 on the grid, as a list).
+COMPARE_COLUMNS = ("T", "w", "w2", "ergodic", "coverage", "time_to_eps", "path_length", "contacts", "wall_seconds",
+                   "M", "n_agents", "run_status")
+
+
+def _compare_row(sc, params: Mapping[str, Any]) -> dict:
+    """One strategy on one map, measured as ``otbench compare`` does (the grid: every ``every``-th step, default 25)."""
+    from .compare.metrics import run_metrics, step_grid
+    from .engine import explore
+
+    r = explore(sc, strategy=params.get("strategy", "paper"))
+    grid = step_grid(sc.M, params.get("every", 25))
+    rm = run_metrics(r, grid, radius=float(params.get("radius", 50.0)), eps=float(params.get("eps", 100.0)))
+    return {"T": r.T, "w": float(rm.w[-1]), "w2": float(rm.w2), "ergodic": float(rm.ergodic[-1]),
+            "coverage": float(rm.coverage[-1]), "time_to_eps": None if math.isnan(rm.time_to_eps) else rm.time_to_eps,
+            "path_length": float(rm.path_length.sum()), "contacts": rm.contacts,
+            "wall_seconds": float(r.timings["wall_seconds"]), "M": sc.M, "n_agents": sc.n_agents,
+            "run_status": r.status, "w_curve": [float(v) for v in rm.w]}
 
 
 def run_task(task: Mapping[str, Any]) -> dict:
@@ -556,6 +583,45 @@ def records_frame(records: Sequence[Mapping[str, Any]]):
     return pd.DataFrame(rows, columns=cols)
 
 
+_SUMMARY_HEADS = {
+    "explore": "| configuration | tasks | done | failed | timeout | pending | T min | T median | T max "
+               "| share T < 1.5 M/n_a |",
+    "validate-bound": "| configuration | tasks | done | failed | timeout | pending | steps checked | violations "
+                      "| instances violating | max W - W_UB | what a zero shows |",
+    "bound-trace": "| configuration | tasks | done | failed | timeout | pending | runs with a literal violation "
+                   "| share of sampled literal steps violating | largest excess | team bound / W median "
+                   "(assumption1, empirical) |",
+    "compare": "| configuration | tasks | done | failed | timeout | pending | W1 min | W1 median | W1 max "
+               "| coverage median |",
+}
+
+
+#: Cells after ``pending`` in each kind's summary row.
+_TAIL_CELLS = {"explore": 4, "validate-bound": 5, "bound-trace": 4, "compare": 4}
+
+
+def _summary_tail(kind: str, rows: Sequence[Mapping[str, Any]]) -> str:
+    """The cells after ``pending`` of a configuration's summary row (``rows``: its finished tasks' rows)."""
+    import statistics
+
+    from .experiments import what_a_zero_shows
+
+    if kind == "bound-trace":
+        return _trace_tail(rows)
+    if kind == "explore":
+        Ts = [r["T"] for r in rows]
+        share = sum(r["T"] < 1.5 * r["M"] / r["n_agents"] for r in rows) / len(rows)
+        return f" {min(Ts)} | {statistics.median(Ts):g} | {max(Ts)} | {share:.2f} |"
+    if kind == "compare":
+        ws = [r["w"] for r in rows]
+        return (f" {min(ws):.4g} | {statistics.median(ws):.4g} | {max(ws):.4g} | "
+                f"{statistics.median(r['coverage'] for r in rows):.3f} |")
+    gaps = [r["max_w_minus_ub"] for r in rows if r["max_w_minus_ub"] == r["max_w_minus_ub"]]
+    meaning = what_a_zero_shows(rows[0]["definition"], [r["n_agents"] for r in rows])
+    return (f" {sum(r['steps_checked'] for r in rows)} | {sum(r['violations'] for r in rows)} | "
+            f"{sum(r['violations'] > 0 for r in rows)} | {max(gaps) if gaps else float('nan'):.3g} | {meaning} |")
+
+
 def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping[str, Any]]) -> str:
     """The sweep summary as Markdown: one table row per configuration.
 
@@ -564,52 +630,24 @@ def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping
     ``validate-bound``: instances, steps checked, violations, instances with a
     violation, the largest ``W - W_UB`` and what zero violations there show
     (:func:`otbench.experiments.what_a_zero_shows`: Theorem 1, or a
-    consistency check that holds by construction).
+    consistency check that holds by construction). ``bound-trace``: runs and
+    share of sampled literal steps where Theorem 1 fails, the largest excess,
+    the team bound's median ratio to W. ``compare``: the team's exact W1 at
+    step ``M`` (min, median, max) and the median coverage.
     """
-    import statistics
-
-    from .experiments import what_a_zero_shows
-
     by_id = {r["id"]: r for r in records}
     configs: dict[str, list[Task]] = {}
     for t in tasks:
         configs.setdefault(t.config, []).append(t)
-    lines = [f"# Sweep summary ({kind}, {len(tasks)} tasks)", ""]
-    if kind == "explore":
-        lines += ["| configuration | tasks | done | failed | timeout | pending | T min | T median | T max "
-                  "| share T < 1.5 M/n_a |", "|" + " --- |" * 10]
-    elif kind == "bound-trace":
-        lines += ["| configuration | tasks | done | failed | timeout | pending | runs with a literal violation "
-                  "| share of literal steps violating | largest excess | team bound / W median (assumption1, "
-                  "empirical) |", "|" + " --- |" * 10]
-    else:
-        lines += ["| configuration | tasks | done | failed | timeout | pending | steps checked | violations "
-                  "| instances violating | max W - W_UB | what a zero shows |", "|" + " --- |" * 11]
+    heads = _SUMMARY_HEADS[kind]
+    lines = [f"# Sweep summary ({kind}, {len(tasks)} tasks)", "", heads, "|" + " --- |" * (heads.count("|") - 1)]
     for cfg, ts in configs.items():
         recs = [by_id[t.id] for t in ts if t.id in by_id]
         counts = {s: sum(r["status"] == s for r in recs) for s in ("done", "failed", "timeout")}
         pending = len(ts) - len(recs)
         rows = [r["row"] for r in recs if r["status"] == "done"]
         head = f"| {cfg} | {len(ts)} | {counts['done']} | {counts['failed']} | {counts['timeout']} | {pending} |"
-        if kind == "bound-trace":
-            tail = _trace_tail(rows)
-        elif kind == "explore":
-            Ts = [r["T"] for r in rows]
-            if Ts:
-                share = sum(r["T"] < 1.5 * r["M"] / r["n_agents"] for r in rows) / len(rows)
-                tail = f" {min(Ts)} | {statistics.median(Ts):g} | {max(Ts)} | {share:.2f} |"
-            else:
-                tail = " - | - | - | - |"
-        else:
-            if rows:
-                gaps = [r["max_w_minus_ub"] for r in rows if r["max_w_minus_ub"] == r["max_w_minus_ub"]]
-                meaning = what_a_zero_shows(rows[0]["definition"], [r["n_agents"] for r in rows])
-                tail = (f" {sum(r['steps_checked'] for r in rows)} | {sum(r['violations'] for r in rows)} | "
-                        f"{sum(r['violations'] > 0 for r in rows)} | {max(gaps) if gaps else float('nan'):.3g} "
-                        f"| {meaning} |")
-            else:
-                tail = " - | - | - | - | - |"
-        lines.append(head + tail)
+        lines.append(head + (_summary_tail(kind, rows) if rows else " - |" * _TAIL_CELLS[kind]))
     return "\n".join(lines) + "\n"
 
 
