@@ -489,7 +489,7 @@ def plot_bound_trace(frame, *, title: str = ""):
     for ax in axes:
         ax.set_yscale("log")
         ax.set_ylabel("mass x distance", fontsize=8)
-        ax.legend(fontsize=7, loc="upper right")
+        ax.legend(fontsize=7, loc="lower left", framealpha=0.7)
         ax.tick_params(labelsize=7)
     axes[-1].set_xlabel("step t", fontsize=8)
     if title:
