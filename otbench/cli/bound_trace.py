@@ -132,7 +132,8 @@ def _finite(obj):
 
 def _print_summary(summary) -> None:
     for key, s in summary["series"].items():
-        line = (f"{key}: {s['steps']} steps, {s['solved']} exact solves, ratio bound/W median "
+        line = (f"{key}: {s['steps']} steps, {s['solved']} exact solves, {s['refined']} one-round re-solves, "
+                f"ratio bound/W median "
                 f"{s['ratio_median']:.4g} max {s['ratio_max']:.4g}")
         if key.endswith("literal"):
             line += (f", W_UB fails at {s['violations']} steps (largest certified excess W - W_UB: "

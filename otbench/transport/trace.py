@@ -41,7 +41,7 @@ __all__ = ["Recorder", "BoundTrace", "bound_trace", "agent_series", "team_series
 SERIES = ("literal",) + TEAM_READINGS
 #: Columns of :attr:`BoundTrace.frame`.
 COLUMNS = ("step", "agent", "reading", "w", "w_lower", "w_upper", "bound", "ratio", "violation", "decided",
-           "solved", "contact", "routing", "seconds")
+           "solved", "refined", "contact", "routing", "seconds")
 
 
 class Recorder:
@@ -246,12 +246,22 @@ def _verdict(lower: float, upper: float, bound: float, tol: float) -> tuple[bool
     return False, False
 
 
-def _solve(problem, solver, carried):
+#: Parameters of the one-round re-solve tried before a full exact solve (solvers with ``max_rounds``).
+QUICK = {"max_rounds": 1, "k": 5}
+
+
+def _solve(problem, solver, carried, quick: bool = False):
+    """Solve ``problem`` (warm-started where the solver can be) and carry its plan and potentials.
+
+    ``quick``: one round of a shortlist solver (:data:`QUICK`) on the carried plan's support plus
+    few new arcs: a certified interval, not necessarily closed.
+    """
     from . import solve
     from ..registry import get_solver
 
-    params = {}
-    if "plan_init" in get_solver(solver).parameters and carried.ready:
+    accepts = get_solver(solver).parameters
+    params = {k: v for k, v in QUICK.items() if k in accepts} if quick else {}
+    if "plan_init" in accepts and carried.ready:
         params["plan_init"] = carried.plan_init(problem)
     res = solve(problem, solver, **params)
     if res.plan is None or res.potentials is None:
@@ -260,31 +270,53 @@ def _solve(problem, solver, carried):
     return res
 
 
+def _row(it, w, lower, upper, decided, violation, solved, refined, seconds) -> dict[str, Any]:
+    return {"step": it.step, "agent": it.agent, "reading": it.reading, "w": w, "w_lower": lower,
+            "w_upper": upper, "bound": it.bound,
+            "ratio": it.bound / w if w > 0 else (1.0 if it.bound == 0 else math.inf),
+            "violation": violation, "decided": decided, "solved": solved, "refined": refined,
+            "contact": it.contact, "routing": it.routing, "seconds": seconds}
+
+
+def _settled(lower, upper, bound, tol, rtol) -> tuple[bool, bool, bool]:
+    """``(done, decided, violation)``: done when the verdict is decided and the interval is narrow enough."""
+    decided, violation = _verdict(lower, upper, bound, tol)
+    return decided and upper - lower <= rtol * abs(upper), decided, violation
+
+
 def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, tol: float = 1e-9,
-                   on_row=None) -> list[dict[str, Any]]:
-    """Certify each item's W: the carried interval, or an exact solve where it is not decisive.
+                   quick: bool = True, on_row=None) -> list[dict[str, Any]]:
+    """Certify each item's W: the carried interval, a quick re-solve, or an exact solve, the first that decides.
+
+    1. The interval carried from the last solve (:class:`CarriedCertificate`).
+    2. ``quick`` and a solver with ``max_rounds`` (``emd-shortlist``): one round warm-started from the
+       carried plan (``refined``), whose certified interval is kept if it decides.
+    3. A full exact solve (``solved``).
 
     A row's ``w`` is the solve's value where ``solved``, else the midpoint of
     the certified interval (within ``rtol`` of W, relative to ``w_upper``).
     """
+    from ..registry import get_solver
+
+    can_quick = quick and "max_rounds" in get_solver(solver).parameters
     carried, out = CarriedCertificate(), []
     for it in items:
         t0 = time.perf_counter()
         lower, upper = carried.interval(it.problem)
-        decided, violation = _verdict(lower, upper, it.bound, tol)
-        solved = not decided or not (upper - lower <= rtol * abs(upper))
-        w = 0.5 * (lower + upper)
-        if solved:
+        done, decided, violation = _settled(lower, upper, it.bound, tol, rtol)
+        w, solved, refined = 0.5 * (lower + upper), False, False
+        if not done and can_quick and carried.ready:
+            res = _solve(it.problem, solver, carried, quick=True)
+            refined, lower, upper = True, max(lower, res.lower), min(upper, res.upper)
+            done, decided, violation = _settled(lower, upper, it.bound, tol, rtol)
+            w = 0.5 * (lower + upper)
+        if not done:
             res = _solve(it.problem, solver, carried)
             if not res.certified:
                 raise RuntimeError(f"exact solver {solver!r} did not certify step {it.step}: {res.message}")
-            w, lower, upper = res.value, max(lower, res.lower), min(upper, res.upper)
+            w, lower, upper, solved = res.value, max(lower, res.lower), min(upper, res.upper), True
             decided, violation = _verdict(lower, upper, it.bound, tol)
-        out.append({"step": it.step, "agent": it.agent, "reading": it.reading, "w": w, "w_lower": lower,
-                    "w_upper": upper, "bound": it.bound,
-                    "ratio": it.bound / w if w > 0 else (1.0 if it.bound == 0 else math.inf),
-                    "violation": violation, "decided": decided, "solved": solved, "contact": it.contact,
-                    "routing": it.routing, "seconds": time.perf_counter() - t0})
+        out.append(_row(it, w, lower, upper, decided, violation, solved, refined, time.perf_counter() - t0))
         if on_row is not None:
             on_row(out[-1])
     return out
@@ -344,7 +376,7 @@ class BoundTrace:
         for (agent, reading), g in self.frame.groupby(["agent", "reading"], sort=True):
             key = f"team/{reading}" if agent < 0 else f"agent {agent}/{reading}"
             excess = (g["w_lower"] - g["bound"]).clip(lower=0)
-            out[key] = {"steps": int(len(g)), "solved": int(g["solved"].sum()),
+            out[key] = {"steps": int(len(g)), "solved": int(g["solved"].sum()), "refined": int(g["refined"].sum()),
                         "violations": int(g["violation"].sum()), "undecided": int((~g["decided"]).sum()),
                         "max_excess": float(excess.max()),
                         "first_violation_step": int(g.loc[g["violation"], "step"].min()) if g["violation"].any()
