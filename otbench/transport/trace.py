@@ -248,6 +248,10 @@ def _verdict(lower: float, upper: float, bound: float, tol: float) -> tuple[bool
 
 #: Parameters of the one-round re-solve tried before a full exact solve (solvers with ``max_rounds``).
 QUICK = {"max_rounds": 1, "k": 5}
+#: The series that try it. Measured on the paper preset, CPU per step with / without it: literal 11 / 33 ms,
+#: empirical 76 / 165 ms; on ``assumption1``'s three heavy unspent rows one such round took 5.5 s against
+#: 0.13 s, so that series goes straight to the full solve.
+QUICK_SERIES = ("literal", "empirical")
 
 
 def _solve(problem, solver, carried, quick: bool = False):
@@ -450,7 +454,8 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     for s in series:
         t1 = time.perf_counter()
         for g in groups[s]:
-            rows += certify_series(g, solver=solver, rtol=rtol if s == "literal" else team_rtol, on_row=on_row)
+            rows += certify_series(g, solver=solver, rtol=rtol if s == "literal" else team_rtol,
+                                   quick=s in QUICK_SERIES, on_row=on_row)
         seconds[s] = time.perf_counter() - t1
     seconds["certify"] = sum(seconds[s] for s in series)
     frame = pd.DataFrame(rows, columns=list(COLUMNS))
