@@ -53,17 +53,13 @@ def register(sub) -> None:
 
 
 def _check(args) -> None:
-    from .._checks import check_choice, check_float, check_int
-    from ..registry import list_solvers
+    from .._checks import check_float, check_int
+    from ..transport.trace import check_exact_solver
 
     check_int("--every", args.every, low=1)
     check_float("--rtol", args.rtol, low=0.0, high=0.5)
     check_float("--team-rtol", args.team_rtol, low=0.0, high=0.5)
-    infos = {i.name: i for i in list_solvers(problem=None)}
-    exact = sorted(n for n, i in infos.items() if i.problem == "transport" and i.exact)
-    check_choice("--solver", args.solver, exact)
-    if not infos[args.solver].available:
-        raise ValueError(f"--solver: {args.solver!r} is unavailable here ({infos[args.solver].reason})")
+    check_exact_solver(args.solver, "--solver")
 
 
 class _Bar:

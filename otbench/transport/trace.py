@@ -34,8 +34,7 @@ from .problem import TransportProblem
 from .team import TEAM_READINGS, team_bound, team_masses
 
 __all__ = ["Recorder", "BoundTrace", "bound_trace", "agent_series", "team_series", "team_bound_table",
-           "certify_series",
-           "SERIES", "COLUMNS"]
+           "check_exact_solver", "certify_series", "SERIES", "COLUMNS"]
 
 #: Every series a trace can hold: the per-agent literal reading and the team's two.
 SERIES = ("literal",) + TEAM_READINGS
@@ -326,15 +325,15 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
     return out
 
 
-def _check_exact_solver(name: str) -> None:
-    """``ValueError`` unless ``name`` is a registered, available, exact transport solver."""
+def check_exact_solver(name: str, field: str = "solver") -> None:
+    """``ValueError`` naming ``field`` unless ``name`` is a registered, available, exact transport solver."""
     from ..registry import list_solvers
 
     infos = {i.name: i for i in list_solvers(problem=None) if i.problem == "transport" and i.exact}
     if name not in infos:
-        raise ValueError(f"solver must be an exact transport solver, one of {', '.join(sorted(infos))}; got {name!r}")
+        raise ValueError(f"{field} must be an exact transport solver, one of {', '.join(sorted(infos))}; got {name!r}")
     if not infos[name].available:
-        raise ValueError(f"solver {name!r} is unavailable here ({infos[name].reason})")
+        raise ValueError(f"{field}: {name!r} is unavailable here ({infos[name].reason})")
 
 
 def _selected(n: int, every: int) -> int:
@@ -430,7 +429,7 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     for name, value in (("rtol", rtol), ("team_rtol", team_rtol)):
         if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value < 1):
             raise ValueError(f"{name} must be a number in [0, 1), got {value!r}")
-    _check_exact_solver(solver)
+    check_exact_solver(solver)
     if explore_kw.get("w_ub_every", 1) != 1:
         raise ValueError(f"w_ub_every must be 1 for a trace (W_UB at every step), got {explore_kw['w_ub_every']!r}")
     explore_kw["w_ub_every"] = 1
