@@ -53,6 +53,15 @@ def initial_arcs(p: TransportProblem, k: int, max_full: int, plan_init=None) -> 
     return np.unique(np.concatenate(keys))
 
 
+def _absent(keys: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+    """The sorted distinct ``candidates`` not in ``keys`` (sorted and distinct): a binary search, no re-sort
+    of ``keys`` (``np.setdiff1d`` sorts both sides every round)."""
+    if len(keys) == 0:
+        return np.unique(candidates)
+    at = np.minimum(np.searchsorted(keys, candidates), len(keys) - 1)
+    return np.unique(candidates[keys[at] != candidates])
+
+
 def _sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int):
     import ot
     import scipy.sparse as sp
@@ -116,14 +125,14 @@ class Solver(TransportSolver):
                 break
             vr, vc, _worst = reduced_cost_violations(sub, u, v, tol, per_row=int(par["add_per_row"]))
             times.append((round(t1 - t0, 4), round(time.perf_counter() - t1, 4)))
-            new = np.setdiff1d(vr * sub.m + vc, keys)
+            new = _absent(keys, vr * sub.m + vc)
             added.append(len(new))
             # none new: the violations (if any) are on shortlisted arcs, at the simplex's own tolerance;
             # the certificate below decides whether the value is optimal
             over = par["time_budget"] is not None and clock.seconds() > float(par["time_budget"])
             if len(new) == 0 or rounds >= int(par["max_rounds"]) or over:
                 break
-            keys = np.union1d(keys, new)
+            keys = np.insert(keys, np.searchsorted(keys, new), new)
         return self._finish(problem, I, J, G, v, log, clock, par, rounds, added, len(keys), times)
 
     @staticmethod

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from strategies import transport_problems
 
 from otbench.transport import TransportProblem, solve
@@ -162,3 +163,17 @@ def test_geomloss_is_unavailable_with_a_reason():
     assert not info.available and "torch" in info.reason
     with pytest.raises(ValueError, match="unavailable"):
         solve(TransportProblem.from_arrays([[0.0, 0.0]], None, [[1.0, 0.0]], None), "geomloss")
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(0, 200), max_size=40), st.lists(st.integers(0, 200), max_size=40))
+def test_shortlist_new_arcs_are_the_set_difference(keys, candidates):
+    """The shortlist's binary-search test for new arcs gives exactly ``np.setdiff1d`` (sorted, distinct)."""
+    import sys
+
+    from otbench.registry import get_solver
+
+    module = sys.modules[type(get_solver("emd-shortlist")).__module__]
+    keys = np.unique(np.asarray(keys, np.int64))
+    candidates = np.asarray(candidates, np.int64)
+    np.testing.assert_array_equal(module._absent(keys, candidates), np.setdiff1d(candidates, keys))
