@@ -118,12 +118,16 @@ def tree_w1(points: np.ndarray, net: np.ndarray, *, origin, side: float, levels:
 
 
 def _spread_bits(v: np.ndarray) -> np.ndarray:
-    """Bits of ``v`` (< 2**24) spread to the even positions (Morton interleave)."""
+    """Bits of ``v`` (< 2**24) spread to the even positions (Morton interleave, by the usual magic masks)."""
     v = v.astype(np.uint64) & np.uint64(0xFFFFFF)
-    out = np.zeros_like(v)
-    for bit in range(24):
-        out |= ((v >> np.uint64(bit)) & np.uint64(1)) << np.uint64(2 * bit)
-    return out.astype(np.int64)
+    for shift, mask in _SPREAD:
+        v = (v | (v << np.uint64(shift))) & np.uint64(mask)
+    return v.astype(np.int64)
+
+
+#: Shift-and-mask steps that move bit ``b`` of a 24-bit integer to bit ``2 b``.
+_SPREAD = ((16, 0x0000FFFF0000FFFF), (8, 0x00FF00FF00FF00FF), (4, 0x0F0F0F0F0F0F0F0F),
+           (2, 0x3333333333333333), (1, 0x5555555555555555))
 
 
 def _nearest_share(points: np.ndarray, mass: np.ndarray, samples: np.ndarray, deficit: np.ndarray):

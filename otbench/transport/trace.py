@@ -150,12 +150,13 @@ def _handout_tables(rec: Recorder, samples: np.ndarray, M: int, N: int):
             np.bincount(entry_row, entry_mass * d, minlength=n), pos)
 
 
-def _scalings(w: float, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _scalings(w: float, m: np.ndarray) -> tuple[np.ndarray, ...]:
     """How much of its hand-out each robot point sends: at most all of it (``min(1, w/m)``, the rest left at
     the point), or all of its mass along the hand-out's pattern (``w/m``); a point that handed out nothing
-    sends nothing."""
+    sends nothing. One scaling when the two coincide (no point handed out less than ``w``)."""
     ratio = np.divide(w, m, out=np.zeros(len(m)), where=m > 0)
-    return np.minimum(1.0, ratio), ratio
+    capped = np.minimum(1.0, ratio)
+    return (ratio,) if np.array_equal(capped, ratio) else (capped, ratio)
 
 
 def _team_steps(rec: Recorder, reading: str, samples: np.ndarray, M: int, every: int, routing: str):
