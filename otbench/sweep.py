@@ -25,8 +25,10 @@ Grid keys (a key may appear once; ``seeds`` is accepted for ``seed``):
 * ``explore`` only: ``solver`` (default ``"greedy"``);
 * ``validate-bound`` only: ``definition`` (default ``"share"``), ``every``
   (default 1), ``backend`` (default ``"pot"``);
-* ``bound-trace`` only: ``every`` (default 1), ``rtol`` (default 2e-3) and
-  ``team_rtol`` (default 1e-2) of :func:`otbench.transport.trace.bound_trace`.
+* ``bound-trace`` only: ``every`` (default 1), ``rtol`` (default 2e-3),
+  ``team_rtol`` (default 1e-2) and ``series`` (comma-separated names of
+  :data:`otbench.transport.trace.SERIES`, default all) of
+  :func:`otbench.transport.trace.bound_trace`.
 * ``compare`` only: ``strategy`` (default ``"paper"``; see ``strategies/``),
   ``every`` (the W1 grid, default 25), ``radius`` (default 50), ``eps``
   (default 100): one strategy on one map measured as ``otbench compare`` does
@@ -131,11 +133,11 @@ EXIT_DONE, EXIT_USAGE, EXIT_TASKS_FAILED = 0, 2, 3
 
 _INT_KEYS = ("seed", "N", "M", "h", "max_candidates", "n_agents", "every")
 _FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm", "rtol", "team_rtol", "radius", "eps")
-_STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "backend", "strategy")
+_STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "backend", "strategy", "series")
 _BOOL_KEYS = ("finished_agents_communicate",)
 _POINTS_KEYS = ("starts",)
 _ONLY = {"solver": ("explore",), "definition": ("validate-bound",),
-         "every": ("validate-bound", "bound-trace", "compare"), "backend": ("validate-bound",), "rtol": ("bound-trace",), "team_rtol": ("bound-trace",),
+         "every": ("validate-bound", "bound-trace", "compare"), "backend": ("validate-bound",), "rtol": ("bound-trace",), "team_rtol": ("bound-trace",), "series": ("bound-trace",),
          "strategy": ("compare",), "radius": ("compare",), "eps": ("compare",)}
 
 #: Every key a grid may hold.
@@ -242,6 +244,8 @@ def _norm_value(key: str, i: int, v: Any) -> Any:
     if key in _STR_KEYS:
         if not isinstance(v, str):
             raise TypeError(f"{name} must be a string, got {v!r}")
+        if key == "series":
+            _check_series(name, v)
         return v
     if key in _BOOL_KEYS:
         if not isinstance(v, bool):
@@ -255,6 +259,14 @@ def _norm_value(key: str, i: int, v: Any) -> Any:
     if not pts:
         raise ValueError(f"{name} must hold at least one start")
     return pts
+
+
+def _check_series(name: str, value: str) -> None:
+    from .transport.trace import SERIES
+
+    names = [x.strip() for x in value.split(",")]
+    if not names or any(x not in SERIES for x in names) or len(set(names)) < len(names):
+        raise ValueError(f"{name} must be distinct comma-separated names among {', '.join(SERIES)}, got {value!r}")
 
 
 def _axis(key: str, spec: Any) -> tuple | range:
@@ -484,8 +496,9 @@ def _bound_trace_row(sc, params: Mapping[str, Any]) -> dict:
     """A ``bound-trace`` task's row: the literal reading's failures and the team bound's tightness."""
     from .transport.trace import bound_trace
 
+    series = [x.strip() for x in params["series"].split(",")] if "series" in params else None
     tr = bound_trace(sc, every=int(params.get("every", 1)), rtol=float(params.get("rtol", 2e-3)),
-                     team_rtol=float(params.get("team_rtol", 1e-2)))
+                     team_rtol=float(params.get("team_rtol", 1e-2)), **({"series": series} if series else {}))
     f = tr.frame
     lit, row = f[f["reading"] == "literal"], {"T": int(f["step"].max()), "n_agents": sc.n_agents}
     bad = lit[lit["violation"]]
@@ -496,11 +509,11 @@ def _bound_trace_row(sc, params: Mapping[str, Any]) -> dict:
         "literal_first_violation": int(bad["step"].min()) if len(bad) else None,
         "first_contact": int(f.loc[f["contact"], "step"].min()) if f["contact"].any() else None,
     })
-    for reading in ("assumption1", "empirical"):
+    for reading in ("assumption1", "empirical"):  # NaN / None for a series not traced
         g = f[f["reading"] == reading]
-        row[f"team_{reading}_ratio_median"] = float(g["ratio"].median())
-        row[f"team_{reading}_ratio_max"] = float(g["ratio"].max())
-        row[f"team_{reading}_violations"] = int(g["violation"].sum())
+        row[f"team_{reading}_ratio_median"] = float(g["ratio"].median()) if len(g) else math.nan
+        row[f"team_{reading}_ratio_max"] = float(g["ratio"].max()) if len(g) else math.nan
+        row[f"team_{reading}_violations"] = int(g["violation"].sum()) if len(g) else None
     row.update({"exact_solves": int(f["solved"].sum()), "rows": len(f),
                 "wall_seconds": float(tr.seconds["explore"] + tr.seconds["certify"])})
     return row
@@ -658,9 +671,14 @@ def _trace_tail(rows) -> str:
         return " - | - | - | - |"
     steps = sum(r["literal_steps"] for r in rows)
     share = sum(r["literal_violations"] for r in rows) / steps if steps else float("nan")
-    med = [statistics.median(r[f"team_{x}_ratio_median"] for r in rows) for x in ("assumption1", "empirical")]
+    med = []
+    for x in ("assumption1", "empirical"):
+        key = f"team_{x}_ratio_median"
+        traced = [r[key] for r in rows if r[key] == r[key]]  # NaN: the series was not traced
+        med.append(f"{statistics.median(traced):.3g}" if traced else "-")
+    excess = [r["literal_max_excess"] for r in rows if r["literal_max_excess"] == r["literal_max_excess"]]
     return (f" {sum(r['literal_violations'] > 0 for r in rows)} of {len(rows)} | {share:.3f} | "
-            f"{max(r['literal_max_excess'] for r in rows):.4g} | {med[0]:.3g}, {med[1]:.3g} |")
+            f"{f'{max(excess):.4g}' if excess else '-'} | {med[0]}, {med[1]} |")
 
 
 # -- I/O: files and the cluster ------------------------------------------------

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -140,6 +141,22 @@ def test_bound_trace_task_on_cluster(cluster, tmp_path):
     assert "runs with a literal violation" in (out / "summary.md").read_text()
     with pytest.raises(ValueError, match="rtol applies only"):
         parse_sweep({"task": "explore", "grid": {"rtol": [0.01]}})
+
+
+def test_bound_trace_series_key_traces_only_the_named_series():
+    """series = "literal" traces the agents alone (team columns NaN, summary '-'); an unknown name is refused."""
+    spec = parse_sweep({"task": "bound-trace", "base": {"preset": "paper", "N": 30, "M": 45, "r_comm": 400.0},
+                        "grid": {"seed": [0], "every": [3], "series": ["literal"]}})
+    (task,) = expand(spec)
+    rec = run_task(task.payload())
+    row = rec["row"]
+    assert rec["status"] == "done" and row["literal_steps"] > 0
+    assert math.isnan(row["team_empirical_ratio_median"]) and row["team_assumption1_violations"] is None
+    assert summary_markdown("bound-trace", [task], [rec]).splitlines()[-1].endswith("| -, - |")
+    with pytest.raises(ValueError, match="grid.series\\[0\\] must be distinct comma-separated names"):
+        parse_sweep({"task": "bound-trace", "grid": {"series": ["literal,team"]}})
+    with pytest.raises(ValueError, match="series applies only"):
+        parse_sweep({"task": "explore", "grid": {"series": ["literal"]}})
 
 
 @pytest.fixture(scope="module")
