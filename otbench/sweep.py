@@ -76,7 +76,9 @@ grid, written as comma-separated text). ``explore``: :data:`EXPLORE_COLUMNS` (``
 :func:`otbench.experiments.bound_row` (``instance`` is the task's index in the
 grid, ``kind`` is ``"sweep"``). ``bound-trace``: per run, the literal reading's
 steps, violations (certified), agents failing, largest excess and first
-violation; the team bound's median and largest ratio to the exact team W
+violation, and the steps and violations on the grid alone (``literal_grid_*``:
+steps divisible by ``every``, a systematic sample without the last rows each
+series adds); the team bound's median and largest ratio to the exact team W
 under each reading; exact solves and seconds.
 
 Files
@@ -497,13 +499,18 @@ def _bound_trace_row(sc, params: Mapping[str, Any]) -> dict:
     from .transport.trace import bound_trace
 
     series = [x.strip() for x in params["series"].split(",")] if "series" in params else None
-    tr = bound_trace(sc, every=int(params.get("every", 1)), rtol=float(params.get("rtol", 2e-3)),
+    every = int(params.get("every", 1))
+    tr = bound_trace(sc, every=every, rtol=float(params.get("rtol", 2e-3)),
                      team_rtol=float(params.get("team_rtol", 1e-2)), **({"series": series} if series else {}))
     f = tr.frame
     lit, row = f[f["reading"] == "literal"], {"T": int(f["step"].max()), "n_agents": sc.n_agents}
     bad = lit[lit["violation"]]
     row.update({
         "literal_steps": len(lit), "literal_violations": len(bad),
+        # on the grid alone (steps divisible by ``every``; without each series' added last rows): a systematic
+        # sample of the steps, for an unbiased share of failing steps
+        "literal_grid_steps": int((lit["step"] % every == 0).sum()),
+        "literal_grid_violations": int((bad["step"] % every == 0).sum()),
         "literal_agents_failing": int(bad["agent"].nunique()),
         "literal_max_excess": float((lit["w_lower"] - lit["bound"]).clip(lower=0).max()),
         "literal_first_violation": int(bad["step"].min()) if len(bad) else None,

@@ -150,7 +150,8 @@ def test_bound_trace_series_key_traces_only_the_named_series():
     (task,) = expand(spec)
     rec = run_task(task.payload())
     row = rec["row"]
-    assert rec["status"] == "done" and row["literal_steps"] > 0
+    assert rec["status"] == "done" and row["literal_steps"] > row["literal_grid_steps"] > 0
+    assert row["literal_grid_violations"] <= min(row["literal_violations"], row["literal_grid_steps"])
     assert math.isnan(row["team_empirical_ratio_median"]) and row["team_assumption1_violations"] is None
     assert summary_markdown("bound-trace", [task], [rec]).splitlines()[-1].endswith("| -, - |")
     with pytest.raises(ValueError, match="grid.series\\[0\\] must be distinct comma-separated names"):
