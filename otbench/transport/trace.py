@@ -247,11 +247,14 @@ def _verdict(lower: float, upper: float, bound: float, tol: float) -> tuple[bool
 
 
 #: Parameters of the one-round re-solve tried before a full exact solve (solvers with ``max_rounds``).
-QUICK = {"max_rounds": 1, "k": 5}
-#: The series that try it. Measured on the paper preset, CPU per step with / without it: literal 11 / 33 ms,
-#: empirical 76 / 165 ms; on ``assumption1``'s three heavy unspent rows one such round took 5.5 s against
-#: 0.13 s, so that series goes straight to the full solve.
-QUICK_SERIES = ("literal", "empirical")
+#: Measured on the paper preset (CPU, the first 300-500 steps of a series, one core shared): ``k = 10``
+#: settles 149 of 150 undecided ``assumption1`` steps at half the cost of full solves (8-10 s against
+#: 15.6 s), and the ``empirical`` series in 29 s against 46 s with ``k = 5``; on the literal series the
+#: two are level (17-18 s). ``k = 5`` is pathological on ``assumption1``'s three heavy unspent rows
+#: (149 s against 8 s), ``k = 20`` slower (12.7 s).
+QUICK = {"max_rounds": 1, "k": 10}
+#: The series that try it (all of them).
+QUICK_SERIES = SERIES
 
 
 def _solve(problem, solver, carried, quick: bool = False):
