@@ -36,6 +36,7 @@ def test_bound_trace_series_option_keeps_only_what_was_asked(tmp_path):
 @pytest.mark.parametrize("argv, match", [
     (["--every", "0"], "--every"),
     (["--rtol", "2"], "--rtol"),
+    (["--team-rtol", "1"], "--team-rtol must be a number in [0, 1)"),
     (["--solver", "sinkhorn"], "--solver"),
     (["--M", "0"], "--M"),
 ])

@@ -38,9 +38,9 @@ def register(sub) -> None:
     b.add_argument("--every", type=int, default=1, help="trace every k-th step of each series (default 1: all)")
     b.add_argument("--rtol", type=float, default=2e-3,
                    help="largest relative width of an agent's certified interval accepted without an exact solve "
-                        "(default 2e-3)")
+                        "(in [0, 1), default 2e-3)")
     b.add_argument("--team-rtol", type=float, default=1e-2,
-                   help="the same for the team's series (default 1e-2)")
+                   help="the same for the team's series (in [0, 1), default 1e-2)")
     b.add_argument("--solver", default="emd-shortlist",
                    help="exact transport solver for the undecided steps (default emd-shortlist)")
     b.add_argument("--out", type=Path, default=Path("out/bound-trace"), help="output folder (default out/bound-trace)")
@@ -53,12 +53,12 @@ def register(sub) -> None:
 
 
 def _check(args) -> None:
-    from .._checks import check_float, check_int
-    from ..transport.trace import check_exact_solver
+    from .._checks import check_int
+    from ..transport.trace import check_exact_solver, check_rtol
 
     check_int("--every", args.every, low=1)
-    check_float("--rtol", args.rtol, low=0.0, high=0.5)
-    check_float("--team-rtol", args.team_rtol, low=0.0, high=0.5)
+    check_rtol("--rtol", args.rtol)
+    check_rtol("--team-rtol", args.team_rtol)
     check_exact_solver(args.solver, "--solver")
 
 

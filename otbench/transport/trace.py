@@ -34,7 +34,7 @@ from .problem import TransportProblem
 from .team import TEAM_READINGS, team_bound, team_masses
 
 __all__ = ["Recorder", "BoundTrace", "bound_trace", "agent_series", "team_series", "team_bound_table",
-           "check_exact_solver", "certify_series", "SERIES", "COLUMNS"]
+           "check_exact_solver", "check_rtol", "certify_series", "SERIES", "COLUMNS"]
 
 #: Every series a trace can hold: the per-agent literal reading and the team's two.
 SERIES = ("literal",) + TEAM_READINGS
@@ -329,6 +329,13 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
     return out
 
 
+def check_rtol(field: str, value) -> float:
+    """``value`` as a float, or a ``ValueError`` naming ``field`` unless it is a number in ``[0, 1)``."""
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value < 1):
+        raise ValueError(f"{field} must be a number in [0, 1), got {value!r}")
+    return float(value)
+
+
 def check_exact_solver(name: str, field: str = "solver") -> None:
     """``ValueError`` naming ``field`` unless ``name`` is a registered, available, exact transport solver."""
     from ..registry import list_solvers
@@ -430,9 +437,8 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
 
     series = tuple(check_choice("series", s, SERIES) for s in series)
     check_int("every", every)
-    for name, value in (("rtol", rtol), ("team_rtol", team_rtol)):
-        if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value < 1):
-            raise ValueError(f"{name} must be a number in [0, 1), got {value!r}")
+    check_rtol("rtol", rtol)
+    check_rtol("team_rtol", team_rtol)
     check_exact_solver(solver)
     if explore_kw.get("w_ub_every", 1) != 1:
         raise ValueError(f"w_ub_every must be 1 for a trace (W_UB at every step), got {explore_kw['w_ub_every']!r}")
