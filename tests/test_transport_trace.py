@@ -160,3 +160,26 @@ def test_ratio_is_bound_over_w(small_trace):
     assert (f["w"] > 0).all()
     assert np.allclose(f["ratio"], f["bound"] / f["w"], rtol=1e-12)
     assert all(math.isfinite(v) for v in f["seconds"])
+
+
+def test_sweep_statistics_counts_runs_rows_and_the_grid_sample():
+    """sweep_statistics sums the literal rows, takes the grid share apart and skips team readings not traced."""
+    import pandas as pd
+
+    from otbench.transport.trace import sweep_statistics
+
+    nan = float("nan")
+    runs = pd.DataFrame({
+        "status": ["done", "done", "failed"], "literal_violations": [3, 0, 0], "literal_steps": [10, 10, 0],
+        "literal_agents_failing": [2, 0, 0], "literal_max_excess": [5.0, 0.0, nan],
+        "literal_grid_steps": [8, 8, 0], "literal_grid_violations": [2, 0, 0],
+        "team_assumption1_ratio_median": [nan, nan, nan], "team_assumption1_ratio_max": [nan, nan, nan],
+        "team_assumption1_violations": [None, None, None],
+        "team_empirical_ratio_median": [1.1, 1.3, nan], "team_empirical_ratio_max": [1.5, 2.0, nan],
+        "team_empirical_violations": [0, 0, None]})
+    s = sweep_statistics(runs)
+    assert (s["runs"], s["failed"], s["runs_failing"]) == (2, 1, 1)
+    assert s["agents_failing"] == {0: 1, 2: 1}
+    assert s["literal_share"] == 3 / 20 and s["grid_share"] == 2 / 16 and s["grid_share_max"] == 0.25
+    assert s["team_empirical_median"] == pytest.approx(1.2) and s["team_empirical_largest"] == 2.0
+    assert "team_assumption1_median" not in s and s["largest_excess"] == 5.0
