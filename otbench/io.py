@@ -346,4 +346,6 @@ def load_result(out_dir: str | os.PathLike) -> ExplorationResult:
         final_weights=arr("final_weights"),
         depleted_at=arr("depleted_at"),
         timings={k: float(v) for k, v in summary["timings"].items()},
+        path=str(summary.get("path", "")),
+        path_reason=str(summary.get("path_reason", "")),
     )

@@ -69,6 +69,12 @@ class ExplorationResult:
         (``-1`` if never).
     timings : dict of str to float
         ``wall_seconds`` and the seconds spent in each stage.
+    path : str
+        The speed path that ran (:mod:`otbench.engine.paths`): ``"indexed"``, ``"compiled"``,
+        ``"reference"``, or ``"reference (numpy only)"`` where ``path="auto"`` ran the numpy
+        reference with no compiled kernel at all; empty for a result not made by ``explore``.
+    path_reason : str
+        Why that path (e.g. ``"its kernels are in numba's cache"``, ``"asked for"``).
     """
 
     scenario: Scenario
@@ -83,6 +89,8 @@ class ExplorationResult:
     final_weights: np.ndarray
     depleted_at: np.ndarray
     timings: dict[str, float] = field(default_factory=dict)
+    path: str = ""
+    path_reason: str = ""
 
     # -- views of the table ---------------------------------------------
     def _agent_rows(self, agent: int) -> np.ndarray:
@@ -188,5 +196,7 @@ class ExplorationResult:
             "bounds_on_T": {"all_in_contact": math.ceil(sc.M / sc.n_agents), "no_contact": sc.M},
             "readings": sc.readings.to_dict(),
             "timings": dict(self.timings),
+            "path": self.path,
+            "path_reason": self.path_reason,
             "scenario": sc.to_dict(),
         }

@@ -17,6 +17,7 @@ back with a mass-preserving rounding.
 
 from __future__ import annotations
 
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -24,7 +25,7 @@ import numpy as np
 
 from ._plugin import Plugin
 
-__all__ = ["StepProblem", "StepLPResult", "BaseSolver", "check_plan", "STATUSES"]
+__all__ = ["StepProblem", "StepLPResult", "BaseSolver", "check_plan", "STATUSES", "NUMPY_ONLY", "step_kernels"]
 
 #: Status values a solver may report. Only ``"optimal"`` plans are used as they are.
 STATUSES = ("optimal", "infeasible", "failed", "timeout", "unavailable")
@@ -117,6 +118,13 @@ _NDARRAY = np.ndarray
 _KERNELS: list = []
 
 
+#: True while a run takes the numpy reference path so as not to compile the kernels (``path="auto"``, see
+#: :func:`otbench.engine.paths.auto_path`): :func:`step_kernels` is then ``None``, so that the greedy solver
+#: and :func:`check_plan` use their numpy code (the same answers bit for bit) and nothing is compiled.
+#: A context variable: a run in one thread leaves the others' as they are.
+NUMPY_ONLY: ContextVar[bool] = ContextVar("otbench_numpy_only", default=False)
+
+
 def _kernels():
     """The compiled kernels, or ``None`` without numba (imported on first use)."""
     if not _KERNELS:
@@ -124,6 +132,13 @@ def _kernels():
 
         _KERNELS.append(load())
     return _KERNELS[0]
+
+
+def step_kernels():
+    """The compiled kernels for the step LP: ``None`` without numba or inside a numpy-only run (:data:`NUMPY_ONLY`)."""
+    if NUMPY_ONLY.get():
+        return None
+    return _KERNELS[0] if _KERNELS else _kernels()
 
 
 def check_plan(problem: StepProblem, result: StepLPResult) -> str | None:
@@ -136,7 +151,7 @@ def check_plan(problem: StepProblem, result: StepLPResult) -> str | None:
     a plan it does not pass is checked again here to say what is wrong.
     """
     idx, units = result.indices, result.units
-    kern = _KERNELS[0] if _KERNELS else _kernels()
+    kern = step_kernels()
     w = problem.weights
     if (
         kern is not None

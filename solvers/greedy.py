@@ -6,20 +6,10 @@ import time
 
 import numpy as np
 
-from otbench.steplp import BaseSolver, StepLPResult, StepProblem
+from otbench.steplp import BaseSolver, StepLPResult, StepProblem, step_kernels
 
-_KERNELS: list = []
 _INT64 = np.dtype(np.int64)
 _FLOAT64 = np.dtype(np.float64)
-
-
-def _kernels():
-    """The compiled kernels, or ``None`` without numba (imported on first use)."""
-    if not _KERNELS:
-        from otbench.engine._kernels import load
-
-        _KERNELS.append(load())
-    return _KERNELS[0]
 
 
 class Solver(BaseSolver):
@@ -46,7 +36,7 @@ class Solver(BaseSolver):
     description = "Proposition 1, vectorised (numpy argpartition; numba kernel when installed)"
 
     def solve(self, problem: StepProblem) -> StepLPResult:
-        kern = _KERNELS[0] if _KERNELS else _kernels()
+        kern = step_kernels()  # (None without numba, or in a run on the numpy reference path)
         d, w = problem.distances, problem.weights
         if kern is None or d.dtype != _FLOAT64 or w.dtype != _INT64 or d.ndim != 1 or w.shape != d.shape:
             return self.solve_numpy(problem)

@@ -50,8 +50,9 @@ def _warm_up_compiled_kernels():
         variants = [dict(neighbours="knn"), dict(neighbours="radius"), dict(comm="off"), dict(comm="pairwise"),
                     dict(h=6, N=8), dict(M=1, N=40)]  # (h = 6: the Held-Karp planner; M = 1: a step over many points)
         for changes in variants:
-            otbench.explore(sc.replace(**changes))  # the indexed path
-            otbench.explore(sc.replace(**changes), observers=[lambda s: None])  # the compiled path
+            # (named: path="auto" runs a run this small on numpy while the kernels are not compiled)
+            otbench.explore(sc.replace(**changes), path="indexed")
+            otbench.explore(sc.replace(**changes), observers=[lambda s: None], path="compiled")
     except Exception:  # the tests themselves will report what is wrong
         pass
     yield

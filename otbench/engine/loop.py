@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterable
+from dataclasses import replace
 
 import numpy as np
 
@@ -28,8 +29,8 @@ from .._checks import check_choice
 from ..registry import get_solver, solver_class
 from ..result import ExplorationResult
 from ..scenario import Scenario, draw_samples, validate_samples
-from ..steplp import BaseSolver
-from .paths import HandOut, choose_path
+from ..steplp import NUMPY_ONLY, BaseSolver
+from .paths import PATHS, REFERENCE_MAX_H, AutoChoice, HandOut, auto_path, choose_path
 from .planner import PLANNERS
 from .state import Observer, RunState, StepState, resolve_w_ub_every
 from .strategy import BaseStrategy, get_strategy
@@ -120,9 +121,24 @@ def explore(
     indexed path, whose greedy hand-out is fused with the search), ``bound``
     and ``observe``.
     """
-    run, views, turn, hand, every, compile_seconds = _prepare(
+    run, views, turn, hand, every, compile_seconds, choice, key = _prepare(
         scenario, samples, solver, on_failure, observers, planner, w_ub_every, strategy, path)
-    observers = tuple(observers)
+    if not choice.numpy_only:
+        result = _loop(run, views, turn, hand, every, compile_seconds, tuple(observers), progress)
+    else:  # no kernel anywhere in this run: the step solver and its check run their numpy code too
+        token = NUMPY_ONLY.set(True)
+        try:
+            result = _loop(run, views, turn, hand, every, compile_seconds, tuple(observers), progress)
+        finally:
+            NUMPY_ONLY.reset(token)
+        from . import kernel_cache
+
+        kernel_cache.add_rent(key, result.timings["wall_seconds"])
+    return replace(result, path=views.name + (" (numpy only)" if choice.numpy_only else ""), path_reason=choice.reason)
+
+
+def _loop(run, views, turn, hand, every, compile_seconds, observers, progress) -> ExplorationResult:
+    """The loop of Algorithm 1 (steps 1-5 of the module docstring), from the prepared run."""
     clock, nan = time.perf_counter, math.nan
     tc = tt = tb = to = 0.0  # seconds in contact, turn, bound, observe
     t_start = clock()
@@ -195,6 +211,10 @@ def _prepare(scenario, samples, solver, on_failure, observers, planner, w_ub_eve
                       observers=bool(observers))
     if cls.name not in strat.paths:
         raise ValueError(f"strategy {strat.name!r} runs on the path(s) {', '.join(strat.paths)}, not {cls.name!r}")
+    key = _warm_key(scenario, cls.name, strat, planner)
+    choice = _choose(path, cls, scenario, strat, key, kern is not None)
+    if choice.numpy_only:
+        cls, kern = choice.cls, None
     compile_seconds = _warm_up(scenario, Y, cls.name, strat, planner, observers) if kern else 0.0
     rd = scenario.readings
     run = RunState(scenario, Y)
@@ -204,11 +224,32 @@ def _prepare(scenario, samples, solver, on_failure, observers, planner, w_ub_eve
     # (W_UB at step 0 by the reference's own expression on every path: the views are full)
     run.record_start([float(np.dot(run.views[k], np.hypot(views.Yx - x, views.Yy - y))) * run.unit
                       for k, (x, y) in enumerate(run.positions)])
-    return run, views, strat.start(run, views, hand, planner), hand, every, compile_seconds
+    return run, views, strat.start(run, views, hand, planner), hand, every, compile_seconds, choice, key
 
 
-#: The kernel sets this process has compiled (or loaded from numba's cache): (path, readings that pick kernels).
-_WARM: set[tuple] = set()
+def _choose(path: str, cls, scenario, strat, key: str, kernels: bool) -> AutoChoice:
+    """The path named, or ``path="auto"``'s choice between ``cls`` and the numpy reference (:func:`auto_path`)."""
+    if path != "auto":
+        return AutoChoice(cls, False, "asked for")
+    if not kernels:
+        return auto_path(PATHS["reference"], scenario, warm=False, cached=False, rent=0.0, reference_ok=True)
+    from . import kernel_cache
+
+    warm = key in _WARM
+    cached = not warm and kernel_cache.cached(key)
+    ok = "reference" in strat.paths and scenario.h <= REFERENCE_MAX_H
+    rent = kernel_cache.rent(key) if ok and not (warm or cached) else 0.0
+    return auto_path(cls, scenario, warm=warm, cached=cached, rent=rent, reference_ok=ok)
+
+
+def _warm_key(scenario, path: str, strat, planner: str) -> str:
+    """What picks a run's set of kernels: the path and the readings, planner and strategy that choose kernels."""
+    rd = scenario.readings
+    return "|".join(map(str, (path, rd.neighbours, rd.comm != "off", scenario.h >= 6, planner, strat.name)))
+
+
+#: The kernel sets this process has compiled (or loaded from numba's cache): keys of :func:`_warm_key`.
+_WARM: set[str] = set()
 
 
 class _StopWarmUp(Exception):
@@ -227,8 +268,7 @@ def _warm_up(scenario, Y, path, strat, planner, observers, steps: int = 3) -> fl
     solver or observers (a solver that counts its calls sees only the run's).
     Branches the first steps do not reach compile later, inside the loop.
     """
-    rd = scenario.readings
-    key = (path, rd.neighbours, rd.comm != "off", scenario.h >= 6, planner, strat.name)
+    key = _warm_key(scenario, path, strat, planner)
     if key in _WARM:
         return 0.0
     _WARM.add(key)
@@ -243,7 +283,12 @@ def _warm_up(scenario, Y, path, strat, planner, observers, steps: int = 3) -> fl
                 planner=planner, path=path, observers=[lambda s: None] if observers else (), progress=stop)
     except _StopWarmUp:
         pass
-    return time.perf_counter() - t0
+    seconds = time.perf_counter() - t0
+    from . import kernel_cache
+
+    if not kernel_cache.cached(key):  # (name the kernels in numba's cache, for auto_path in later processes)
+        kernel_cache.record_warm(key)
+    return seconds
 
 
 def _auto(strat: BaseStrategy) -> str:

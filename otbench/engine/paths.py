@@ -14,7 +14,9 @@ and the strategies ask of them:
 runs the same steps in numba kernels and keeps every distance (solvers and
 observers read them); ``indexed`` keeps a grid per view and never computes all
 ``N`` distances. Each gives the same run bit for bit (``W_UB`` on the indexed path
-to rounding). :func:`choose_path` picks one once, at the start, and says why.
+to rounding). :func:`choose_path` picks one once, at the start, and says why;
+for ``path="auto"``, :func:`auto_path` then weighs compiling that path's kernels
+against running the numpy reference (a cost model, below).
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ from .contact import contact_group, merge_views
 from .neighbours import count_in_circle, select_candidates
 from .state import RunState
 
-__all__ = ["PATHS", "choose_path", "HandOut", "ReferenceViews", "CompiledViews", "IndexedViews"]
+__all__ = ["PATHS", "choose_path", "auto_path", "AutoChoice", "reference_seconds", "REFERENCE_COST", "REFERENCE_MAX_H",
+           "COMPILE_SECONDS", "HandOut", "ReferenceViews", "CompiledViews", "IndexedViews"]
 
 _INT64 = np.dtype(np.int64)
 
@@ -478,3 +481,67 @@ def choose_path(name: str, *, kernels: bool, greedy: bool, observers: bool) -> t
     if not ok:
         raise ValueError(f"path {name!r} cannot run here: {why}")
     return PATHS[name]
+
+
+# ---------------------------------------------------------------------------
+# path="auto": compile the kernels, or run the numpy reference?
+#
+# Compiling the kernels of a path costs seconds (numba, on a first run with an empty cache); a small
+# run on the numpy reference costs less than that, and gives the same run bit for bit. Measured on
+# this project's machine, one core (benchmarks/bench_startup.py --cost-model, results/bench_startup.txt).
+
+#: Seconds per agent-step of the numpy reference path (no kernel anywhere): ``a + b * N``, for ``h <= REFERENCE_MAX_H``.
+REFERENCE_COST = (150e-6, 0.06e-6)
+#: Beyond this horizon the numpy planner (``h!`` orderings, or Held-Karp in numpy) dominates: auto compiles.
+REFERENCE_MAX_H = 7
+#: Seconds to compile each path's kernels for a run (numba's cache empty).
+COMPILE_SECONDS = {"indexed": 8.0, "compiled": 12.0}
+
+
+class AutoChoice(NamedTuple):
+    """What ``path="auto"`` runs: the path class, whether without any kernel (numpy only), and why."""
+
+    cls: type
+    numpy_only: bool
+    reason: str
+
+
+def reference_seconds(scenario) -> float:
+    """Estimated seconds of a run on the numpy reference path (:data:`REFERENCE_COST` per agent-step).
+
+    The agent-steps are bounded by ``n_agents * M`` (each agent takes at most ``M`` steps), so
+    the estimate is high where the agents share the work (the paper preset: 3284 of 9000).
+    """
+    a, b = REFERENCE_COST
+    return scenario.n_agents * scenario.M * (a + b * scenario.N)
+
+
+def auto_path(fast: type, scenario, *, warm: bool, cached: bool, rent: float, reference_ok: bool) -> AutoChoice:
+    """``path="auto"``: the fastest path ``fast`` that runs these choices, or the numpy reference.
+
+    ``fast``'s kernels are used when they need no compiling: compiled in this process already
+    (``warm``) or in numba's on-disk cache (``cached``, :func:`otbench.engine.kernel_cache.cached`).
+    Otherwise the run takes the numpy reference path, with no kernel at all, while the seconds
+    the numpy runs of this choice spent so far (``rent``, kept over processes) plus this run's
+    estimate (:func:`reference_seconds`) stay under the compile time :data:`COMPILE_SECONDS`;
+    then, or for a larger run, or where the numpy path is no choice (``reference_ok`` false: the
+    strategy does not run there, or ``h > REFERENCE_MAX_H``), ``fast`` compiles its kernels.
+    The rule (ski rental) never spends more than about twice the better choice in hindsight.
+    """
+    name = fast.name
+    if name == "reference":
+        return AutoChoice(fast, False, "no compiled kernels (numba is not installed, or OTBENCH_DISABLE_NUMBA is set)")
+    if warm:
+        return AutoChoice(fast, False, "its kernels are compiled in this process")
+    if cached:
+        return AutoChoice(fast, False, "its kernels are in numba's cache")
+    if not reference_ok:
+        return AutoChoice(fast, False, "compiling its kernels (the numpy path is no choice for this run)")
+    est, compile_s = reference_seconds(scenario), COMPILE_SECONDS[name]
+    so_far = f"; numpy runs so far {rent:.1f} s" if rent > 0 else ""
+    if rent + est < compile_s:
+        return AutoChoice(PATHS["reference"], True,
+                          f"numpy only: the {name} kernels are not compiled, and compiling them (about {compile_s:g} s) "
+                          f"would cost more than this run on numpy (at most about {est:.1f} s{so_far})")
+    return AutoChoice(fast, False, f"compiling its kernels (about {compile_s:g} s) costs less than numpy "
+                                   f"(this run at most about {est:.1f} s{so_far})")

@@ -82,30 +82,22 @@ def runs_equal(a, b) -> bool:
 def numpy_reference():
     """Run the body on the pure numpy reference: no engine kernels, and none cached by the solvers.
 
-    ``otbench.engine._kernels.load`` returns ``None`` inside, and the caches of the
-    greedy solver and of ``check_plan`` (which keep the kernel module after
-    their first use) are emptied for the duration, so nothing compiled runs.
+    ``otbench.engine._kernels.load`` returns ``None`` inside, and the greedy solver
+    and ``check_plan`` see ``steplp.NUMPY_ONLY`` set, so nothing compiled runs.
     """
     kernels = pytest.importorskip("otbench.engine._kernels")
     if kernels.load() is None:
         pytest.skip("numba kernels not available here")
-    import sys
-
     from otbench import steplp
 
-    greedy_mod = sys.modules[type(get_solver("greedy")).__module__]
-    caches = [steplp._KERNELS, greedy_mod._KERNELS]
-    saved = [list(c) for c in caches]
     original = kernels.load
     kernels.load = lambda: None
-    for c in caches:
-        c[:] = [None]
+    token = steplp.NUMPY_ONLY.set(True)
     try:
         yield
     finally:
         kernels.load = original
-        for c, v in zip(caches, saved):
-            c[:] = v
+        steplp.NUMPY_ONLY.reset(token)
 
 
 class Checker:
@@ -863,7 +855,7 @@ def test_the_warm_up_never_calls_the_callers_solver():
     loop._WARM.clear()  # (so that this run warms up, whatever ran before)
     try:
         s = Counting()
-        r = explore(small_scenario(2, 6, 30, 1), solver=s)
+        r = explore(small_scenario(2, 6, 30, 1), solver=s, path="compiled")  # (named: auto could run it on numpy)
     finally:
         loop._WARM.update(saved)
     assert s.calls == sum(r.steps_per_agent)
