@@ -376,3 +376,19 @@ def test_explore_imports_neither_pandas_nor_pyplot(tmp_path):
 
     steps = pd.read_parquet(tmp_path / "o" / "steps.parquet")
     assert steps.equals(pd.read_csv(tmp_path / "o" / "steps.csv").astype(steps.dtypes.to_dict()))
+
+
+def test_explore_says_which_path_ran_and_why(tmp_path):
+    """`--path` picks the speed path; the output line and summary.json name the path that ran and why."""
+    out = tmp_path / "o"
+    p = run_cli("explore", *SMALL, "--path", "reference", "--no-figure", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert "path reference: asked for" in p.stdout.splitlines()
+    s = json.loads((out / "summary.json").read_text())
+    assert s["path"] == "reference" and s["path_reason"] == "asked for"
+    p = run_cli("explore", *SMALL, "--no-figure", "--out", str(out))
+    s = json.loads((out / "summary.json").read_text())
+    assert p.returncode == 0 and s["path"] in ("indexed", "reference (numpy only)") and s["path_reason"]
+    assert f"path {s['path']}: {s['path_reason']}" in p.stdout
+    p = run_cli("explore", *SMALL, "--path", "fast", "--out", str(out))
+    assert p.returncode == 2 and "--path" in p.stderr and p.stderr.count("\n") == 1

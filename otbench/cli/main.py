@@ -170,6 +170,10 @@ def _add_explore(sub) -> None:
     e.add_argument("--bound", choices=("own", "component"), help="which agents W_UB sums over")
     e.add_argument("--planner", choices=("auto", "brute", "dp"), default="auto",
                    help="how the cheapest path is found (same answer; default auto: the faster)")
+    e.add_argument("--path", choices=("auto", "indexed", "compiled", "reference"), default="auto",
+                   help="speed path, the same run on each (default auto: the fastest whose kernels are compiled or "
+                        "in numba's cache; while they are not, a small run takes the numpy reference rather than "
+                        "spend seconds compiling them, until such runs have cost about as much; docs/architecture.md)")
     e.add_argument("--w-ub-every", type=_w_ub_every, default="auto",
                    help="compute W_UB every k-th step (default auto: every step up to N = 5000)")
     e.add_argument("--snapshots", type=_snapshots, metavar="T1,T2,...",
@@ -294,7 +298,7 @@ def _cmd_explore(args: argparse.Namespace) -> int:
     result = None
     try:
         result = explore(sc, samples, solver=solver, on_failure=args.on_failure, planner=args.planner,
-                         w_ub_every=args.w_ub_every, progress=bar)
+                         w_ub_every=args.w_ub_every, progress=bar, path=args.path)
     finally:
         bar.close(None if result is None else result.T)
     return _write_explore(args, result)
@@ -311,13 +315,14 @@ def _write_explore(args: argparse.Namespace, result) -> int:
         writers["figure.png"] = _figure_writer(result, args.snapshots, args.agent)
     written = write_run(args.out, writers, "explore")
     s = result.summary()
-    compiled = "" if compile_seconds is None else f" (+ {compile_seconds:.2f} s loading the kernels)"
+    compiled = "" if not compile_seconds else f" (+ {compile_seconds:.2f} s compiling or loading the kernels)"
     print(
         f"T = {s['T']} (bounds {s['bounds_on_T']['all_in_contact']}..{s['M']}), "
         f"steps per agent {s['steps_per_agent']}, "
         f"first contact t = {s['first_contact_t']}, final W_UB {[round(w, 4) for w in s['final_w_ub']]}, "
         f"{s['wall_seconds']:.3f} s{compiled}"
     )
+    print(f"path {result.path}: {result.path_reason}")
     print(f"wrote {', '.join(sorted(written))} and manifest.json into {args.out}")
     if result.status != "completed":
         raise UsageError(f"run stopped early ({result.status}): {result.message}; partial results kept in {args.out}")
