@@ -98,7 +98,13 @@ def explore(
     path : {"auto", "indexed", "compiled", "reference"}
         The speed path (:mod:`otbench.engine.paths`); every path gives the same
         run. ``"auto"``: the fastest that supports the choices (``indexed``
-        needs the built-in greedy and no observer; ``compiled`` needs numba).
+        needs the built-in greedy and no observer; ``compiled`` needs numba)
+        where its kernels are compiled in this process or in numba's cache;
+        where they are not, a small run takes the numpy reference path with no
+        compiled kernel at all, by the cost model of
+        :func:`~otbench.engine.paths.auto_path` (compiling costs seconds; see
+        ``docs/architecture.md``). The result's ``path`` and ``path_reason`` say
+        which path ran and why.
 
     Returns
     -------
