@@ -71,11 +71,16 @@ def _snapshot_panel(ax, result: ExplorationResult, s: int, paths, asked: int) ->
     ms = 4 if len(Y) <= 5000 else 1
     ax.scatter(Y[~grey, 0], Y[~grey, 1], s=ms, c="tab:green", linewidths=0)
     ax.scatter(Y[grey, 0], Y[grey, 1], s=ms, c="0.78", linewidths=0)
-    for k, p in enumerate(paths):
-        upto = p[: s + 1]
-        ax.plot(upto[:, 0], upto[:, 1], "-", color=_colour(k), lw=0.7, alpha=0.8)
-        ax.plot(*p[0], "x", color=_colour(k), ms=9, mew=2.2, zorder=4)
-        ax.plot(*upto[-1], "o", color=_colour(k), ms=9, mec="white", mew=1.6, zorder=5)
+    from matplotlib.collections import LineCollection
+
+    # one artist each for all the paths, the starts and the positions (fewer artists: less to build and draw)
+    colours = [_colour(k) for k in range(len(paths))]
+    ax.add_collection(LineCollection([p[: s + 1] for p in paths], colors=colours, linewidths=0.7, alpha=0.8))
+    ax.scatter([p[0, 0] for p in paths], [p[0, 1] for p in paths], marker="x", s=81, c=colours, linewidths=2.2,
+               zorder=4)
+    ends = [p[: s + 1][-1] for p in paths]
+    ax.scatter([e[0] for e in ends], [e[1] for e in ends], marker="o", s=81, c=colours, edgecolors="white",
+               linewidths=1.6, zorder=5)
     ax.set_xlim(0, sc.domain[0])
     ax.set_ylim(0, sc.domain[1])
     ax.set_aspect("equal")
@@ -123,11 +128,12 @@ def _runs(steps: Sequence[int]) -> list[tuple[int, int]]:
 
 def _plain_log_labels(ax) -> None:
     """Log-axis tick labels as plain numbers (no mathtext: clearer, and drawn in a fraction of the time)."""
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, NullLocator
 
     ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
     ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     ax.yaxis.set_minor_formatter(NullFormatter())
+    ax.yaxis.set_minor_locator(NullLocator())  # (the labelled 1-2-5 ticks and their grid are enough)
 
 
 def _legend_handles(result: ExplorationResult, agent: int) -> list:

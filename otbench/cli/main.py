@@ -426,8 +426,27 @@ def _error_exit(exc: BaseException) -> int:
     return EXIT_USAGE
 
 
+#: The cyclic garbage collector's thresholds while a command runs. A command allocates about a million
+#: objects that stay alive (numba's and matplotlib's modules, the figure), and Python's default (700, 10, 10)
+#: traverses them again and again: measured with gc.callbacks on `otbench explore` (paper preset, warm),
+#: 421 collections took 0.66-0.88 s of a 5.5 s run on a busy core, against 14 collections and 0.26-0.35 s
+#: with these. Cyclic garbage is still collected (every 20,000 net allocations); restored on return.
+GC_THRESHOLD = (20_000, 50, 100)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``otbench`` command; returns the exit code (see the module docstring)."""
+    import gc
+
+    saved = gc.get_threshold()
+    gc.set_threshold(*GC_THRESHOLD)
+    try:
+        return _main(argv)
+    finally:
+        gc.set_threshold(*saved)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     from ..outdir import OutputError
 
     parser = build_parser()
