@@ -392,3 +392,19 @@ def test_explore_says_which_path_ran_and_why(tmp_path):
     assert f"path {s['path']}: {s['path_reason']}" in p.stdout
     p = run_cli("explore", *SMALL, "--path", "fast", "--out", str(out))
     assert p.returncode == 2 and "--path" in p.stderr and p.stderr.count("\n") == 1
+
+
+def test_a_first_run_with_an_empty_kernel_cache_compiles_nothing(tmp_path):
+    """With an empty numba cache, `otbench explore` runs a small run on numpy only: no compile time, said so."""
+    pytest.importorskip("numba")
+    out = tmp_path / "o"
+    env = {**os.environ, "MPLBACKEND": "Agg", "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    for k in ("OTBENCH_DEBUG", "OTBENCH_DISABLE_NUMBA"):
+        env.pop(k, None)
+    p = subprocess.run([sys.executable, "-m", "otbench", "explore", *SMALL, "--no-figure", "--out", str(out)],
+                       capture_output=True, text=True, env=env, timeout=300)
+    assert p.returncode == 0, p.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["path"] == "reference (numpy only)" and s["compile_seconds"] == 0.0
+    assert "path reference (numpy only): numpy only: the indexed kernels are not compiled" in p.stdout
+    assert not list((tmp_path / "numba").rglob("*.nbc"))  # (nothing compiled into the fresh cache)
