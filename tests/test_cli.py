@@ -406,5 +406,5 @@ def test_a_first_run_with_an_empty_kernel_cache_compiles_nothing(tmp_path):
     assert p.returncode == 0, p.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["path"] == "reference (numpy only)" and s["compile_seconds"] == 0.0
-    assert "path reference (numpy only): numpy only: the indexed kernels are not compiled" in p.stdout
+    assert "path reference (numpy only): numpy only: " in p.stdout
     assert not list((tmp_path / "numba").rglob("*.nbc"))  # (nothing compiled into the fresh cache)

@@ -25,7 +25,7 @@ import json
 import os
 import tempfile
 
-__all__ = ["MARKER", "cached", "record_warm", "rent", "add_rent", "cache_folder"]
+__all__ = ["MARKER", "cached", "record_warm", "rent", "process_rent", "add_rent", "cache_folder"]
 
 #: The file's name, in numba's cache folder of :mod:`otbench.engine._kernels`.
 MARKER = "otbench-kernels.json"
@@ -131,8 +131,16 @@ def rent(key: str) -> float:
     return max(_RENT.get(key, 0.0), float(_read().get("rent", {}).get(key, 0.0)))
 
 
-def add_rent(key: str, seconds: float) -> None:
-    """Add ``seconds`` of a numpy reference run to ``key``'s rent (in this process and in the file)."""
+def process_rent(key: str) -> float:
+    """``key``'s rent as this process knows it (no file read, no numba import)."""
+    return _RENT.get(key, 0.0)
+
+
+def add_rent(key: str, seconds: float, *, persist: bool = True) -> None:
+    """Add ``seconds`` of a numpy reference run to ``key``'s rent (in this process, and in the file if ``persist``)."""
+    if not persist:  # (a run that never imported numba: the file's folder is numba's to say)
+        _RENT[key] = process_rent(key) + max(0.0, float(seconds))
+        return
     total = rent(key) + max(0.0, float(seconds))
     _RENT[key] = total
     data = _read()

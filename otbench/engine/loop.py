@@ -30,7 +30,7 @@ from ..registry import get_solver, solver_class
 from ..result import ExplorationResult
 from ..scenario import Scenario, draw_samples, validate_samples
 from ..steplp import NUMPY_ONLY, BaseSolver
-from .paths import PATHS, REFERENCE_MAX_H, AutoChoice, HandOut, auto_path, choose_path
+from .paths import PATHS, REFERENCE_MAX_H, AutoChoice, HandOut, auto_path, choose_path, tiny_run
 from .planner import PLANNERS
 from .state import Observer, RunState, StepState, resolve_w_ub_every
 from .strategy import BaseStrategy, get_strategy
@@ -139,7 +139,7 @@ def explore(
             NUMPY_ONLY.reset(token)
         from . import kernel_cache
 
-        kernel_cache.add_rent(key, result.timings["wall_seconds"])
+        kernel_cache.add_rent(key, result.timings["wall_seconds"], persist=not choice.tiny)
     return replace(result, path=views.name + (" (numpy only)" if choice.numpy_only else ""), path_reason=choice.reason)
 
 
@@ -210,17 +210,22 @@ def _prepare(scenario, samples, solver, on_failure, observers, planner, w_ub_eve
     trusted = type(solver_obj) is solver_class("greedy")
     fallback = get_solver("greedy") if on_failure == "greedy" and not trusted else None
     observers = tuple(observers)
-    from . import _kernels as kernels_module  # (imported here: `import otbench` stays numba-free)
+    small = _tiny(path, scenario, strat, planner, trusted, bool(observers))
+    if small is not None:  # (numpy only, and numba not even imported)
+        (choice, key), kern = small, None
+        cls = choice.cls
+    else:
+        from . import _kernels as kernels_module  # (imported here: `import otbench` stays numba-free)
 
-    kern = kernels_module.load()
-    cls = choose_path(path if path != "auto" else _auto(strat), kernels=kern is not None, greedy=trusted,
-                      observers=bool(observers))
-    if cls.name not in strat.paths:
-        raise ValueError(f"strategy {strat.name!r} runs on the path(s) {', '.join(strat.paths)}, not {cls.name!r}")
-    key = _warm_key(scenario, cls.name, strat, planner)
-    choice = _choose(path, cls, scenario, strat, key, kern is not None)
-    if choice.numpy_only:
-        cls, kern = choice.cls, None
+        kern = kernels_module.load()
+        cls = choose_path(path if path != "auto" else _auto(strat), kernels=kern is not None, greedy=trusted,
+                          observers=bool(observers))
+        if cls.name not in strat.paths:
+            raise ValueError(f"strategy {strat.name!r} runs on the path(s) {', '.join(strat.paths)}, not {cls.name!r}")
+        key = _warm_key(scenario, cls.name, strat, planner)
+        choice = _choose(path, cls, scenario, strat, key, kern is not None)
+        if choice.numpy_only:
+            cls, kern = choice.cls, None
     compile_seconds = _warm_up(scenario, Y, cls.name, strat, planner, observers) if kern else 0.0
     rd = scenario.readings
     run = RunState(scenario, Y)
@@ -231,6 +236,21 @@ def _prepare(scenario, samples, solver, on_failure, observers, planner, w_ub_eve
     run.record_start([float(np.dot(run.views[k], np.hypot(views.Yx - x, views.Yy - y))) * run.unit
                       for k, (x, y) in enumerate(run.positions)])
     return run, views, strat.start(run, views, hand, planner), hand, every, compile_seconds, choice, key
+
+
+def _tiny(path: str, scenario, strat, planner: str, greedy: bool, observers: bool):
+    """``(choice, key)`` for a run too small to be worth loading kernels (:func:`tiny_run`), else None."""
+    if path != "auto" or "reference" not in strat.paths or scenario.h > REFERENCE_MAX_H:
+        return None
+    try:
+        fast = choose_path(_auto(strat), kernels=True, greedy=greedy, observers=observers)
+    except ValueError:  # (the usual route says why)
+        return None
+    from . import kernel_cache
+
+    key = _warm_key(scenario, fast.name, strat, planner)
+    choice = tiny_run(scenario, fast, warm=key in _WARM, rent=kernel_cache.process_rent(key), reference_ok=True)
+    return None if choice is None else (choice, key)
 
 
 def _choose(path: str, cls, scenario, strat, key: str, kernels: bool) -> AutoChoice:

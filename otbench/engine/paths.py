@@ -16,7 +16,8 @@ observers read them); ``indexed`` keeps a grid per view and never computes all
 ``N`` distances. Each gives the same run bit for bit (``W_UB`` on the indexed path
 to rounding). :func:`choose_path` picks one once, at the start, and says why;
 for ``path="auto"``, :func:`auto_path` then weighs compiling that path's kernels
-against running the numpy reference (a cost model, below).
+against running the numpy reference (a cost model, below), and :func:`tiny_run`
+sends a run too small to be worth loading kernels to numpy before numba is imported.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from .neighbours import count_in_circle, select_candidates
 from .state import RunState
 
 __all__ = ["PATHS", "choose_path", "auto_path", "AutoChoice", "reference_seconds", "REFERENCE_COST", "REFERENCE_MAX_H",
-           "COMPILE_SECONDS", "HandOut", "ReferenceViews", "CompiledViews", "IndexedViews"]
+           "COMPILE_SECONDS", "LOAD_SECONDS", "tiny_run", "HandOut", "ReferenceViews", "CompiledViews", "IndexedViews"]
 
 _INT64 = np.dtype(np.int64)
 
@@ -496,6 +497,10 @@ REFERENCE_COST = (150e-6, 0.06e-6)
 REFERENCE_MAX_H = 7
 #: Seconds to compile each path's kernels for a run (numba's cache empty).
 COMPILE_SECONDS = {"indexed": 8.0, "compiled": 12.0}
+#: Seconds that using cached kernels costs before the first step: importing numba (0.16 s) and loading the
+#: kernels, with numba's own start-up (0.31 s), on a quiet core (results/bench_startup.txt of commit 160db57).
+#: A run estimated below this takes the numpy path without even importing numba.
+LOAD_SECONDS = 0.45
 
 
 class AutoChoice(NamedTuple):
@@ -504,6 +509,25 @@ class AutoChoice(NamedTuple):
     cls: type
     numpy_only: bool
     reason: str
+    #: numpy only because the run is below :data:`LOAD_SECONDS` (decided without importing numba)
+    tiny: bool = False
+
+
+def tiny_run(scenario, fast: type, *, warm: bool, rent: float, reference_ok: bool) -> AutoChoice | None:
+    """``path="auto"`` for a run so small that even loading cached kernels costs more than all of it on numpy.
+
+    Decided before numba is imported (so ``cached`` is unknown): the numpy reference, with no kernel
+    and no numba import, when ``fast``'s kernels are not compiled in this process (``warm``), the run
+    is estimated under :data:`LOAD_SECONDS`, and the numpy seconds this process spent so far on such
+    runs (``rent``) plus this one stay under the compile time (so that many small runs in one
+    process, e.g. a batch, still compile once). ``None``: decide by :func:`auto_path`.
+    """
+    est = reference_seconds(scenario)
+    if (warm or not reference_ok or fast.name not in COMPILE_SECONDS or est >= LOAD_SECONDS
+            or rent + est >= COMPILE_SECONDS[fast.name]):
+        return None
+    return AutoChoice(PATHS["reference"], True, f"numpy only: this run (at most about {est:.2f} s on numpy) costs "
+                                                f"less than loading compiled kernels (about {LOAD_SECONDS:g} s)", True)
 
 
 def reference_seconds(scenario) -> float:

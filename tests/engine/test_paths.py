@@ -8,8 +8,8 @@ import sys
 import pytest
 
 from otbench import paper_scenario
-from otbench.engine.paths import (COMPILE_SECONDS, PATHS, REFERENCE_COST, CompiledViews, IndexedViews, auto_path,
-                                  reference_seconds)
+from otbench.engine.paths import (COMPILE_SECONDS, LOAD_SECONDS, PATHS, REFERENCE_COST, CompiledViews, IndexedViews,
+                                  auto_path, reference_seconds, tiny_run)
 from otbench.scenario import PRESETS
 
 #: The paper preset's per-step table hash (tests/engine/test_engine.py pins it, measured on c7a0841).
@@ -121,3 +121,36 @@ print(json.dumps({"a": a, "b": kernel_cache.cached("k"), "rent": kernel_cache.re
 """
     r = _run(code, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
     assert r == {"a": False, "b": False, "rent": 0.0}
+
+
+def test_a_tiny_run_takes_numpy_unless_the_kernels_are_loaded_or_the_rent_is_paid():
+    """Below LOAD_SECONDS on numpy: numpy only; not when warm in this process, above it, or once the rent reaches compiling."""
+    tiny = paper_scenario().replace(M=60, N=80)
+    assert reference_seconds(tiny) < LOAD_SECONDS < reference_seconds(paper_scenario())
+    c = tiny_run(tiny, IndexedViews, warm=False, rent=0.0, reference_ok=True)
+    assert c.cls is PATHS["reference"] and c.numpy_only and c.tiny
+    assert tiny_run(tiny, IndexedViews, warm=True, rent=0.0, reference_ok=True) is None
+    assert tiny_run(paper_scenario(), IndexedViews, warm=False, rent=0.0, reference_ok=True) is None
+    assert tiny_run(tiny, IndexedViews, warm=False, rent=COMPILE_SECONDS["indexed"], reference_ok=True) is None
+    assert tiny_run(tiny, IndexedViews, warm=False, rent=0.0, reference_ok=False) is None
+
+
+def test_a_tiny_run_never_imports_numba_and_is_the_same_run():
+    """A run below LOAD_SECONDS runs without importing numba, and equals the same run on the indexed path."""
+    pytest.importorskip("numba")
+    import numpy as np
+
+    from otbench import explore
+
+    code = """
+import json, sys
+from otbench import explore, paper_scenario
+r = explore(paper_scenario().replace(M=60, N=80))
+print(json.dumps({"numba": "numba" in sys.modules, "path": r.path, "x": r.steps["x"].tolist(),
+                  "goal": r.steps["goal"].tolist(), "units": r.steps["handed_units"].tolist(), "T": r.T}))
+"""
+    r = _run(code)
+    ref = explore(paper_scenario().replace(M=60, N=80), path="indexed")
+    assert r["numba"] is False and r["path"] == "reference (numpy only)" and r["T"] == ref.T
+    assert np.array_equal(r["x"], ref.steps["x"]) and r["goal"] == ref.steps["goal"].tolist()
+    assert r["units"] == ref.steps["handed_units"].tolist()
