@@ -8,6 +8,13 @@ from otbench.transport.certificate import certify
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Clock, TransportSolver, check_problem, finish
 
 
+#: Peak resident bytes per pair of a dense solve, measured: 40.2, 40.8 and 41.0 B at 1500^2, 3000^2, 5000^2 pairs
+#: (``benchmarks/bench_emd_memory.py``, results/transport/emd_memory.txt; the cost matrix and the plan, 8 B
+#: each, POT's network-simplex arrays and the certificate's copies); 4.1 GiB at 10^4 x 10^4 in the bench.
+#: Rounded up to leave a margin.
+BYTES_PER_PAIR = 44
+
+
 class Solver(TransportSolver):
     """Exact W by ``ot.emd`` on the dense ``n x m`` cost matrix.
 
@@ -23,9 +30,10 @@ class Solver(TransportSolver):
     description = "POT ot.emd (network simplex), dense cost matrix; certified by c-transformed duals"
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
-        need = 16 * problem.n * problem.m + 64 * (problem.n + problem.m)
+        need = BYTES_PER_PAIR * problem.n * problem.m + 64 * (problem.n + problem.m)
         if need > memory_bytes:
-            return False, f"dense cost matrix and plan need {need / 2**30:.2f} GiB > budget {memory_bytes / 2**30:.2f} GiB"
+            return False, (f"dense cost matrix, plan and POT's simplex arrays need about {need / 2**30:.2f} GiB "
+                           f"> budget {memory_bytes / 2**30:.2f} GiB")
         return True, ""
 
     def solve(self, problem, **params):

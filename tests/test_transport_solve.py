@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -34,7 +36,9 @@ def test_exact_picks_emd_when_dense_fits_else_shortlist():
     """solve(..., "exact") takes emd within the memory budget and emd-shortlist beyond it, same value."""
     p = cloud(200, 150)
     assert pick_exact(p) == "emd"
-    assert pick_exact(p, memory_bytes=16 * 200 * 150 - 1) == "emd-shortlist"
+    per_pair = sys.modules[type(get_solver("emd")).__module__].BYTES_PER_PAIR
+    assert per_pair >= 40  # measured 40-41 B a pair (benchmarks/bench_emd_memory.py), not the 16 B of C and plan
+    assert pick_exact(p, memory_bytes=per_pair * 200 * 150) == "emd-shortlist"
     r1, r2 = solve(p), solve(p, memory_bytes=1000)
     assert (r1.solver, r2.solver) == ("emd", "emd-shortlist")
     assert isinstance(r1, TransportResult) and r1.certified and r2.certified
