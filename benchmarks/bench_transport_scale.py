@@ -25,6 +25,14 @@ Cells:
    N = 1600, agent 0's Assumption-1 measure at t = 250 and 1000, and 3000 x
    3000 uniform clouds): medians of ``--repeats`` solves each, and the
    relative difference of the two certified values.
+4. ``large-uniform-sub4`` (``--multiscale``): the uniform reading of cell 2
+   thinned (every 4th trajectory point, the first 25 000 samples, masses
+   renormalised: 2518 x 25000), solved by emd-shortlist with ``init="knn"``
+   and ``init="multiscale"``, each under the same ``time_budget``; with
+   ``--multiscale`` the paper-size and 10^4 shortlist cells are also solved with
+   ``init="multiscale"`` (row solver ``emd-shortlist:ms``).
+
+``--only A B ...`` runs only the cells whose names start with one of these.
 """
 
 from __future__ import annotations
@@ -70,13 +78,29 @@ def child(cell: str, data: str, solver: str, repeats: int, params: dict | None =
 
 
 def run_cell(cell: str, data: Path, solver: str, repeats: int = 1, params: dict | None = None) -> dict:
-    """Run :func:`child` in a new process (inheriting the CPU affinity)."""
+    """Run :func:`child` in a new process (inheriting the CPU affinity); skipped unless selected by ``--only``."""
+    if ONLY and not any(cell.startswith(o) for o in ONLY):
+        return {"cell": cell, "solver": solver, "skip": True}
     out = subprocess.run([sys.executable, __file__, "--child", cell, "--data", str(data), "--solver", solver,
                           "--repeats", str(repeats), "--params", json.dumps(params or {})],
                          capture_output=True, text=True, check=False)
     if out.returncode != 0:
         return {"cell": cell, "solver": solver, "error": out.stderr.strip().splitlines()[-1:]}
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+#: Cell-name prefixes to run (``--only``; empty: all).
+ONLY: list[str] = []
+MS = {"init": "multiscale"}
+
+
+def _shortlists(cell: str, f: Path, repeats: int, multiscale: bool) -> list[dict]:
+    """emd-shortlist on one cell, and with ``init="multiscale"`` too when asked (solver shown as ``...:ms``)."""
+    rows = [run_cell(cell, f, "emd-shortlist", repeats)]
+    if multiscale:
+        r = run_cell(cell, f, "emd-shortlist", repeats, params=MS)
+        rows.append({**r, "solver": r["solver"] + ":ms"})
+    return rows
 
 
 def _save(path: Path, x, a, y, b) -> Path:
@@ -103,26 +127,28 @@ def explore_positions(name: str):
     return sc, Y, res.positions(0)
 
 
-def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float) -> list[dict]:
+def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float, multiscale: bool = False) -> list[dict]:
     rows = []
     sc, Y, pos = explore_positions("paper")
     bN = np.full(len(Y), 1.0 / len(Y))
     for t in (250, 1000):
         _, (x, a) = trajectory_measures(pos, sc.M, min(t, len(pos) - 1))
         f = _save(tmp / f"paper{t}.npz", x, a, Y, bN)
-        for s in ("emd", "emd-shortlist"):
-            rows.append(run_cell(f"paper-assumption1-t{t}", f, s, repeats))
+        rows.append(run_cell(f"paper-assumption1-t{t}", f, "emd", repeats))
+        rows += _shortlists(f"paper-assumption1-t{t}", f, repeats, multiscale)
     rng = np.random.default_rng(0)
     dom = np.array([1500.0, 1800.0])
     f = _save(tmp / "u3000.npz", rng.random((3000, 2)) * dom, np.full(3000, 1 / 3000),
               rng.random((3000, 2)) * dom, np.full(3000, 1 / 3000))
-    for s in ("emd", "emd-shortlist"):
-        rows.append(run_cell("paper-uniform-3000", f, s, repeats))
+    rows.append(run_cell("paper-uniform-3000", f, "emd", repeats))
+    rows += _shortlists("paper-uniform-3000", f, repeats, multiscale)
     if quick:
         return rows
     f = _save(tmp / "u1e4.npz", rng.random((10_000, 2)) * dom, np.full(10_000, 1e-4),
               rng.random((10_000, 2)) * dom, np.full(10_000, 1e-4))
-    rows.append(run_cell("uniform-1e4", f, "emd-shortlist"))
+    rows += _shortlists("uniform-1e4", f, 1, multiscale)
+    if ONLY and not any(o.startswith("large") for o in ONLY):
+        return rows
     sc, Y, pos = explore_positions("large")
     T = len(pos) - 1
     (xu, au), (x1, a1) = trajectory_measures(pos, sc.M, T)
@@ -130,29 +156,40 @@ def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float) -> list[d
     rows.append(run_cell("large-assumption1", _save(tmp / "la.npz", x1, a1, Y, bN), "emd-shortlist"))
     rows.append(run_cell("large-uniform", _save(tmp / "lu.npz", xu, au, Y, bN), "emd-shortlist",
                          params={"time_budget": uniform_budget}))
+    if multiscale:
+        xs, ys = xu[::4], Y[: len(Y) // 4]
+        f = _save(tmp / "lu4.npz", xs, np.full(len(xs), 1 / len(xs)), ys, np.full(len(ys), 1 / len(ys)))
+        for init in ("knn", "multiscale"):
+            r = run_cell("large-uniform-sub4", f, "emd-shortlist", params={"time_budget": uniform_budget, "init": init})
+            rows.append({**r, "solver": r["solver"] + (":ms" if init == "multiscale" else "")})
     return rows
 
 
 def report(rows: list[dict]) -> None:
-    print(f"{'cell':<24} {'solver':<14} {'n x m':>14} {'status':<9} {'W':>14} {'rel gap':>9} "
+    print(f"{'cell':<24} {'solver':<16} {'n x m':>14} {'status':<9} {'W':>14} {'rel gap':>9} "
           f"{'time s':>9} {'cert s':>7} {'peak MB':>8}  info")
+    rows = [r for r in rows if not r.get("skip")]
     for r in rows:
         if "error" in r:
-            print(f"{r['cell']:<24} {r['solver']:<14} ERROR {r['error']}")
+            print(f"{r['cell']:<24} {r['solver']:<16} ERROR {r['error']}")
             continue
         info = {k: r["info"][k] for k in ("rounds", "arcs", "added") if k in r["info"]}
-        print(f"{r['cell']:<24} {r['solver']:<14} {str(r['n']) + 'x' + str(r['m']):>14} {r['status']:<9} "
+        print(f"{r['cell']:<24} {r['solver']:<16} {str(r['n']) + 'x' + str(r['m']):>14} {r['status']:<9} "
               f"{r['value']:>14.10g} {r['relative_gap']:>9.1e} {r['seconds_median']:>9.3f} "
               f"{r['certificate_seconds']:>7.2f} {r['peak_rss_mb']:>8.0f}  {info}")
     by = {}
     for r in rows:
-        if "error" not in r:
+        if "error" not in r and not r.get("skip"):
             by.setdefault(r["cell"], {})[r["solver"]] = r
     for cell, d in by.items():
-        if "emd" in d and "emd-shortlist" in d:
-            e, s = d["emd"], d["emd-shortlist"]
-            print(f"{cell}: shortlist / dense time {s['seconds_median'] / e['seconds_median']:.3f}, "
-                  f"|W_shortlist - W_dense| / W_dense = {abs(s['value'] - e['value']) / e['value']:.2e}")
+        for name in ("emd-shortlist", "emd-shortlist:ms"):
+            if "emd" in d and name in d:
+                e, s = d["emd"], d[name]
+                print(f"{cell}: {name} / dense time {s['seconds_median'] / e['seconds_median']:.3f}, "
+                      f"|W_shortlist - W_dense| / W_dense = {abs(s['value'] - e['value']) / e['value']:.2e}")
+        if "emd-shortlist" in d and "emd-shortlist:ms" in d:
+            k, s = d["emd-shortlist"], d["emd-shortlist:ms"]
+            print(f"{cell}: multiscale / knn time {s['seconds_median'] / k['seconds_median']:.3f}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -164,8 +201,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--solver", default="exact", help=argparse.SUPPRESS)
     ap.add_argument("--params", default="{}", help=argparse.SUPPRESS)
     ap.add_argument("--uniform-budget", type=float, default=300.0,
-                    help="time_budget (s) of the large-uniform cell (default 300)")
+                    help="time_budget (s) of the large-uniform cells (default 300)")
+    ap.add_argument("--multiscale", action="store_true", help="also emd-shortlist init='multiscale' (cell 4)")
+    ap.add_argument("--only", nargs="+", default=[], help="run only cells whose names start with these")
     args = ap.parse_args(argv)
+    ONLY[:] = args.only
     if args.child:
         print(json.dumps(child(args.child, args.data, args.solver, args.repeats, json.loads(args.params))))
         return 0
@@ -178,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"versions: POT {info.get('pot', '?')}, numpy {info.get('numpy', '?')}, scipy {info.get('scipy', '?')}")
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        rows = cells(Path(tmp), args.quick, args.repeats, args.uniform_budget)
+        rows = cells(Path(tmp), args.quick, args.repeats, args.uniform_budget, args.multiscale)
     report(rows)
     print(f"total wall {time.perf_counter() - t0:.1f} s")
     return 0

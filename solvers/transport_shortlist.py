@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -27,17 +28,19 @@ def _heavy(mass: np.ndarray, nn_mass: np.ndarray, limit: int) -> np.ndarray:
     return idx[np.argsort(-mass[idx], kind="stable")][:limit]
 
 
-def initial_arcs(p: TransportProblem, k: int, max_full: int, plan_init=None) -> np.ndarray:
+def initial_arcs(p: TransportProblem, k: int, max_full: int, plan_init=None, cells: int = 0) -> np.ndarray:
     """Arc keys ``i * m + j`` of the first shortlist.
 
     kNN from both sides, the full rows (columns) of the heavy points, a
     north-west-corner plan along ``x`` (so that the shortlist always holds a
-    feasible plan) and the support of ``plan_init`` if given.
+    feasible plan) and the support of ``plan_init`` if given. With
+    ``cells > 0`` the kNN arcs are replaced by :func:`multiscale_arcs` (at most
+    ``max_full`` of them); the heavy points are still found from their kNN.
     """
     n, m = p.n, p.m
     ri, rj = _knn_arcs(p.x, p.y, k)
     cj, ci = _knn_arcs(p.y, p.x, k)
-    keys = [ri * m + rj, ci * m + cj]
+    keys = [multiscale_arcs(p, cells, max_full)] if cells > 0 else [ri * m + rj, ci * m + cj]
     nn_row = np.bincount(ri, p.b[rj], minlength=n)
     nn_col = np.bincount(cj, p.a[ci], minlength=m)
     for i in _heavy(p.a, nn_row, max(0, max_full // max(m, 1))):
@@ -51,6 +54,68 @@ def initial_arcs(p: TransportProblem, k: int, max_full: int, plan_init=None) -> 
     if plan_init is not None:
         keys.append(np.asarray(plan_init[0], np.int64) * m + np.asarray(plan_init[1], np.int64))
     return np.unique(np.concatenate(keys))
+
+
+def grid_cells(x: np.ndarray, w: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Coarsen weighted points onto a square grid of about ``target`` occupied cells.
+
+    Returns ``(centres, masses, label)``: each occupied cell's mass-weighted
+    centroid (its plain centroid where the mass is 0), its summed mass, and the
+    cell of every point. The grid spans ``x``'s bounding box; its resolution is
+    refined (a few tries) until at least ``0.7 * target`` cells are occupied.
+    """
+    lo = x.min(axis=0)
+    span = np.maximum(x.max(axis=0) - lo, np.finfo(float).tiny)
+    g, cells, lab = max(1, int(math.sqrt(target))), None, None
+    for _ in range(8):
+        c = np.minimum(((x - lo) / span * g).astype(np.int64), g - 1)
+        cells, lab = np.unique(c[:, 0] * g + c[:, 1], return_inverse=True)
+        if len(cells) >= 0.7 * target or g >= 1 << 15:
+            break
+        g = min(1 << 15, int(g * math.sqrt(target / len(cells))) + 1)
+    lab = lab.reshape(-1)
+    mass = np.bincount(lab, w, minlength=len(cells))
+    wt = np.where(mass[lab] > 0, w, 1.0)  # a massless cell: the plain centroid
+    norm = np.bincount(lab, wt, minlength=len(cells))
+    centres = np.stack([np.bincount(lab, wt * x[:, 0], minlength=len(cells)),
+                        np.bincount(lab, wt * x[:, 1], minlength=len(cells))], axis=1) / norm[:, None]
+    return centres, mass, lab
+
+
+def _members(label: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Points of each cell: ``order[start[c]:start[c + 1]]`` are the points with ``label == c``."""
+    order = np.argsort(label, kind="stable")
+    return order, np.searchsorted(label[order], np.arange(k + 1))
+
+
+def multiscale_arcs(p: TransportProblem, cells: int, max_arcs: int) -> np.ndarray:
+    """Arc keys from a coarse exact solve: every pair of points whose cells the coarse plan connects.
+
+    Both measures are coarsened onto grids of about ``cells`` occupied cells
+    (:func:`grid_cells`, masses summed), the coarse problem is solved exactly
+    by dense ``ot.emd``, and every fine pair ``(i, j)`` with ``i`` in a cell
+    that ships to ``j``'s cell joins the shortlist (at most ``max_arcs``: the
+    coarse arcs carrying the most mass first). A heuristic, like the kNN
+    arcs: exactness comes from the all-pairs dual check afterwards.
+    """
+    import ot
+
+    cx, ca, lx = grid_cells(p.x, p.a, min(cells, p.n))
+    cy, cb, ly = grid_cells(p.y, p.b, min(cells, p.m))
+    C = np.sqrt(np.maximum(ot.dist(cx, cy), 0.0))
+    G = ot.emd(ca, cb * (ca.sum() / cb.sum()), C, numItermax=1_000_000_000, check_marginals=False)
+    cs, ct = np.nonzero(G > 0)
+    order = np.argsort(-G[cs, ct], kind="stable")
+    ox, sx = _members(lx, len(ca))
+    oy, sy = _members(ly, len(cb))
+    out, total = [], 0
+    for s, t in zip(cs[order], ct[order]):
+        I, J = ox[sx[s]:sx[s + 1]], oy[sy[t]:sy[t + 1]]
+        if total + len(I) * len(J) > max_arcs:
+            continue
+        out.append((I[:, None] * p.m + J[None, :]).ravel())
+        total += len(I) * len(J)
+    return np.concatenate(out) if out else np.empty(0, np.int64)
 
 
 def _absent(keys: np.ndarray, candidates: np.ndarray) -> np.ndarray:
@@ -74,6 +139,16 @@ def _sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int):
     return G, np.asarray(log["u"], float), np.asarray(log["v"], float), log
 
 
+def _init_cells(par) -> int:
+    """The coarse grid size of ``init = "multiscale"`` (0 for ``"knn"``); ``ValueError`` naming a bad value."""
+    if par["init"] not in ("knn", "multiscale"):
+        raise ValueError(f"init must be 'knn' or 'multiscale', got {par['init']!r}")
+    cells = par["cells"]
+    if isinstance(cells, bool) or not isinstance(cells, (int, np.integer)) or not 1 <= cells <= 10_000:
+        raise ValueError(f"cells must be an integer in [1, 10000], got {cells!r}")
+    return int(cells) if par["init"] == "multiscale" else 0
+
+
 class Solver(TransportSolver):
     """Exact W by ``ot.emd`` on a sparse shortlist of arcs (no dense matrix).
 
@@ -90,13 +165,24 @@ class Solver(TransportSolver):
        "approximate" unless the certificate closes the gap.
     4. The certificate: potentials made feasible by c-transforms over all
        pairs, the plan's cost; "optimal" when they agree to 1e-9 relative.
+
+    ``init = "multiscale"`` (default ``"knn"``) replaces the kNN arcs of step 1
+    by a coarse exact solve (:func:`multiscale_arcs`: both measures on grids of
+    about ``cells`` occupied cells, dense ``ot.emd``, every fine pair whose
+    cells the coarse plan connects). For far transport (the mass must travel
+    past many nearer partners, e.g. the uniform trajectory reading of a
+    ``large`` run) the kNN arcs miss the optimal ones and each round adds
+    millions of arcs; measured in benchmarks/bench_transport_scale.py
+    (results/transport/). The answer is exact either way: only the first
+    shortlist differs.
     """
 
     name = "emd-shortlist"
     requirements = ("ot", "scipy")
     exact = True
     parameters = {"k": 20, "add_per_row": 20, "max_rounds": 100, "tol": 1e-12, "max_full_arcs": 20_000_000,
-                  "max_iter": 1_000_000_000, "plan_init": None, "keep_plan": True, "time_budget": None}
+                  "max_iter": 1_000_000_000, "plan_init": None, "keep_plan": True, "time_budget": None,
+                  "init": "knn", "cells": 2000}
     description = "POT ot.emd on a sparse kNN shortlist of arcs + all-pairs dual check (no dense matrix)"
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
@@ -108,12 +194,13 @@ class Solver(TransportSolver):
     def solve(self, problem, **params):
         check_problem(problem)
         par = self._merge(params)
+        cells = _init_cells(par)  # (a bad init/cells: ValueError before any work)
         clock = Clock()
         I, J = np.flatnonzero(problem.a > 0), np.flatnonzero(problem.b > 0)
         # POT's simplex has absolute tolerances: solve at cost scale 1 and total 1
         sub = TransportProblem(problem.x[I], problem.a[I], problem.y[J], problem.b[J]).normalized()
         plan_init = self._plan_init(par["plan_init"], I, J, problem)
-        keys = initial_arcs(sub, int(par["k"]), int(par["max_full_arcs"]), plan_init)
+        keys = initial_arcs(sub, int(par["k"]), int(par["max_full_arcs"]), plan_init, cells)
         tol = float(par["tol"]) * sub.cost_scale
         rounds, added, log, times = 0, [], {}, []
         while True:
@@ -167,6 +254,6 @@ class Solver(TransportSolver):
                    and clock.seconds() > float(par["time_budget"]) else f"max_rounds = {rounds}")
             status = "timeout" if why.startswith("time") else "approximate"
             msg = f"stopped by {why} after {rounds} round(s) with {added[-1]} new violated arcs left"
-        info = {"rounds": rounds, "arcs": int(arcs), "added": added, "round_seconds": times}
+        info = {"rounds": rounds, "arcs": int(arcs), "added": added, "round_seconds": times, "init": par["init"]}
         return finish(problem, self.name, clock, cert, iterations=rounds, status=status, message=msg,
                       keep_plan=bool(par["keep_plan"]), info=info)

@@ -177,3 +177,66 @@ def test_shortlist_new_arcs_are_the_set_difference(keys, candidates):
     keys = np.unique(np.asarray(keys, np.int64))
     candidates = np.asarray(candidates, np.int64)
     np.testing.assert_array_equal(module._absent(keys, candidates), np.setdiff1d(candidates, keys))
+
+
+def _far_heavy_duplicates(rng, n: int, m: int) -> TransportProblem:
+    """Far-apart clouds: a source blob with repeated points and one heavy point, targets in two distant blobs."""
+    x = np.vstack([rng.normal(0.0, 1.0, (n - 3, 2)), [[0.25, 0.25]] * 3])
+    a = rng.random(n)
+    a[0] = 0.5 * a.sum()
+    y = np.vstack([rng.normal(0.0, 1.0, (m // 2, 2)) + [40.0, 5.0], rng.normal(0.0, 2.0, (m - m // 2, 2)) - [15.0, 30.0]])
+    y[1] = y[0]
+    b = rng.random(m)
+    return TransportProblem(x, a, y, b * (a.sum() / b.sum()))
+
+
+def test_multiscale_shortlist_equals_dense_on_far_apart_heavy_duplicate_clouds():
+    """init="multiscale" certifies the dense emd value to 1e-9 relative on far-apart clouds with a heavy point and
+    duplicates, for coarse grids from one cell (every pair) to more cells than points, and so does init="knn"."""
+    rng = np.random.default_rng(23)
+    for n, m in ((40, 300), (150, 120)):
+        p = _far_heavy_duplicates(rng, n, m)
+        d = solve(p, "emd")
+        assert d.status == "optimal"
+        for kw in ({"init": "knn", "k": 3}, *({"init": "multiscale", "cells": c, "k": 3} for c in (1, 4, 30, 5000))):
+            s = solve(p, "emd-shortlist", **kw)
+            assert s.status == "optimal", (kw, s.message)
+            assert abs(s.value - d.value) <= 1e-9 * d.value, kw
+            assert s.info["init"] == kw["init"]
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(transport_problems(max_points=10), st.integers(1, 12))
+def test_multiscale_shortlist_equals_the_reference(p, cells):
+    """emd-shortlist with init="multiscale" (any coarse grid) certifies the linprog value to 1e-9 relative."""
+    w = reference_w(p)
+    r = solve(p, "emd-shortlist", init="multiscale", cells=cells, k=2)
+    assert r.status == "optimal", r.message
+    assert abs(r.value - w) <= max(1e-9 * abs(w), slack(p, w))
+
+
+def test_multiscale_grid_cells_sum_the_masses():
+    """grid_cells: every point in exactly one cell, the cell masses sum to the points' masses, centroids inside."""
+    import sys
+
+    from otbench.registry import get_solver
+
+    module = sys.modules[type(get_solver("emd-shortlist")).__module__]
+    rng = np.random.default_rng(3)
+    x, w = rng.random((500, 2)) * [3.0, 1.0], rng.random(500)
+    w[:50] = 0.0
+    centres, mass, lab = module.grid_cells(x, w, 40)
+    assert 28 <= len(mass) <= 500 and lab.shape == (500,)
+    np.testing.assert_allclose(np.bincount(lab, w, minlength=len(mass)), mass)
+    assert abs(mass.sum() - w.sum()) <= 1e-12 * w.sum()
+    assert np.all(centres >= x.min(axis=0) - 1e-12) and np.all(centres <= x.max(axis=0) + 1e-12)
+
+
+def test_shortlist_bad_init_or_cells_is_a_value_error():
+    """init other than knn/multiscale, or cells outside [1, 10000], is a ValueError naming the parameter."""
+    p = TransportProblem.from_arrays([[0.0, 0.0], [1.0, 0.0]], None, [[0.0, 1.0]], None)
+    with pytest.raises(ValueError, match="init must be"):
+        solve(p, "emd-shortlist", init="grid")
+    for bad in (0, 10_001, 2.5, True):
+        with pytest.raises(ValueError, match="cells must be"):
+            solve(p, "emd-shortlist", init="multiscale", cells=bad)
