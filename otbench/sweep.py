@@ -2,7 +2,7 @@
 
 A sweep is a TOML file with three parts::
 
-    task = "explore"            # or "validate-bound", "bound-trace"
+    task = "explore"            # or "validate-bound", "bound-trace", "compare", "transport"
     task_timeout = 600          # optional: seconds per task (the CLI's --task-timeout wins)
 
     [base]                      # the base scenario: any key of Scenario.from_dict
@@ -31,6 +31,15 @@ Grid keys (a key may appear once; ``seeds`` is accepted for ``seed``):
   ``every`` (the W1 grid, default 25), ``radius`` (default 50), ``eps``
   (default 100): one strategy on one map measured as ``otbench compare`` does
   (``docs/compare.md``).
+* ``transport`` only: ``family`` (one of
+  :data:`otbench.transport.families.FAMILIES`, default ``"uniform"``), ``size``
+  (the generator's size: n = m for clouds, the step for in-loop families, the
+  resolution for dotmark; default 1000), ``solver`` (a transport solver, default
+  ``"emd-shortlist"``), ``seed`` (the clouds' and images' seed, and the base
+  scenario's for in-loop families), ``repeats`` (default 1) and ``time_limit``
+  (seconds one solver call may take, default 600): one cell of
+  ``otbench bench transport`` (:func:`otbench.transport.bench.bench_transport`,
+  each call in its own child process, peak RSS measured there).
 
 Limits: a sweep of more than :data:`DEFAULT_MAX_TASKS` tasks (or the file's
 ``max_tasks``, or ``run_sweep(max_tasks=...)`` / ``--max-tasks``) is refused when
@@ -76,6 +85,10 @@ grid, ``kind`` is ``"sweep"``). ``bound-trace``: per run, the literal reading's
 steps, violations (certified), agents failing, largest excess and first
 violation; the team bound's median and largest ratio to the exact team W
 under each reading; exact solves and seconds.
+``transport``: :data:`TRANSPORT_ROW_COLUMNS` (the cell's rows of the transport
+bench summarised: statuses, certified rows, W*, the best relative error, the
+median solver seconds, the largest peak RSS, the first message, e.g. why
+``fits`` refused the problem: such rows are ``skipped``, not failed).
 
 Files
 -----
@@ -112,14 +125,14 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
-    "TASK_KINDS", "GRID_KEYS", "EXPLORE_COLUMNS", "COMPARE_COLUMNS", "TIMING_FIELDS", "SweepSpec", "Task",
+    "TASK_KINDS", "GRID_KEYS", "EXPLORE_COLUMNS", "COMPARE_COLUMNS", "TRANSPORT_ROW_COLUMNS", "TIMING_FIELDS", "SweepSpec", "Task",
     "parse_sweep", "load_sweep", "expand", "iter_tasks", "task_id", "run_task", "check_task_limit",
     "DEFAULT_MAX_TASKS", "EXIT_DONE", "EXIT_USAGE", "EXIT_TASKS_FAILED",
     "records_frame", "summary_markdown",
     "run_sweep", "sweep_status", "summarize_sweep", "read_records",
 ]
 
-TASK_KINDS = ("explore", "validate-bound", "bound-trace", "compare")
+TASK_KINDS = ("explore", "validate-bound", "bound-trace", "compare", "transport")
 
 #: Largest sweep run without ``--max-tasks`` (or ``max_tasks`` in the file): a grid over it is
 #: refused before anything is expanded or written. Each task leaves a file of about 1 KB.
@@ -129,12 +142,13 @@ DEFAULT_MAX_TASKS = 100_000
 #: task limit, a folder in use by another sweep); some tasks recorded failed or timed out.
 EXIT_DONE, EXIT_USAGE, EXIT_TASKS_FAILED = 0, 2, 3
 
-_INT_KEYS = ("seed", "N", "M", "h", "max_candidates", "n_agents", "every")
-_FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm", "rtol", "team_rtol", "radius", "eps")
-_STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "backend", "strategy")
+_INT_KEYS = ("seed", "N", "M", "h", "max_candidates", "n_agents", "every", "size", "repeats")
+_FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm", "rtol", "team_rtol", "radius", "eps", "time_limit")
+_STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "backend", "strategy", "family")
 _BOOL_KEYS = ("finished_agents_communicate",)
 _POINTS_KEYS = ("starts",)
-_ONLY = {"solver": ("explore",), "definition": ("validate-bound",),
+_ONLY = {"solver": ("explore", "transport"), "family": ("transport",), "size": ("transport",),
+         "repeats": ("transport",), "time_limit": ("transport",), "definition": ("validate-bound",),
          "every": ("validate-bound", "bound-trace", "compare"), "backend": ("validate-bound",), "rtol": ("bound-trace",), "team_rtol": ("bound-trace",),
          "strategy": ("compare",), "radius": ("compare",), "eps": ("compare",)}
 
@@ -466,6 +480,8 @@ def _execute(task: Mapping[str, Any]) -> dict:
         return _bound_trace_row(sc, params)
     if task["kind"] == "compare":
         return _compare_row(sc, params)
+    if task["kind"] == "transport":
+        return _transport_row(sc, params)
     from .transport.bound import BoundObserver
     from .engine import explore
     from .experiments import bound_row
@@ -524,6 +540,42 @@ def _compare_row(sc, params: Mapping[str, Any]) -> dict:
             "path_length": float(rm.path_length.sum()), "contacts": rm.contacts,
             "wall_seconds": float(r.timings["wall_seconds"]), "M": sc.M, "n_agents": sc.n_agents,
             "run_status": r.status, "w_curve": [float(v) for v in rm.w]}
+
+
+#: Columns of a ``transport`` task's row.
+TRANSPORT_ROW_COLUMNS = ("family", "solver", "n", "m", "instances", "rows", "statuses", "certified_rows", "w_star",
+                         "best_rel_error", "solver_seconds_median", "rss_peak_max_mb", "message")
+
+
+def _transport_row(sc, params: Mapping[str, Any]) -> dict:
+    """One ``otbench bench transport`` cell (family x size x solver x seed), summarised in one row."""
+    import statistics
+
+    from .transport.bench import bench_transport
+
+    family, solver = params.get("family", "uniform"), params.get("solver", "emd-shortlist")
+    group = "inloop" if family.startswith("inloop-") else family
+    limit = float(params.get("time_limit", 600.0))
+    df = bench_transport([family], sizes={group: (int(params.get("size", 1000)),)}, solvers=[solver],
+                         repeats=int(params.get("repeats", 1)), time_limit=limit, cell_budget=limit,
+                         total_budget=1e9, seed=int(params.get("seed", 0)), scenario=sc, progress=False)
+    rows = df[df["role"] == "solver"]
+    if rows.empty:
+        raise RuntimeError(f"the transport bench returned no row for {solver!r} on {family!r}")
+    ok = rows[rows["status"].isin(("optimal", "approximate"))]
+
+    def num(v):
+        return None if v is None or v != v else float(v)
+
+    msgs = [m for m in rows["message"].astype(str) if m and m != "nan"]
+    return {"family": family, "solver": solver, "n": int(rows["n"].iloc[0]), "m": int(rows["m"].iloc[0]),
+            "instances": int(rows["instance"].nunique()), "rows": len(rows),
+            "statuses": ",".join(sorted(set(rows["status"].astype(str)))),
+            "certified_rows": int((rows["status"] == "optimal").sum()), "w_star": num(rows["w_star"].iloc[0]),
+            "best_rel_error": num(ok["rel_error"].min()) if len(ok) else None,
+            "solver_seconds_median": num(statistics.median(ok["solver_seconds"])) if len(ok) else None,
+            "rss_peak_max_mb": num(ok["rss_peak"].max() / 2**20) if len(ok) else None,
+            "message": msgs[0][:200] if msgs else ""}
 
 
 def run_task(task: Mapping[str, Any]) -> dict:
@@ -593,11 +645,13 @@ _SUMMARY_HEADS = {
                    "(assumption1, empirical) |",
     "compare": "| configuration | tasks | done | failed | timeout | pending | W1 min | W1 median | W1 max "
                "| coverage median |",
+    "transport": "| configuration | tasks | done | failed | timeout | pending | certified rows / rows "
+                 "| best relative error (max over tasks) | solver seconds median | peak RSS max (MB) |",
 }
 
 
 #: Cells after ``pending`` in each kind's summary row.
-_TAIL_CELLS = {"explore": 4, "validate-bound": 5, "bound-trace": 4, "compare": 4}
+_TAIL_CELLS = {"explore": 4, "validate-bound": 5, "bound-trace": 4, "compare": 4, "transport": 4}
 
 
 def _summary_tail(kind: str, rows: Sequence[Mapping[str, Any]]) -> str:
@@ -612,6 +666,8 @@ def _summary_tail(kind: str, rows: Sequence[Mapping[str, Any]]) -> str:
         Ts = [r["T"] for r in rows]
         share = sum(r["T"] < 1.5 * r["M"] / r["n_agents"] for r in rows) / len(rows)
         return f" {min(Ts)} | {statistics.median(Ts):g} | {max(Ts)} | {share:.2f} |"
+    if kind == "transport":
+        return _transport_tail(rows)
     if kind == "compare":
         ws = [r["w"] for r in rows]
         return (f" {min(ws):.4g} | {statistics.median(ws):.4g} | {max(ws):.4g} | "
@@ -633,7 +689,8 @@ def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping
     consistency check that holds by construction). ``bound-trace``: runs and
     share of sampled literal steps where Theorem 1 fails, the largest excess,
     the team bound's median ratio to W. ``compare``: the team's exact W1 at
-    step ``M`` (min, median, max) and the median coverage.
+    step ``M`` (min, median, max) and the median coverage ``transport``: certified rows,
+    the worst best-relative-error, the median solver seconds and the largest peak RSS.
     """
     by_id = {r["id"]: r for r in records}
     configs: dict[str, list[Task]] = {}
@@ -649,6 +706,18 @@ def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping
         head = f"| {cfg} | {len(ts)} | {counts['done']} | {counts['failed']} | {counts['timeout']} | {pending} |"
         lines.append(head + (_summary_tail(kind, rows) if rows else " - |" * _TAIL_CELLS[kind]))
     return "\n".join(lines) + "\n"
+
+
+def _transport_tail(rows) -> str:
+    import statistics
+
+    def worst(key, f):
+        vals = [r[key] for r in rows if r.get(key) is not None]
+        return f"{f(vals):.3g}" if vals else "-"
+
+    return (f" {sum(r['certified_rows'] for r in rows)} / {sum(r['rows'] for r in rows)} | "
+            f"{worst('best_rel_error', max)} | {worst('solver_seconds_median', statistics.median)} | "
+            f"{worst('rss_peak_max_mb', max)} |")
 
 
 def _trace_tail(rows) -> str:
