@@ -1,6 +1,7 @@
 """Benchmark: exact W at scale with emd-shortlist, certified, with time and peak RSS.
 
-Not a test: a script that prints its figures (each cell solved in its own child
+Not a test: a script that prints its figures (wall and CPU seconds of the solve, medians over
+repeats: on a shared core the CPU time is the steadier figure; each cell solved in its own child
 process, peak RSS from ``resource.getrusage`` there, after a warm-up solve of
 a 2-point problem that pays the imports and the numba kernels), with the machine. Pin it
 to one core (the machine's other core is shared with other work)::
@@ -25,7 +26,10 @@ Cells:
    N = 1600, agent 0's Assumption-1 measure at t = 250 and 1000, and 3000 x
    3000 uniform clouds): medians of ``--repeats`` solves each, and the
    relative difference of the two certified values.
-4. ``large-uniform-sub4`` (``--multiscale``): the uniform reading of cell 2
+4. ``gmm-1600``, ``gmm-1e4`` (``--multiscale``): the transport bench's GMM
+   clouds (``cloud_instance("gmm", n, seed=0)``), shortlist with both inits
+   (and dense emd at 1600).
+5. ``large-uniform-sub4`` (``--multiscale``): the uniform reading of cell 2
    thinned (every 4th trajectory point, the first 25 000 samples, masses
    renormalised: 2518 x 25000), solved by emd-shortlist with ``init="knn"``
    and ``init="multiscale"``, each under the same ``time_budget``; with
@@ -65,14 +69,16 @@ def child(cell: str, data: str, solver: str, repeats: int, params: dict | None =
     d = np.load(data)
     p = TransportProblem(d["x"], d["a"], d["y"], d["b"])
     base = _rss_mb()
-    walls, r = [], None
+    walls, cpus, r = [], [], None
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         r = solve(p, solver, keep_plan=False, **(params or {}))
         walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
     return {"cell": cell, "solver": r.solver, "n": p.n, "m": p.m, "value": r.value, "lower": r.lower,
             "upper": r.upper, "relative_gap": r.relative_gap, "status": r.status,
             "seconds_median": statistics.median(walls), "seconds_all": walls,
+            "cpu_seconds_median": statistics.median(cpus),
             "certificate_seconds": r.certificate_seconds, "info": r.info,
             "warmup_seconds": warm, "rss_before_solve_mb": base, "peak_rss_mb": _rss_mb()}
 
@@ -147,6 +153,15 @@ def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float, multiscal
     f = _save(tmp / "u1e4.npz", rng.random((10_000, 2)) * dom, np.full(10_000, 1e-4),
               rng.random((10_000, 2)) * dom, np.full(10_000, 1e-4))
     rows += _shortlists("uniform-1e4", f, 1, multiscale)
+    if multiscale:  # two different Gaussian mixtures (the transport bench's gmm family): the plan crosses clusters
+        from otbench.transport.families import cloud_instance
+
+        for n in (1600, 10_000):
+            q = cloud_instance("gmm", n, seed=0).problem
+            f = _save(tmp / f"gmm{n}.npz", q.x, q.a, q.y, q.b)
+            if n == 1600:
+                rows.append(run_cell(f"gmm-{n}", f, "emd", repeats))
+            rows += _shortlists(f"gmm-{n}", f, repeats if n == 1600 else 1, multiscale)
     if ONLY and not any(o.startswith("large") for o in ONLY):
         return rows
     sc, Y, pos = explore_positions("large")
@@ -167,7 +182,7 @@ def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float, multiscal
 
 def report(rows: list[dict]) -> None:
     print(f"{'cell':<24} {'solver':<16} {'n x m':>14} {'status':<9} {'W':>14} {'rel gap':>9} "
-          f"{'time s':>9} {'cert s':>7} {'peak MB':>8}  info")
+          f"{'time s':>9} {'cpu s':>9} {'cert s':>7} {'peak MB':>8}  info")
     rows = [r for r in rows if not r.get("skip")]
     for r in rows:
         if "error" in r:
@@ -176,6 +191,7 @@ def report(rows: list[dict]) -> None:
         info = {k: r["info"][k] for k in ("rounds", "arcs", "added") if k in r["info"]}
         print(f"{r['cell']:<24} {r['solver']:<16} {str(r['n']) + 'x' + str(r['m']):>14} {r['status']:<9} "
               f"{r['value']:>14.10g} {r['relative_gap']:>9.1e} {r['seconds_median']:>9.3f} "
+              f"{r.get('cpu_seconds_median', float('nan')):>9.3f} "
               f"{r['certificate_seconds']:>7.2f} {r['peak_rss_mb']:>8.0f}  {info}")
     by = {}
     for r in rows:

@@ -139,14 +139,26 @@ def _sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int):
     return G, np.asarray(log["u"], float), np.asarray(log["v"], float), log
 
 
+#: Largest automatic coarse grid (``cells = None``): its dense coarse solve stays around a second.
+AUTO_CELLS = 2000
+
+
 def _init_cells(par) -> int:
     """The coarse grid size of ``init = "multiscale"`` (0 for ``"knn"``); ``ValueError`` naming a bad value."""
     if par["init"] not in ("knn", "multiscale"):
         raise ValueError(f"init must be 'knn' or 'multiscale', got {par['init']!r}")
     cells = par["cells"]
-    if isinstance(cells, bool) or not isinstance(cells, (int, np.integer)) or not 1 <= cells <= 10_000:
-        raise ValueError(f"cells must be an integer in [1, 10000], got {cells!r}")
-    return int(cells) if par["init"] == "multiscale" else 0
+    if cells is not None and (isinstance(cells, bool) or not isinstance(cells, (int, np.integer))
+                              or not 1 <= cells <= 10_000):
+        raise ValueError(f"cells must be None (automatic) or an integer in [1, 10000], got {cells!r}")
+    if par["init"] != "multiscale":
+        return 0
+    return int(cells) if cells is not None else -1
+
+
+def _auto_cells(cells: int, p: TransportProblem) -> int:
+    """``cells``, or for -1 (automatic) a third of the smaller side, at most :data:`AUTO_CELLS`."""
+    return cells if cells >= 0 else max(1, min(AUTO_CELLS, min(p.n, p.m) // 3))
 
 
 class Solver(TransportSolver):
@@ -168,7 +180,8 @@ class Solver(TransportSolver):
 
     ``init = "multiscale"`` (default ``"knn"``) replaces the kNN arcs of step 1
     by a coarse exact solve (:func:`multiscale_arcs`: both measures on grids of
-    about ``cells`` occupied cells, dense ``ot.emd``, every fine pair whose
+    about ``cells`` occupied cells (``None``: a third of the smaller side, at
+    most :data:`AUTO_CELLS`), dense ``ot.emd``, every fine pair whose
     cells the coarse plan connects). For far transport (the mass must travel
     past many nearer partners, e.g. the uniform trajectory reading of a
     ``large`` run) the kNN arcs miss the optimal ones and each round adds
@@ -182,7 +195,7 @@ class Solver(TransportSolver):
     exact = True
     parameters = {"k": 20, "add_per_row": 20, "max_rounds": 100, "tol": 1e-12, "max_full_arcs": 20_000_000,
                   "max_iter": 1_000_000_000, "plan_init": None, "keep_plan": True, "time_budget": None,
-                  "init": "knn", "cells": 2000}
+                  "init": "knn", "cells": None}
     description = "POT ot.emd on a sparse kNN shortlist of arcs + all-pairs dual check (no dense matrix)"
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
@@ -200,7 +213,7 @@ class Solver(TransportSolver):
         # POT's simplex has absolute tolerances: solve at cost scale 1 and total 1
         sub = TransportProblem(problem.x[I], problem.a[I], problem.y[J], problem.b[J]).normalized()
         plan_init = self._plan_init(par["plan_init"], I, J, problem)
-        keys = initial_arcs(sub, int(par["k"]), int(par["max_full_arcs"]), plan_init, cells)
+        keys = initial_arcs(sub, int(par["k"]), int(par["max_full_arcs"]), plan_init, _auto_cells(cells, sub))
         tol = float(par["tol"]) * sub.cost_scale
         rounds, added, log, times = 0, [], {}, []
         while True:

@@ -198,7 +198,7 @@ def test_multiscale_shortlist_equals_dense_on_far_apart_heavy_duplicate_clouds()
         p = _far_heavy_duplicates(rng, n, m)
         d = solve(p, "emd")
         assert d.status == "optimal"
-        for kw in ({"init": "knn", "k": 3}, *({"init": "multiscale", "cells": c, "k": 3} for c in (1, 4, 30, 5000))):
+        for kw in ({"init": "knn", "k": 3}, *({"init": "multiscale", "cells": c, "k": 3} for c in (None, 1, 4, 30, 5000))):
             s = solve(p, "emd-shortlist", **kw)
             assert s.status == "optimal", (kw, s.message)
             assert abs(s.value - d.value) <= 1e-9 * d.value, kw
