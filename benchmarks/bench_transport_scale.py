@@ -34,7 +34,8 @@ Cells:
    renormalised: 2518 x 25000), solved by emd-shortlist with ``init="knn"``
    and ``init="multiscale"``, each under the same ``time_budget``; with
    ``--multiscale`` the paper-size and 10^4 shortlist cells are also solved with
-   ``init="multiscale"`` (row solver ``emd-shortlist:ms``).
+   ``init="multiscale"`` (row solver ``emd-shortlist:ms``), and cell 2's uniform
+   reading with ``init="multiscale"`` is ``large-ms-uniform``.
 
 ``--only A B ...`` runs only the cells whose names start with one of these.
 """
@@ -172,6 +173,9 @@ def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float, multiscal
     rows.append(run_cell("large-uniform", _save(tmp / "lu.npz", xu, au, Y, bN), "emd-shortlist",
                          params={"time_budget": uniform_budget}))
     if multiscale:
+        r = run_cell("large-ms-uniform", tmp / "lu.npz", "emd-shortlist",
+                     params={"time_budget": uniform_budget, "init": "multiscale"})
+        rows.append({**r, "solver": r["solver"] + ":ms"})
         xs, ys = xu[::4], Y[: len(Y) // 4]
         f = _save(tmp / "lu4.npz", xs, np.full(len(xs), 1 / len(xs)), ys, np.full(len(ys), 1 / len(ys)))
         for init in ("knn", "multiscale"):
