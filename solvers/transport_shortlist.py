@@ -11,6 +11,12 @@ from otbench.transport.problem import TransportProblem
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Clock, TransportSolver, check_problem, finish
 
 
+def _sorted_unique(keys: np.ndarray) -> np.ndarray:
+    """``np.unique`` of integer keys by one sort (numpy 2.4's hash-based ``unique`` measured 70x slower here)."""
+    s = np.sort(keys)
+    return s[np.concatenate([[True], s[1:] != s[:-1]])] if len(s) else s
+
+
 def _knn_arcs(src: np.ndarray, dst: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """For every point of ``src``, its ``k`` nearest points of ``dst``: ``(src index, dst index)``."""
     from scipy.spatial import cKDTree
@@ -50,7 +56,7 @@ def initial_arcs(p: TransportProblem, k: int, max_full: int, plan_init=None) -> 
     keys.append(oi[wi] * m + oj[wj])
     if plan_init is not None:
         keys.append(np.asarray(plan_init[0], np.int64) * m + np.asarray(plan_init[1], np.int64))
-    return np.unique(np.concatenate(keys))
+    return _sorted_unique(np.concatenate(keys))
 
 
 def _sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int):
@@ -116,14 +122,14 @@ class Solver(TransportSolver):
                 break
             vr, vc, _worst = reduced_cost_violations(sub, u, v, tol, per_row=int(par["add_per_row"]))
             times.append((round(t1 - t0, 4), round(time.perf_counter() - t1, 4)))
-            new = np.setdiff1d(vr * sub.m + vc, keys)
+            new = np.setdiff1d(_sorted_unique(vr * sub.m + vc), keys, assume_unique=True)
             added.append(len(new))
             # none new: the violations (if any) are on shortlisted arcs, at the simplex's own tolerance;
             # the certificate below decides whether the value is optimal
             over = par["time_budget"] is not None and clock.seconds() > float(par["time_budget"])
             if len(new) == 0 or rounds >= int(par["max_rounds"]) or over:
                 break
-            keys = np.union1d(keys, new)
+            keys = _sorted_unique(np.concatenate([keys, new]))
         return self._finish(problem, I, J, G, v, log, clock, par, rounds, added, len(keys), times)
 
     @staticmethod

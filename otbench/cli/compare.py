@@ -50,6 +50,8 @@ def register(sub) -> None:
     c.add_argument("--agent-curves", action="store_true", help="each agent's W1 on the whole grid (else at M only)")
     c.add_argument("--path", default="auto", choices=["auto", "indexed", "compiled", "reference"],
                    help="speed path for every run (default auto: the fastest each strategy runs on)")
+    c.add_argument("--resume", action="store_true",
+                   help="run seed by seed, keeping each in OUT/seeds/seed<k>/; a re-run skips the seeds kept there")
     c.add_argument("--out", type=Path, required=True, help="output folder")
 
 
@@ -92,8 +94,31 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     command = "otbench " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["compare"] else \
         f"otbench compare --strategies {','.join(names)} --seeds {seeds[0]}-{seeds[-1]} --M {sc.M} --N {sc.N}"
-    result = compare(sc, names, seeds, settings, path=args.path, progress=lambda s: print(s, file=sys.stderr))
+    progress = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
+    if args.resume:
+        result = _resumable(args, sc, names, seeds, settings, command, progress)
+    else:
+        result = compare(sc, names, seeds, settings, path=args.path, progress=progress)
     written = write_run(args.out, comparison_writers(result, seeds, command), "compare")
     print((args.out / "report.md").read_text() if (args.out / "report.md").exists() else "")
     print(f"wrote {', '.join(sorted(written))} in {args.out}")
     return 0
+
+
+def _resumable(args, sc, names, seeds, settings, command, progress):
+    """``compare`` seed by seed, each seed's tables kept in ``OUT/seeds/seed<k>/`` as soon as it is done."""
+    from ..compare.io import part_writers, read_part
+    from ..compare.runner import compare, concat
+    from ..outdir import write_run
+
+    parts = []
+    for seed in seeds:
+        folder = args.out / "seeds" / f"seed{seed}"
+        part = read_part(folder, settings, sc.to_dict(), names, [seed])
+        if part is None:
+            part = compare(sc, names, [seed], settings, path=args.path, progress=progress)
+            write_run(folder, part_writers(part, [seed], command), "compare")
+        else:
+            progress(f"seed {seed}: kept in {folder}")
+        parts.append(part)
+    return concat(parts)

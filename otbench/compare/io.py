@@ -9,7 +9,7 @@ from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
-__all__ = ["comparison_writers", "derived_writers", "rewrite_report"]
+__all__ = ["comparison_writers", "derived_writers", "rewrite_report", "part_writers", "read_part"]
 
 
 def derived_writers(curves, runs, settings, scenario: dict, seeds, command: str) -> dict[str, Callable[[Path], None]]:
@@ -34,7 +34,7 @@ def derived_writers(curves, runs, settings, scenario: dict, seeds, command: str)
 
 def comparison_writers(result, seeds, command: str) -> dict[str, Callable[[Path], None]]:
     """File name -> writer for every file ``otbench compare`` leaves in its folder."""
-    meta = {"command": command, "settings": asdict(result.settings), "scenario": result.scenario, "seeds": list(seeds)}
+    meta = _meta(result, seeds, command)
     return {
         "curves.parquet": lambda p: result.curves.to_parquet(p, index=False),
         "runs.parquet": lambda p: result.runs.to_parquet(p, index=False),
@@ -42,6 +42,44 @@ def comparison_writers(result, seeds, command: str) -> dict[str, Callable[[Path]
         **derived_writers(result.curves, result.runs, result.settings, result.scenario, seeds, command),
         "compare.json": lambda p: p.write_text(json.dumps(meta, indent=2, default=str), encoding="utf-8"),
     }
+
+
+def _meta(result, seeds, command: str) -> dict:
+    return {"command": command, "settings": asdict(result.settings), "scenario": result.scenario, "seeds": list(seeds),
+            "strategies": list(dict.fromkeys(result.runs["strategy"]))}
+
+
+def part_writers(result, seeds, command: str) -> dict[str, Callable[[Path], None]]:
+    """The tables and ``compare.json`` of one part of a resumable comparison (``otbench compare --resume``)."""
+    meta = _meta(result, seeds, command)
+    return {
+        "curves.parquet": lambda p: result.curves.to_parquet(p, index=False),
+        "runs.parquet": lambda p: result.runs.to_parquet(p, index=False),
+        "trajectories.parquet": lambda p: result.trajectories.to_parquet(p, index=False),
+        "compare.json": lambda p: p.write_text(json.dumps(meta, indent=2, default=str), encoding="utf-8"),
+    }
+
+
+def read_part(folder, settings, scenario: dict, strategies, seeds):
+    """The :class:`~otbench.compare.runner.Comparison` saved by :func:`part_writers` in ``folder``, or ``None``
+    when there is none; ``ValueError`` naming the folder when it was made with other settings, scenario,
+    strategies or seeds."""
+    import pandas as pd
+
+    from .runner import Comparison
+
+    folder = Path(folder)
+    if not (folder / "compare.json").is_file() or not (folder / "runs.parquet").is_file():
+        return None
+    meta = json.loads((folder / "compare.json").read_text(encoding="utf-8"))
+    want = {"settings": asdict(settings), "scenario": json.loads(json.dumps(scenario, default=str)),
+            "strategies": list(strategies), "seeds": list(seeds)}
+    for key, value in want.items():
+        if meta.get(key) != value:
+            raise ValueError(f"--resume: {folder} holds a comparison with other {key} ({meta.get(key)!r}, "
+                             f"this command: {value!r}); use another --out")
+    return Comparison(pd.read_parquet(folder / "curves.parquet"), pd.read_parquet(folder / "runs.parquet"),
+                      pd.read_parquet(folder / "trajectories.parquet"), settings, scenario)
 
 
 def rewrite_report(folder) -> list[str]:

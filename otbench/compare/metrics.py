@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["trajectory", "step_grid", "w1", "w2", "coverage", "path_lengths", "time_to", "RunMetrics",
+__all__ = ["trajectory", "step_grid", "w1", "w1_series", "w2", "coverage", "path_lengths", "time_to", "RunMetrics",
            "run_metrics"]
 
 
@@ -47,38 +47,76 @@ def step_grid(M: int, every: int) -> np.ndarray:
     return np.unique(np.append(np.arange(every, M + 1, every), M)).astype(np.int64)
 
 
+#: Largest ``n x m`` solved by the dense network simplex (``"emd"``); larger ones go to the shortlist solver
+#: (``"emd-shortlist"``), warm-started from the previous grid step's plan. At the paper's size (3000-9000
+#: trajectory points against 1600 samples) one dense solve took 1-148 s, the shortlist 2-15 s
+#: (``benchmarks/bench_compare_w.py``, ``results/compare/w_speed.txt``).
+DENSE_MAX = 1_000_000
+
+
 def _merged(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distinct points and their multiplicities (an exact reduction of a uniform measure)."""
-    pts, counts = np.unique(np.asarray(points, dtype=np.float64), axis=0, return_counts=True)
-    return pts, counts.astype(np.float64)
+    """Distinct points, in order of first appearance, and their multiplicities (an exact reduction of a
+    uniform measure; the distinct points of a prefix are a prefix of the distinct points)."""
+    P = np.asarray(points, dtype=np.float64)
+    if len(P) == 0:
+        return P.reshape(0, 2), np.empty(0)
+    pts, first, counts = np.unique(P, axis=0, return_index=True, return_counts=True)
+    order = np.argsort(first, kind="stable")
+    return pts[order], counts[order].astype(np.float64)
+
+
+def _w1_problem(points, samples):
+    from ..transport.problem import TransportProblem
+
+    pts, c = _merged(points)
+    return TransportProblem(pts, c / c.sum(), samples, np.full(len(samples), 1.0 / len(samples)))
+
+
+def w1_series(prefixes, samples: np.ndarray, *, dense_max: int = DENSE_MAX):
+    """Exact, certified W1 of a growing trajectory measure at each of ``prefixes`` (arrays of points, each
+    extending the previous one); returns ``(values, plan)``, ``plan`` the last solve's optimal plan.
+
+    Problems with ``n * m <= dense_max`` go to ``"emd"``; larger ones to ``"emd-shortlist"`` with the previous
+    solve's plan as ``plan_init`` (:class:`otbench.transport.carry.CarriedCertificate`): it changes the work,
+    never the value, which is certified by the solver's all-pairs dual check to 1e-9 relative.
+    """
+    from ..transport.carry import CarriedCertificate
+    from ..transport.solve import solve
+
+    carried, vals, plan = CarriedCertificate(), [], None
+    for P in prefixes:
+        if len(P) == 0:
+            vals.append(math.nan)
+            continue
+        prob = _w1_problem(P, samples)
+        if prob.n * prob.m <= dense_max:
+            res = solve(prob, "emd")
+        else:
+            res = solve(prob, "emd-shortlist", plan_init=carried.plan_init(prob))
+        if res.status != "optimal":
+            raise RuntimeError(f"exact W1 not certified: status {res.status} ({res.message})")
+        carried.keep(prob, res.plan, res.potentials[1])
+        vals.append(float(res.value))
+        plan = res.plan
+    return np.array(vals, dtype=np.float64), plan
 
 
 def w1(points: np.ndarray, samples: np.ndarray) -> float:
     """Exact, certified W1 between the uniform measure on ``points`` and on ``samples``."""
-    from ..transport.problem import TransportProblem
-    from ..transport.solve import solve
+    return float(w1_series([points], samples)[0][0])
+
+
+def w2(points: np.ndarray, samples: np.ndarray, arcs_init=None) -> float:
+    """Exact, certified W2 (``sqrt`` of the optimal squared-Euclidean cost) between the uniform measures
+    on ``points`` and ``samples``, by :func:`otbench.compare.w2.w2_shortlist` (``arcs_init``: extra arcs
+    ``(rows, cols)`` over the merged points, e.g. the W1 plan's support)."""
+    from .w2 import w2_shortlist
 
     pts, c = _merged(points)
     if len(pts) == 0:
         return math.nan
-    res = solve(TransportProblem(pts, c / c.sum(), samples, np.full(len(samples), 1.0 / len(samples))), "exact",
-                keep_plan=False)
-    if res.status != "optimal":
-        raise RuntimeError(f"exact W1 not certified: status {res.status} ({res.message})")
-    return float(res.value)
-
-
-def w2(points: np.ndarray, samples: np.ndarray) -> float:
-    """Exact W2 (``sqrt`` of the optimal squared-Euclidean cost) by ``ot.emd2``."""
-    import ot
-
-    pts, c = _merged(points)
-    if len(pts) == 0:
-        return math.nan
-    scale = float(np.ptp(np.concatenate([pts, samples]), axis=0).max()) or 1.0
-    C = ot.dist(pts / scale, np.asarray(samples, float) / scale, metric="sqeuclidean")
-    val = ot.emd2(c / c.sum(), np.full(len(samples), 1.0 / len(samples)), C, numItermax=100_000_000)
-    return float(np.sqrt(max(float(val), 0.0)) * scale)
+    Y = np.asarray(samples, float)
+    return w2_shortlist(pts, c / c.sum(), Y, np.full(len(Y), 1.0 / len(Y)), arcs_init=arcs_init).value
 
 
 def coverage(points: np.ndarray, samples: np.ndarray, radius: float) -> float:
@@ -162,6 +200,16 @@ def _curve(steps_of, P, grid, fn):
     return out, solves
 
 
+def _w_curve(steps_of, P, grid, Y):
+    """The exact W1 curve on ``grid`` (one solve per distinct prefix, warm-started along the grid); also the
+    number of solves and the last solve's plan (over the merged points of all of ``P`` up to ``grid[-1]``)."""
+    ns = np.searchsorted(steps_of, grid, side="right")
+    distinct = [int(n) for n in np.unique(ns) if n > 0]
+    vals, plan = w1_series([P[:n] for n in distinct], Y)
+    by_n = dict(zip(distinct, vals))
+    return np.array([by_n.get(int(n), math.nan) for n in ns]), len(distinct), plan
+
+
 def run_metrics(result, grid: np.ndarray, *, radius: float, eps: float, K: int = 20,
                 agent_curves: bool = False) -> RunMetrics:
     """The metrics of ``result`` on the step grid ``grid`` (exact W1 at every grid step; W2 at the last)."""
@@ -176,7 +224,7 @@ def run_metrics(result, grid: np.ndarray, *, radius: float, eps: float, K: int =
     st, P = trajectory(result)
     order = np.argsort(st, kind="stable")
     st, P = st[order], P[order]
-    w, solves = _curve(st, P, grid, lambda Q: w1(Q, Y))
+    w, solves, plan = _w_curve(st, P, grid, Y)
     basis = FourierBasis(result.scenario.domain, K)
     erg, _ = _curve(st, P, grid, lambda Q: ergodic_metric(basis, Q, Y))
     cov, _ = _curve(st, P, grid, lambda Q: coverage(Q, Y, radius))
@@ -184,12 +232,17 @@ def run_metrics(result, grid: np.ndarray, *, radius: float, eps: float, K: int =
     for k in range(n_a):
         sk, Pk = trajectory(result, k)
         g = grid if agent_curves else grid[-1:]
-        vals, s = _curve(sk, Pk, g, lambda Q: w1(Q, Y))
+        vals, s, _ = _w_curve(sk, Pk, g, Y)
         w_agents[len(grid) - len(g):, k], solves = vals, solves + s
     n_last = int(np.searchsorted(st, grid[-1], side="right"))
+    arcs = None
+    if plan is not None and n_last:
+        from ..transport.certificate import as_coo_parts
+
+        arcs = as_coo_parts(plan)[:2]  # (the W1 plan at the last grid step: rows are the same merged points)
     ev = [c.step for c in result.contacts]
     return RunMetrics(
         steps=grid, w=w, w_agents=w_agents, ergodic=erg, coverage=cov,
-        w2=w2(P[:n_last], Y) if n_last else math.nan, time_to_eps=time_to(grid, w, eps),
+        w2=w2(P[:n_last], Y, arcs) if n_last else math.nan, time_to_eps=time_to(grid, w, eps),
         path_length=path_lengths(result), contacts=len(ev), first_contact=float(min(ev)) if ev else math.nan,
         T=int(result.T), solves=solves + (1 if n_last else 0))

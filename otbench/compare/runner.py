@@ -18,7 +18,7 @@ import numpy as np
 
 from .._checks import check_int
 
-__all__ = ["CompareSettings", "Comparison", "compare", "check_strategies"]
+__all__ = ["CompareSettings", "Comparison", "compare", "check_strategies", "concat"]
 
 
 @dataclass(frozen=True)
@@ -157,3 +157,17 @@ def compare(scenario, strategies: Sequence[str] | None = None, seeds: Sequence[i
                 progress(f"seed {seed} {name}: T = {rm.T}, W1 = {rm.w[-1]:.2f}, metrics {metric_s:.1f} s")
     return Comparison(pd.concat(curves, ignore_index=True), pd.DataFrame(runs), pd.concat(trajs, ignore_index=True),
                       settings, scenario.to_dict())
+
+
+def concat(parts: Sequence[Comparison]) -> Comparison:
+    """One comparison of several (e.g. one per seed) made with the same settings and scenario."""
+    import pandas as pd
+
+    if not parts:
+        raise ValueError("concat: give at least one comparison")
+    first = parts[0]
+    for p in parts[1:]:
+        if p.settings != first.settings or p.scenario != first.scenario:
+            raise ValueError("concat: the comparisons differ in settings or scenario")
+    return Comparison(*(pd.concat([getattr(p, name) for p in parts], ignore_index=True)
+                        for name in ("curves", "runs", "trajectories")), first.settings, first.scenario)

@@ -1,0 +1,162 @@
+"""Exact W2 on a sparse shortlist of arcs, certified by feasible duals over all pairs.
+
+The dense network simplex (``ot.emd2`` on the full ``n x m`` squared-distance
+matrix) took 27-86 s for one W2 of a full-size trajectory measure (3600-8900
+points against 1600 samples) on this machine. Here, as in the W1 shortlist
+solver (``solvers/transport_shortlist.py``), ``ot.emd`` runs on a sparse set of
+arcs (each point's ``k`` nearest partners from both sides and a north-west-corner
+plan, so that a feasible plan is always there), every reduced cost
+``|x_i - y_j|^2 - u_i - v_j`` over all pairs is checked, the violated arcs join
+the shortlist, and this repeats until none is left. The answer is then
+certified: ``v`` made feasible by c-transforms gives a lower bound (weak
+duality), the plan (rounded onto the marginals) an upper bound, and the value is
+returned only when they agree to ``rtol`` relative.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["W2Result", "w2_shortlist"]
+
+#: Rows per block of the all-pairs checks (block = rows x m float64).
+BLOCK_ROWS = 1024
+
+
+@dataclass(frozen=True)
+class W2Result:
+    """A certified W2: ``sqrt(lower) <= W2 <= sqrt(upper)`` (squared costs in domain units²).
+
+    Attributes
+    ----------
+    value : float
+        ``W2 = sqrt(upper)``, the transport cost of the (feasible) plan found.
+    lower, upper : float
+        The certified bounds on the optimal squared cost ``min_π Σ π_ij |x_i - y_j|²``.
+    rounds : int
+        Shortlist rounds (sparse network-simplex solves).
+    arcs : int
+        Arcs in the last shortlist.
+    """
+
+    value: float
+    lower: float
+    upper: float
+    rounds: int
+    arcs: int
+
+
+def _sq_block(x, y):
+    return (x[:, None, 0] - y[None, :, 0]) ** 2 + (x[:, None, 1] - y[None, :, 1]) ** 2
+
+
+def _knn_keys(src, dst, k, m, flip):
+    from scipy.spatial import cKDTree
+
+    k = min(k, len(dst))
+    _, idx = cKDTree(dst).query(src, k=k)
+    idx = np.asarray(idx, np.int64).reshape(len(src), k)
+    i = np.repeat(np.arange(len(src), dtype=np.int64), k)
+    return (idx.ravel() * m + i) if flip else (i * m + idx.ravel())
+
+
+def _unique(keys):
+    s = np.sort(keys)
+    return s[np.concatenate([[True], s[1:] != s[:-1]])] if len(s) else s
+
+
+def _initial_keys(x, a, y, b, k, extra=None):
+    from ..transport.certificate import northwest_corner
+
+    m = len(y)
+    oi, oj = np.argsort(x[:, 0], kind="stable"), np.argsort(y[:, 0], kind="stable")
+    wi, wj, _ = northwest_corner(a[oi], b[oj])
+    parts = [_knn_keys(x, y, k, m, False), _knn_keys(y, x, k, m, True), oi[wi] * m + oj[wj]]
+    if extra is not None:
+        parts.append(np.asarray(extra[0], np.int64) * m + np.asarray(extra[1], np.int64))
+    return _unique(np.concatenate(parts))
+
+
+def _violations(x, y, u, v, tol, per_row):
+    """Keys of the ``per_row`` most violated arcs of each row (reduced cost below ``-tol``), all pairs."""
+    m, out = len(y), []
+    for s in range(0, len(x), BLOCK_ROWS):
+        R = _sq_block(x[s:s + BLOCK_ROWS], y) - u[s:s + BLOCK_ROWS, None] - v[None, :]
+        r, c = np.nonzero(R < -tol)
+        if len(r) == 0:
+            continue
+        order = np.lexsort((R[r, c], r))  # by row, most violated first
+        r, c = r[order], c[order]
+        rank = np.arange(len(r)) - np.searchsorted(r, r, side="left")
+        keep = rank < per_row
+        out.append((r[keep] + s) * m + c[keep])
+    return np.concatenate(out) if out else np.empty(0, np.int64)
+
+
+def _lower_bound(x, a, y, b, v):
+    """Weak-duality bound from ``v``: ``u = v^c`` over all pairs, then ``v = u^c``."""
+    u = np.empty(len(x))
+    v2 = np.full(len(y), np.inf)
+    for s in range(0, len(x), BLOCK_ROWS):
+        u[s:s + BLOCK_ROWS] = (_sq_block(x[s:s + BLOCK_ROWS], y) - v[None, :]).min(axis=1)
+    for s in range(0, len(x), BLOCK_ROWS):
+        np.minimum(v2, (_sq_block(x[s:s + BLOCK_ROWS], y) - u[s:s + BLOCK_ROWS, None]).min(axis=0), out=v2)
+    return math.fsum(np.concatenate([a * u, b * v2]).tolist())
+
+
+def _upper_bound(x, a, y, b, G):
+    """The squared cost of the plan ``G`` rounded onto the marginals (a feasible plan)."""
+    from ..transport.certificate import as_coo_parts, round_to_marginals
+    from ..transport.problem import TransportProblem
+
+    coo, _ = round_to_marginals(TransportProblem(x, a, y, b), G)
+    r, c, d = as_coo_parts(coo)
+    return math.fsum((d * ((x[r, 0] - y[c, 0]) ** 2 + (x[r, 1] - y[c, 1]) ** 2)).tolist())
+
+
+def w2_shortlist(x: np.ndarray, a: np.ndarray, y: np.ndarray, b: np.ndarray, *, k: int = 20,
+                 add_per_row: int = 20, max_rounds: int = 100, rtol: float = 1e-9, arcs_init=None) -> W2Result:
+    """Exact, certified W2 between ``Σ a_i δ_{x_i}`` and ``Σ b_j δ_{y_j}`` (positive masses, equal totals).
+
+    ``arcs_init``: ``(rows, cols)`` of extra arcs for the first shortlist (e.g. the support of the W1
+    plan of the same measures); they change the work, never the certified value.
+
+    Raises
+    ------
+    RuntimeError
+        When the certificate does not close to ``rtol`` (relative) within ``max_rounds``.
+    """
+    import ot
+    import scipy.sparse as sp
+
+    x, y = np.asarray(x, np.float64), np.asarray(y, np.float64)
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    if x.ndim != 2 or y.ndim != 2 or x.shape[1] != 2 or y.shape[1] != 2 or len(a) != len(x) or len(b) != len(y):
+        raise ValueError("x, y must be (n, 2), (m, 2) with masses a (n,), b (m,)")
+    if not (np.all(a > 0) and np.all(b > 0)):
+        raise ValueError("masses a and b must be > 0")
+    scale = float(np.ptp(np.concatenate([x, y]), axis=0).max()) or 1.0
+    xs, ys, an, bn = x / scale, y / scale, a / a.sum(), b / b.sum()  # the simplex's tolerances are absolute
+    m, keys, rounds = len(ys), _initial_keys(xs, an, ys, bn, k, arcs_init), 0
+    while True:
+        rounds += 1
+        i, j = np.divmod(keys, m)
+        cost = np.maximum((xs[i, 0] - ys[j, 0]) ** 2 + (xs[i, 1] - ys[j, 1]) ** 2, np.finfo(float).tiny)
+        G, log = ot.emd(an, bn, sp.coo_array((cost, (i, j)), shape=(len(xs), m)), numItermax=1_000_000_000,
+                        log=True, check_marginals=False, center_dual=False)
+        if log.get("warning") is not None:
+            raise RuntimeError(f"W2 shortlist: network simplex stopped: {log['warning']}")
+        u, v = np.asarray(log["u"], float), np.asarray(log["v"], float)
+        new = np.setdiff1d(_unique(_violations(xs, ys, u, v, 1e-12, add_per_row)), keys, assume_unique=True)
+        if len(new) == 0 or rounds >= max_rounds:
+            break
+        keys = _unique(np.concatenate([keys, new]))
+    lower, upper = _lower_bound(xs, an, ys, bn, v), _upper_bound(xs, an, ys, bn, G)
+    if not upper - lower <= rtol * abs(upper):
+        raise RuntimeError(f"W2 not certified after {rounds} round(s): gap {upper - lower:.3e} of {upper:.3e}")
+    f = scale * scale * float(a.sum())
+    return W2Result(value=math.sqrt(max(upper, 0.0) * f), lower=lower * f, upper=upper * f, rounds=rounds,
+                    arcs=int(len(keys)))
