@@ -108,3 +108,25 @@ def test_the_report_has_the_paired_table_and_can_be_rewritten_from_the_tables(tm
     (out / "w_curves.png").unlink()
     assert "report.md" in rewrite_report(out)
     assert (out / "report.md").read_text() == text and (out / "w_curves.png").stat().st_size > 1000
+
+
+def test_resume_keeps_each_seed_and_a_rerun_skips_them(tmp_path, capsys):
+    """--resume writes each seed's tables under OUT/seeds/seed<k>/; a re-run with more seeds reuses the kept
+    ones (same tables) and runs only the new seed; other settings on the same folder are one line, exit 2."""
+    out = tmp_path / "cmp"
+    args = ["compare", "--strategies", "paper,random-walk", *SMALL, "--resume", "--out", str(out)]
+    assert main([*args, "--seeds", "0-1"]) == 0
+    first = pd.read_parquet(out / "runs.parquet")
+    assert (out / "seeds" / "seed1" / "runs.parquet").is_file()
+    capsys.readouterr()
+    assert main([*args, "--seeds", "0-2"]) == 0
+    err = capsys.readouterr().err
+    assert "seed 0: kept" in err and "seed 1: kept" in err and "seed 2 paper" in err
+    again = pd.read_parquet(out / "runs.parquet")
+    assert sorted(set(again["seed"])) == [0, 1, 2]
+    pd.testing.assert_frame_equal(again[again["seed"] < 2][["strategy", "seed", "w", "w2"]].reset_index(drop=True),
+                                  first[["strategy", "seed", "w", "w2"]])
+    other = ["compare", "--strategies", "paper,random-walk", "--M", "40", "--N", "60", "--every", "20"]
+    assert main([*other, "--resume", "--out", str(out), "--seeds", "0"]) == 2
+    msg = capsys.readouterr().err.strip()
+    assert len(msg.splitlines()) == 1 and "--resume" in msg and "every" in msg

@@ -100,3 +100,51 @@ def test_run_metrics_on_a_run_match_the_direct_values():
     assert math.isclose(rm.ergodic[-1], ergodic_metric(FourierBasis(sc.domain), P, r.samples))
     with pytest.raises(ValueError, match="grid"):
         m.run_metrics(r, np.array([5, 3]), radius=1.0, eps=1.0)
+
+
+def _cold_w1(points, samples):
+    """A cold dense exact W1 (POT's network simplex on the full matrix), points merged in sorted order."""
+    import ot
+
+    pts, c = np.unique(points, axis=0, return_counts=True)
+    return float(ot.emd2(c / c.sum(), np.full(len(samples), 1 / len(samples)), cdist(pts, samples),
+                         numItermax=10_000_000))
+
+
+def test_merged_points_keep_first_appearance_order_so_prefixes_stay_prefixes():
+    """The distinct points of a prefix are a prefix of the distinct points of the whole, with their counts."""
+    P = np.array([[3.0, 1.0], [0.0, 0.0], [3.0, 1.0], [5.0, 5.0], [0.0, 0.0], [2.0, 2.0]])
+    pts, c = m._merged(P)
+    assert pts.tolist() == [[3, 1], [0, 0], [5, 5], [2, 2]] and c.tolist() == [2, 2, 1, 1]
+    pts3, c3 = m._merged(P[:3])
+    assert pts3.tolist() == pts[:2].tolist() and c3.tolist() == [2, 1]
+
+
+def test_warm_shortlist_w1_series_equals_cold_dense_solves():
+    """Along a growing trajectory with repeated points, the shortlist series warm-started from the previous
+    plan (dense_max=0 forces it) and the dense series both equal a cold dense solve to 1e-9 relative."""
+    rng = np.random.default_rng(4)
+    Y = rng.normal(500, 120, (300, 2))
+    steps = rng.normal(0, 15, (900, 2))
+    P = np.cumsum(steps, axis=0) + 500
+    P[300:360] = P[299]  # (an agent standing still: one heavy merged point)
+    prefixes = [P[:n] for n in (100, 299, 360, 600, 900)]
+    warm, plan = m.w1_series(prefixes, Y, dense_max=0)
+    dense, _ = m.w1_series(prefixes, Y, dense_max=10**9)
+    cold = np.array([_cold_w1(Q, Y) for Q in prefixes])
+    np.testing.assert_allclose(warm, cold, rtol=1e-9)
+    np.testing.assert_allclose(dense, cold, rtol=1e-9)
+    assert plan.shape == (len(m._merged(P)[0]), 300)
+
+
+def test_run_metrics_w2_equals_a_dense_w2_of_the_visited_points():
+    """run_metrics' W2 (the shortlist seeded with the W1 plan) equals POT's dense W2 of all visited points."""
+    import ot
+
+    sc = otbench.paper_scenario().replace(N=150, M=120)
+    r = otbench.explore(sc, strategy="lloyd")
+    rm = m.run_metrics(r, m.step_grid(sc.M, 60), radius=50.0, eps=1.0)
+    pts, c = np.unique(m.trajectory(r)[1], axis=0, return_counts=True)
+    ref = math.sqrt(ot.emd2(c / c.sum(), np.full(150, 1 / 150), cdist(pts, r.samples) ** 2, numItermax=10**7))
+    assert math.isclose(rm.w2, ref, rel_tol=1e-9)
+    assert math.isclose(rm.w[-1], _cold_w1(m.trajectory(r)[1], r.samples), rel_tol=1e-9)

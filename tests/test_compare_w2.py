@@ -1,0 +1,54 @@
+"""Tests of otbench.compare.w2: the certified squared-cost shortlist W2 against the dense network simplex."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import ot
+import pytest
+
+from otbench.compare.w2 import w2_shortlist
+
+
+def _dense_w2(x, a, y, b):
+    """W2 by POT's dense network simplex on the full squared-distance matrix (an independent solve)."""
+    return math.sqrt(ot.emd2(a, b, ot.dist(x, y, metric="sqeuclidean"), numItermax=10_000_000))
+
+
+@pytest.mark.parametrize("n, m, seed", [(1, 7, 0), (30, 25, 1), (400, 150, 2)])
+def test_w2_equals_the_dense_simplex_to_1e_9(n, m, seed):
+    """Weighted points against uniform samples: the shortlist value equals the dense optimum to 1e-9
+    relative, and its certified interval holds it."""
+    rng = np.random.default_rng(seed)
+    x, y = rng.uniform(0, 1000, (n, 2)), rng.normal(500, 150, (m, 2))
+    a = rng.integers(1, 6, n).astype(float)
+    a /= a.sum()
+    b = np.full(m, 1 / m)
+    ref = _dense_w2(x, a, y, b)
+    r = w2_shortlist(x, a, y, b, k=3)
+    assert math.isclose(r.value, ref, rel_tol=1e-9)
+    assert r.lower <= ref ** 2 * (1 + 1e-9) and r.upper >= ref ** 2 * (1 - 1e-9)
+
+
+def test_far_clouds_need_several_rounds_and_extra_arcs_change_nothing():
+    """Points far from the samples make the kNN shortlist wrong at first (rounds > 1); seeding it with
+    every arc gives one round and the same value."""
+    rng = np.random.default_rng(3)
+    x, y = rng.uniform(0, 100, (120, 2)), rng.uniform(900, 1000, (80, 2))
+    a, b = np.full(120, 1 / 120), np.full(80, 1 / 80)
+    cold = w2_shortlist(x, a, y, b, k=2, add_per_row=1)
+    ii, jj = np.meshgrid(np.arange(120), np.arange(80), indexing="ij")
+    warm = w2_shortlist(x, a, y, b, k=2, arcs_init=(ii.ravel(), jj.ravel()))
+    assert cold.rounds > 1 and warm.rounds == 1
+    assert math.isclose(cold.value, warm.value, rel_tol=1e-12)
+    assert math.isclose(cold.value, _dense_w2(x, a, y, b), rel_tol=1e-9)
+
+
+def test_bad_masses_are_refused():
+    """A zero mass or mismatched shapes are a ValueError naming the masses / shapes."""
+    x, y = np.zeros((2, 2)), np.ones((3, 2))
+    with pytest.raises(ValueError, match="masses"):
+        w2_shortlist(x, np.array([1.0, 0.0]), y, np.full(3, 1 / 3))
+    with pytest.raises(ValueError, match="shape|\\(n, 2\\)"):
+        w2_shortlist(x, np.ones(3), y, np.full(3, 1 / 3))
