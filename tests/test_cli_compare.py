@@ -130,3 +130,13 @@ def test_resume_keeps_each_seed_and_a_rerun_skips_them(tmp_path, capsys):
     assert main([*other, "--resume", "--out", str(out), "--seeds", "0"]) == 2
     msg = capsys.readouterr().err.strip()
     assert len(msg.splitlines()) == 1 and "--resume" in msg and "every" in msg
+
+
+def test_no_w2_leaves_w2_nan_and_says_so(tmp_path):
+    """--no-w2: the runs' w2 is NaN (one solve fewer each), the rest is measured, and the report says W2 was
+    not computed."""
+    out = tmp_path / "cmp"
+    assert main(["compare", "--strategies", "paper", "--seeds", "0", *SMALL, "--no-w2", "--out", str(out)]) == 0
+    runs = pd.read_parquet(out / "runs.parquet")
+    assert runs["w2"].isna().all() and runs["w"].notna().all()
+    assert "W2 not computed" in (out / "report.md").read_text()

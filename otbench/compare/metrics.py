@@ -8,12 +8,13 @@ mass was placed), repeated points counted with their multiplicity. The map is
 the uniform measure on the ``N`` samples.
 
 * ``w``: exact W1 (Euclidean cost) between the team's trajectory measure and the
-  map, by the project's certified exact transport solvers
-  (:func:`otbench.transport.solve` with ``"exact"``: POT's network simplex,
-  certified by feasible duals); ``w_agent``: the same for each agent's own
-  trajectory measure;
-* ``w2``: exact W2 (squared Euclidean cost, square root of the optimum) by
-  ``ot.emd2`` (network simplex; not separately certified);
+  map, by the project's certified exact transport solvers (:func:`w1_series`:
+  POT's network simplex, dense (``"emd"``) for small problems, on a shortlist of
+  arcs (``"emd-shortlist"``) warm-started along the step grid for large ones;
+  every value certified by feasible duals to 1e-9 relative); ``w_agent``: the
+  same for each agent's own trajectory measure;
+* ``w2``: exact W2 (squared Euclidean cost, square root of the optimum) by the
+  certified shortlist of :mod:`otbench.compare.w2`;
 * ``ergodic``: the ergodic metric of Mathew & Mezić (:mod:`otbench.compare.ergodic`);
 * ``coverage``: the map mass within ``radius`` of some visited point;
 * ``time_to``: the first grid step with ``w <= eps``;
@@ -211,8 +212,9 @@ def _w_curve(steps_of, P, grid, Y):
 
 
 def run_metrics(result, grid: np.ndarray, *, radius: float, eps: float, K: int = 20,
-                agent_curves: bool = False) -> RunMetrics:
-    """The metrics of ``result`` on the step grid ``grid`` (exact W1 at every grid step; W2 at the last)."""
+                agent_curves: bool = False, with_w2: bool = True) -> RunMetrics:
+    """The metrics of ``result`` on the step grid ``grid`` (exact W1 at every grid step; W2 at the last,
+    NaN unless ``with_w2``)."""
     from .ergodic import FourierBasis, ergodic_metric
 
     grid = np.asarray(grid, dtype=np.int64)
@@ -243,6 +245,6 @@ def run_metrics(result, grid: np.ndarray, *, radius: float, eps: float, K: int =
     ev = [c.step for c in result.contacts]
     return RunMetrics(
         steps=grid, w=w, w_agents=w_agents, ergodic=erg, coverage=cov,
-        w2=w2(P[:n_last], Y, arcs) if n_last else math.nan, time_to_eps=time_to(grid, w, eps),
+        w2=w2(P[:n_last], Y, arcs) if n_last and with_w2 else math.nan, time_to_eps=time_to(grid, w, eps),
         path_length=path_lengths(result), contacts=len(ev), first_contact=float(min(ev)) if ev else math.nan,
-        T=int(result.T), solves=solves + (1 if n_last else 0))
+        T=int(result.T), solves=solves + (1 if n_last and with_w2 else 0))

@@ -91,7 +91,8 @@ def report_markdown(summary, settings, scenario: dict, seeds, command: str, pair
         f"u_max = {scenario['u_max']}, dt = {scenario['dt']}, r_comm = {scenario['r_comm']}, "
         f"comm = {scenario['readings']['comm']}; seeds {min(seeds)}-{max(seeds)} ({len(seeds)}); each seed draws "
         "one map that every strategy sees.",
-        f"Metrics (docs/compare.md): exact W1 on the grid of every {settings.every}th step and M; W2, per-agent W1, "
+        f"Metrics (docs/compare.md): exact W1 on the grid of every {settings.every}th step and M; "
+        f"{'W2, ' if getattr(settings, 'w2', True) else '(W2 not computed: --no-w2) '}per-agent W1, "
         f"ergodic metric (K = {settings.K}) and coverage (radius {settings.radius:g}) at step M. "
         "Cells: mean [95 % Student-t CI] over seeds.",
         "",

@@ -37,6 +37,9 @@ class CompareSettings:
         Modes per axis of the ergodic metric.
     agent_curves : bool
         Each agent's exact W on the whole grid (else at the last grid step only).
+    w2 : bool
+        Compute the exact W2 at the last grid step (else NaN: at the paper's size it is the most expensive
+        solve of a run, 3-60 s).
     """
 
     every: int = 25
@@ -44,6 +47,7 @@ class CompareSettings:
     eps: float = 100.0
     K: int = 20
     agent_curves: bool = False
+    w2: bool = True
 
     def __post_init__(self) -> None:
         check_int("every", self.every, low=1)
@@ -146,7 +150,7 @@ def compare(scenario, strategies: Sequence[str] | None = None, seeds: Sequence[i
                 raise RuntimeError(f"strategy {name!r}, seed {seed}: run stopped ({res.status}): {res.message}")
             t0 = time.perf_counter()
             rm = run_metrics(res, grid, radius=settings.radius, eps=settings.eps, K=settings.K,
-                             agent_curves=settings.agent_curves)
+                             agent_curves=settings.agent_curves, with_w2=settings.w2)
             metric_s = time.perf_counter() - t0
             runs.append(_run_row(name, seed, res, rm, res.timings["wall_seconds"], metric_s))
             curves.append(pd.DataFrame(_curve_rows(name, seed, rm)))
