@@ -132,11 +132,15 @@ def test_resume_keeps_each_seed_and_a_rerun_skips_them(tmp_path, capsys):
     assert len(msg.splitlines()) == 1 and "--resume" in msg and "every" in msg
 
 
-def test_no_w2_leaves_w2_nan_and_says_so(tmp_path):
-    """--no-w2: the runs' w2 is NaN (one solve fewer each), the rest is measured, and the report says W2 was
-    not computed."""
+def test_no_w2_and_no_agent_w_leave_those_nan_and_say_so(tmp_path):
+    """--no-w2 --no-agent-w: the runs' w2 and per-agent W1 are NaN (only the team's grid solves are made), the
+    team's W1 is measured, and the report says what was not computed."""
     out = tmp_path / "cmp"
-    assert main(["compare", "--strategies", "paper", "--seeds", "0", *SMALL, "--no-w2", "--out", str(out)]) == 0
+    assert main(["compare", "--strategies", "paper", "--seeds", "0", *SMALL, "--no-w2", "--no-agent-w",
+                 "--out", str(out)]) == 0
     runs = pd.read_parquet(out / "runs.parquet")
-    assert runs["w2"].isna().all() and runs["w"].notna().all()
-    assert "W2 not computed" in (out / "report.md").read_text()
+    curves = pd.read_parquet(out / "curves.parquet")
+    assert runs["w2"].isna().all() and runs["w_agent_mean"].isna().all() and curves["w_agent0"].isna().all()
+    assert runs["w"].notna().all() and (runs["exact_solves"] == 4).all()
+    text = (out / "report.md").read_text()
+    assert "W2 not computed" in text and "per-agent W1 not computed" in text

@@ -49,6 +49,7 @@ def register(sub) -> None:
     c.add_argument("--K", type=int, default=20, help="ergodic metric modes per axis (default 20)")
     c.add_argument("--agent-curves", action="store_true", help="each agent's W1 on the whole grid (else at M only)")
     c.add_argument("--no-w2", action="store_true", help="skip the exact W2 at M (the most expensive solve at full size)")
+    c.add_argument("--no-agent-w", action="store_true", help="skip each agent's exact W1 (one solve per agent at full size)")
     c.add_argument("--path", default="auto", choices=["auto", "indexed", "compiled", "reference"],
                    help="speed path for every run (default auto: the fastest each strategy runs on)")
     c.add_argument("--resume", action="store_true",
@@ -77,7 +78,8 @@ def _prepare(args):
     seeds = parse_seeds(args.seeds)
     try:
         settings = CompareSettings(every=args.every, radius=args.radius, eps=args.eps, K=args.K,
-                                   agent_curves=args.agent_curves, w2=not args.no_w2)
+                                   agent_curves=args.agent_curves, w2=not args.no_w2,
+                                   agent_w=not args.no_agent_w)
     except ValueError as exc:
         raise ValueError(f"--{exc}") from None
     if args.path == "indexed" and any(n != "paper" for n in names):

@@ -212,9 +212,10 @@ def _w_curve(steps_of, P, grid, Y):
 
 
 def run_metrics(result, grid: np.ndarray, *, radius: float, eps: float, K: int = 20,
-                agent_curves: bool = False, with_w2: bool = True) -> RunMetrics:
+                agent_curves: bool = False, with_w2: bool = True, with_agents: bool = True) -> RunMetrics:
     """The metrics of ``result`` on the step grid ``grid`` (exact W1 at every grid step; W2 at the last,
-    NaN unless ``with_w2``)."""
+    NaN unless ``with_w2``; each agent's W1 at the last (or every, ``agent_curves``) step, NaN unless
+    ``with_agents``)."""
     from .ergodic import FourierBasis, ergodic_metric
 
     grid = np.asarray(grid, dtype=np.int64)
@@ -231,7 +232,7 @@ def run_metrics(result, grid: np.ndarray, *, radius: float, eps: float, K: int =
     erg, _ = _curve(st, P, grid, lambda Q: ergodic_metric(basis, Q, Y))
     cov, _ = _curve(st, P, grid, lambda Q: coverage(Q, Y, radius))
     w_agents = np.full((len(grid), n_a), math.nan)
-    for k in range(n_a):
+    for k in range(n_a if with_agents else 0):
         sk, Pk = trajectory(result, k)
         g = grid if agent_curves else grid[-1:]
         vals, s, _ = _w_curve(sk, Pk, g, Y)

@@ -92,7 +92,8 @@ def report_markdown(summary, settings, scenario: dict, seeds, command: str, pair
         f"comm = {scenario['readings']['comm']}; seeds {min(seeds)}-{max(seeds)} ({len(seeds)}); each seed draws "
         "one map that every strategy sees.",
         f"Metrics (docs/compare.md): exact W1 on the grid of every {settings.every}th step and M; "
-        f"{'W2, ' if getattr(settings, 'w2', True) else '(W2 not computed: --no-w2) '}per-agent W1, "
+        f"{'W2, ' if getattr(settings, 'w2', True) else '(W2 not computed: --no-w2) '}"
+        f"{'per-agent W1, ' if getattr(settings, 'agent_w', True) else '(per-agent W1 not computed: --no-agent-w) '}"
         f"ergodic metric (K = {settings.K}) and coverage (radius {settings.radius:g}) at step M. "
         "Cells: mean [95 % Student-t CI] over seeds.",
         "",

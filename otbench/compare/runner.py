@@ -40,6 +40,8 @@ class CompareSettings:
     w2 : bool
         Compute the exact W2 at the last grid step (else NaN: at the paper's size it is the most expensive
         solve of a run, 3-60 s).
+    agent_w : bool
+        Compute each agent's exact W1 (else NaN: at the paper's size each costs about one team solve).
     """
 
     every: int = 25
@@ -48,6 +50,7 @@ class CompareSettings:
     K: int = 20
     agent_curves: bool = False
     w2: bool = True
+    agent_w: bool = True
 
     def __post_init__(self) -> None:
         check_int("every", self.every, low=1)
@@ -150,7 +153,8 @@ def compare(scenario, strategies: Sequence[str] | None = None, seeds: Sequence[i
                 raise RuntimeError(f"strategy {name!r}, seed {seed}: run stopped ({res.status}): {res.message}")
             t0 = time.perf_counter()
             rm = run_metrics(res, grid, radius=settings.radius, eps=settings.eps, K=settings.K,
-                             agent_curves=settings.agent_curves, with_w2=settings.w2)
+                             agent_curves=settings.agent_curves, with_w2=settings.w2,
+                             with_agents=settings.agent_w)
             metric_s = time.perf_counter() - t0
             runs.append(_run_row(name, seed, res, rm, res.timings["wall_seconds"], metric_s))
             curves.append(pd.DataFrame(_curve_rows(name, seed, rm)))
