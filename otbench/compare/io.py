@@ -72,6 +72,12 @@ def read_part(folder, settings, scenario: dict, strategies, seeds):
     if not (folder / "compare.json").is_file() or not (folder / "runs.parquet").is_file():
         return None
     meta = json.loads((folder / "compare.json").read_text(encoding="utf-8"))
+    from .runner import CompareSettings
+
+    try:  # (settings added since the part was written take their defaults)
+        meta["settings"] = asdict(CompareSettings(**meta.get("settings", {})))
+    except (TypeError, ValueError):
+        pass
     want = {"settings": asdict(settings), "scenario": json.loads(json.dumps(scenario, default=str)),
             "strategies": list(strategies), "seeds": list(seeds)}
     for key, value in want.items():
