@@ -49,9 +49,9 @@ def step_grid(M: int, every: int) -> np.ndarray:
 
 
 #: Largest ``n x m`` solved by the dense network simplex (``"emd"``); larger ones go to the shortlist solver
-#: (``"emd-shortlist"``), warm-started from the previous grid step's plan. At the paper's size (3000-9000
-#: trajectory points against 1600 samples) one dense solve took 1-148 s, the shortlist 2-15 s
-#: (``benchmarks/bench_compare_w.py``, ``results/compare/w_speed.txt``).
+#: (``"emd-shortlist"``), warm-started from the previous grid step's plan. On the paper's map (seed 0, every
+#: 500th step, one shared core) one dense solve of 1100-8900 merged points against 1600 samples took 0.9-148 s
+#: (Lloyd's 3046 points: 148 s; the random walk's 8899: 131 s), the shortlist 1.6-16 s on the same problems.
 DENSE_MAX = 1_000_000
 
 
