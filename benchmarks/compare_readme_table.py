@@ -3,7 +3,9 @@
 Not a test: a script that reads ``runs.parquet`` and ``curves.parquet`` of a comparison folder and prints,
 in markdown, (1) per strategy the mean [95 % Student-t CI] over seeds of the metrics at step M with the
 median µs per agent-step, (2) the paired differences ``paper − strategy`` on the same seeds with the count of
-seeds where the paper's method is better, and (3) W1 along the run (mean [CI]) at the grid steps::
+seeds where the paper's method is better, and (3) W1 along the run (mean [CI]) at the grid steps, with
+the early steps of ``curves_early.parquet`` when there is one (``benchmarks/compare_extend_curve.py``; it then
+also draws ``w_curves_with_early.png``)::
 
     python benchmarks/compare_readme_table.py results/compare/paper_full_20 > results/compare/paper_full_20/readme_tables.md
 """
@@ -72,6 +74,15 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     runs = pd.read_parquet(args.folder / "runs.parquet")
     curves = pd.read_parquet(args.folder / "curves.parquet")
+    early = args.folder / "curves_early.parquet"
+    if early.exists():  # (early steps added by benchmarks/compare_extend_curve.py, for the seeds it finished)
+        extra = pd.read_parquet(early)
+        curves = pd.concat([extra, curves[["strategy", "seed", "step", "w"]]], ignore_index=True)
+        curves = curves.drop_duplicates(["strategy", "seed", "step"]).sort_values(["strategy", "seed", "step"])
+        from otbench.compare.plots import save_w_curves
+        from otbench.compare.report import band
+
+        save_w_curves(band(curves, "w"), args.folder / "w_curves_with_early.png")
     seeds = sorted(runs["seed"].unique())
     print(f"From {args.folder}: {runs['strategy'].nunique()} strategies, seeds {seeds[0]}-{seeds[-1]} "
           f"({len(seeds)}); at step M; mean [95 % Student-t CI] over seeds.\n")
