@@ -148,3 +148,18 @@ def test_run_metrics_w2_equals_a_dense_w2_of_the_visited_points():
     ref = math.sqrt(ot.emd2(c / c.sum(), np.full(150, 1 / 150), cdist(pts, r.samples) ** 2, numItermax=10**7))
     assert math.isclose(rm.w2, ref, rel_tol=1e-9)
     assert math.isclose(rm.w[-1], _cold_w1(m.trajectory(r)[1], r.samples), rel_tol=1e-9)
+
+
+def test_coarse_arcs_seed_a_cold_shortlist_without_changing_its_value():
+    """A trajectory far from the map: the coarse plan's arcs are a valid support (indices in range, every
+    point has one), and the shortlist seeded with them gives the cold dense value to 1e-9."""
+    from otbench.transport.solve import solve
+
+    rng = np.random.default_rng(6)
+    Y = rng.normal(900, 40, (200, 2))
+    P = rng.uniform(0, 300, (700, 2))
+    prob = m._w1_problem(P, Y)
+    init = m.coarse_arcs(prob, cells=8).tocoo()
+    assert init.shape == (prob.n, prob.m) and set(np.unique(init.row)) == set(range(prob.n))
+    res = solve(prob, "emd-shortlist", plan_init=init)
+    assert res.status == "optimal" and math.isclose(res.value, _cold_w1(P, Y), rel_tol=1e-9)

@@ -78,8 +78,9 @@ def w1_series(prefixes, samples: np.ndarray, *, dense_max: int = DENSE_MAX):
     extending the previous one); returns ``(values, plan)``, ``plan`` the last solve's optimal plan.
 
     Problems with ``n * m <= dense_max`` go to ``"emd"``; larger ones to ``"emd-shortlist"`` with the previous
-    solve's plan as ``plan_init`` (:class:`otbench.transport.carry.CarriedCertificate`): it changes the work,
-    never the value, which is certified by the solver's all-pairs dual check to 1e-9 relative.
+    solve's plan as ``plan_init`` (:class:`otbench.transport.carry.CarriedCertificate`), or, for the first,
+    the arcs of :func:`coarse_arcs`: they change the work, never the value, which is certified by the
+    solver's all-pairs dual check to 1e-9 relative.
     """
     from ..transport.carry import CarriedCertificate
     from ..transport.solve import solve
@@ -93,13 +94,47 @@ def w1_series(prefixes, samples: np.ndarray, *, dense_max: int = DENSE_MAX):
         if prob.n * prob.m <= dense_max:
             res = solve(prob, "emd")
         else:
-            res = solve(prob, "emd-shortlist", plan_init=carried.plan_init(prob))
+            init = carried.plan_init(prob) if carried.ready else coarse_arcs(prob)
+            res = solve(prob, "emd-shortlist", plan_init=init)
         if res.status != "optimal":
             raise RuntimeError(f"exact W1 not certified: status {res.status} ({res.message})")
         carried.keep(prob, res.plan, res.potentials[1])
         vals.append(float(res.value))
         plan = res.plan
     return np.array(vals, dtype=np.float64), plan
+
+
+def coarse_arcs(problem, cells: int = 32):
+    """A first shortlist for a cold solve: the points binned on a ``cells x cells`` grid (each bin one point at
+    its mass centre, with its mass), the exact plan of that small problem against the samples (dense
+    ``"emd"``), and each bin's arcs given to every point in it; returned as a plan whose support is those arcs.
+
+    It only seeds the shortlist: the far arcs that a kNN shortlist lacks (a trajectory far from the map's
+    mass) are there from the first round. Measured on the random walk's 8899 points of seed 0: 5 rounds
+    instead of 8, 34 s instead of 76 s on a busy core (``results/compare/w_solver_profile.txt``).
+    """
+    import scipy.sparse as sp
+
+    from ..transport.certificate import as_coo_parts
+    from ..transport.problem import TransportProblem
+    from ..transport.solve import solve
+
+    x = problem.x
+    span = float(np.ptp(x, axis=0).max()) or 1.0
+    g = np.clip(np.floor((x - x.min(axis=0)) / span * cells), 0, cells - 1).astype(np.int64)
+    _, inv = np.unique(g[:, 0] * cells + g[:, 1], return_inverse=True)
+    inv = inv.ravel()
+    mass = np.bincount(inv, problem.a)
+    centre = np.column_stack([np.bincount(inv, problem.a * x[:, 0]), np.bincount(inv, problem.a * x[:, 1])])
+    res = solve(TransportProblem(centre / mass[:, None], mass, problem.y, problem.b), "emd")
+    rc, cc, _ = as_coo_parts(res.plan)
+    members = np.argsort(inv, kind="stable")
+    first = np.searchsorted(inv[members], np.arange(len(mass)))
+    size = np.bincount(inv, minlength=len(mass))
+    rows = [np.repeat(members[first[c]:first[c] + size[c]], 1) for c in rc]
+    cols = [np.full(size[c], j) for c, j in zip(rc, cc)]
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    return sp.coo_array((np.ones(len(r)), (r, c)), shape=(problem.n, problem.m))
 
 
 def w1(points: np.ndarray, samples: np.ndarray) -> float:
