@@ -104,10 +104,12 @@ def w1_series(prefixes, samples: np.ndarray, *, dense_max: int = DENSE_MAX):
     return np.array(vals, dtype=np.float64), plan
 
 
-def coarse_arcs(problem, cells: int = 32):
+def coarse_arcs(problem, cells: int = 32, per_point: int = 8):
     """A first shortlist for a cold solve: the points binned on a ``cells x cells`` grid (each bin one point at
     its mass centre, with its mass), the exact plan of that small problem against the samples (dense
-    ``"emd"``), and each bin's arcs given to every point in it; returned as a plan whose support is those arcs.
+    ``"emd"``), and each bin's arcs shared among its points, ``per_point`` each in turn (so that a bin of
+    many points sending to many samples, e.g. Lloyd's agents at rest, adds at most ``per_point`` arcs a
+    point); returned as a plan whose support is those arcs.
 
     It only seeds the shortlist: the far arcs that a kNN shortlist lacks (a trajectory far from the map's
     mass) are there from the first round. Measured on the random walk's 8899 points of seed 0: 5 rounds
@@ -131,8 +133,18 @@ def coarse_arcs(problem, cells: int = 32):
     members = np.argsort(inv, kind="stable")
     first = np.searchsorted(inv[members], np.arange(len(mass)))
     size = np.bincount(inv, minlength=len(mass))
-    rows = [np.repeat(members[first[c]:first[c] + size[c]], 1) for c in rc]
-    cols = [np.full(size[c], j) for c, j in zip(rc, cc)]
+    order = np.argsort(rc, kind="stable")
+    rc, cc = rc[order], cc[order]
+    lo, hi = np.searchsorted(rc, np.arange(len(mass))), np.searchsorted(rc, np.arange(len(mass)), side="right")
+    rows, cols = [], []
+    for b in range(len(mass)):  # each point of bin b gets `per_point` of the bin's samples, in turn
+        pts, js = members[first[b]:first[b] + size[b]], cc[lo[b]:hi[b]]
+        if len(js) == 0:
+            continue
+        k = min(per_point, len(js))
+        idx = (np.arange(len(pts))[:, None] * k + np.arange(k)[None, :]) % len(js)
+        rows.append(np.repeat(pts, k))
+        cols.append(js[idx].ravel())
     r, c = np.concatenate(rows), np.concatenate(cols)
     return sp.coo_array((np.ones(len(r)), (r, c)), shape=(problem.n, problem.m))
 
