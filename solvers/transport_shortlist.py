@@ -12,6 +12,12 @@ from otbench.transport.problem import TransportProblem
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Clock, TransportSolver, check_problem, finish
 
 
+def _sorted_unique(keys: np.ndarray) -> np.ndarray:
+    """``np.unique`` of integer keys by one sort (numpy 2.4's hash-based ``unique`` measured 70x slower here)."""
+    s = np.sort(keys)
+    return s[np.concatenate([[True], s[1:] != s[:-1]])] if len(s) else s
+
+
 def _knn_arcs(src: np.ndarray, dst: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """For every point of ``src``, its ``k`` nearest points of ``dst``: ``(src index, dst index)``."""
     from scipy.spatial import cKDTree
@@ -53,7 +59,7 @@ def initial_arcs(p: TransportProblem, k: int, max_full: int, plan_init=None, cel
     keys.append(oi[wi] * m + oj[wj])
     if plan_init is not None:
         keys.append(np.asarray(plan_init[0], np.int64) * m + np.asarray(plan_init[1], np.int64))
-    return np.unique(np.concatenate(keys))
+    return _sorted_unique(np.concatenate(keys))
 
 
 def grid_cells(x: np.ndarray, w: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -122,9 +128,9 @@ def _absent(keys: np.ndarray, candidates: np.ndarray) -> np.ndarray:
     """The sorted distinct ``candidates`` not in ``keys`` (sorted and distinct): a binary search, no re-sort
     of ``keys`` (``np.setdiff1d`` sorts both sides every round)."""
     if len(keys) == 0:
-        return np.unique(candidates)
+        return _sorted_unique(candidates)
     at = np.minimum(np.searchsorted(keys, candidates), len(keys) - 1)
-    return np.unique(candidates[keys[at] != candidates])
+    return _sorted_unique(candidates[keys[at] != candidates])
 
 
 def _sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int):

@@ -18,7 +18,7 @@ import numpy as np
 
 from .._checks import check_int
 
-__all__ = ["CompareSettings", "Comparison", "compare", "check_strategies"]
+__all__ = ["CompareSettings", "Comparison", "compare", "check_strategies", "concat"]
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,11 @@ class CompareSettings:
         Modes per axis of the ergodic metric.
     agent_curves : bool
         Each agent's exact W on the whole grid (else at the last grid step only).
+    w2 : bool
+        Compute the exact W2 at the last grid step (else NaN: at the paper's size it is the most expensive
+        solve of a run, 3-60 s).
+    agent_w : bool
+        Compute each agent's exact W1 (else NaN: at the paper's size each costs about one team solve).
     """
 
     every: int = 25
@@ -44,6 +49,8 @@ class CompareSettings:
     eps: float = 100.0
     K: int = 20
     agent_curves: bool = False
+    w2: bool = True
+    agent_w: bool = True
 
     def __post_init__(self) -> None:
         check_int("every", self.every, low=1)
@@ -146,7 +153,8 @@ def compare(scenario, strategies: Sequence[str] | None = None, seeds: Sequence[i
                 raise RuntimeError(f"strategy {name!r}, seed {seed}: run stopped ({res.status}): {res.message}")
             t0 = time.perf_counter()
             rm = run_metrics(res, grid, radius=settings.radius, eps=settings.eps, K=settings.K,
-                             agent_curves=settings.agent_curves)
+                             agent_curves=settings.agent_curves, with_w2=settings.w2,
+                             with_agents=settings.agent_w)
             metric_s = time.perf_counter() - t0
             runs.append(_run_row(name, seed, res, rm, res.timings["wall_seconds"], metric_s))
             curves.append(pd.DataFrame(_curve_rows(name, seed, rm)))
@@ -157,3 +165,17 @@ def compare(scenario, strategies: Sequence[str] | None = None, seeds: Sequence[i
                 progress(f"seed {seed} {name}: T = {rm.T}, W1 = {rm.w[-1]:.2f}, metrics {metric_s:.1f} s")
     return Comparison(pd.concat(curves, ignore_index=True), pd.DataFrame(runs), pd.concat(trajs, ignore_index=True),
                       settings, scenario.to_dict())
+
+
+def concat(parts: Sequence[Comparison]) -> Comparison:
+    """One comparison of several (e.g. one per seed) made with the same settings and scenario."""
+    import pandas as pd
+
+    if not parts:
+        raise ValueError("concat: give at least one comparison")
+    first = parts[0]
+    for p in parts[1:]:
+        if p.settings != first.settings or p.scenario != first.scenario:
+            raise ValueError("concat: the comparisons differ in settings or scenario")
+    return Comparison(*(pd.concat([getattr(p, name) for p in parts], ignore_index=True)
+                        for name in ("curves", "runs", "trajectories")), first.settings, first.scenario)
