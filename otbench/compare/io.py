@@ -33,15 +33,10 @@ def derived_writers(curves, runs, settings, scenario: dict, seeds, command: str)
 
 
 def comparison_writers(result, seeds, command: str) -> dict[str, Callable[[Path], None]]:
-    """File name -> writer for every file ``otbench compare`` leaves in its folder."""
-    meta = _meta(result, seeds, command)
-    return {
-        "curves.parquet": lambda p: result.curves.to_parquet(p, index=False),
-        "runs.parquet": lambda p: result.runs.to_parquet(p, index=False),
-        "trajectories.parquet": lambda p: result.trajectories.to_parquet(p, index=False),
-        **derived_writers(result.curves, result.runs, result.settings, result.scenario, seeds, command),
-        "compare.json": lambda p: p.write_text(json.dumps(meta, indent=2, default=str), encoding="utf-8"),
-    }
+    """File name -> writer for every file ``otbench compare`` leaves in its folder: a part's tables and
+    ``compare.json`` (:func:`part_writers`) and the files derived from them."""
+    return {**part_writers(result, seeds, command),
+            **derived_writers(result.curves, result.runs, result.settings, result.scenario, seeds, command)}
 
 
 def _meta(result, seeds, command: str) -> dict:
