@@ -743,20 +743,17 @@ def _transport_tail(rows) -> str:
 
 
 def _trace_tail(rows) -> str:
-    import statistics
+    """The bound-trace cells of :func:`summary_markdown`, from :func:`otbench.transport.trace.sweep_statistics`."""
+    import pandas as pd
+
+    from .transport.trace import sweep_statistics
 
     if not rows:
         return " - | - | - | - |"
-    steps = sum(r["literal_steps"] for r in rows)
-    share = sum(r["literal_violations"] for r in rows) / steps if steps else float("nan")
-    med = []
-    for x in ("assumption1", "empirical"):
-        key = f"team_{x}_ratio_median"
-        traced = [r[key] for r in rows if r[key] == r[key]]  # NaN: the series was not traced
-        med.append(f"{statistics.median(traced):.3g}" if traced else "-")
-    excess = [r["literal_max_excess"] for r in rows if r["literal_max_excess"] == r["literal_max_excess"]]
-    return (f" {sum(r['literal_violations'] > 0 for r in rows)} of {len(rows)} | {share:.3f} | "
-            f"{f'{max(excess):.4g}' if excess else '-'} | {med[0]}, {med[1]} |")
+    s = sweep_statistics(pd.DataFrame(list(rows)).assign(status="done"))
+    med = [f"{s[key]:.3g}" if key in s else "-" for key in ("team_assumption1_median", "team_empirical_median")]
+    excess = f"{s['largest_excess']:.4g}" if s["largest_excess"] == s["largest_excess"] else "-"
+    return f" {s['runs_failing']} of {s['runs']} | {s['literal_share']:.3f} | {excess} | {med[0]}, {med[1]} |"
 
 
 # -- I/O: files and the cluster ------------------------------------------------

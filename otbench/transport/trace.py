@@ -253,8 +253,6 @@ def _verdict(lower: float, upper: float, bound: float, tol: float) -> tuple[bool
 #: two are level (17-18 s). ``k = 5`` is pathological on ``assumption1``'s three heavy unspent rows
 #: (149 s against 8 s), ``k = 20`` slower (12.7 s).
 QUICK = {"max_rounds": 1, "k": 10}
-#: The series that try it (all of them).
-QUICK_SERIES = SERIES
 
 
 def _solve(problem, solver, carried, quick: bool = False):
@@ -463,8 +461,7 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     for s in series:
         t1 = time.perf_counter()
         for g in groups[s]:
-            rows += certify_series(g, solver=solver, rtol=rtol if s == "literal" else team_rtol,
-                                   quick=s in QUICK_SERIES, on_row=on_row)
+            rows += certify_series(g, solver=solver, rtol=rtol if s == "literal" else team_rtol, on_row=on_row)
         seconds[s] = time.perf_counter() - t1
     seconds["certify"] = sum(seconds[s] for s in series)
     frame = pd.DataFrame(rows, columns=list(COLUMNS))
