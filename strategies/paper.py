@@ -17,6 +17,12 @@ from otbench.engine.state import Turn
 from otbench.engine.strategy import BaseStrategy
 
 
+def _compiled_move_exact() -> bool:
+    from otbench.engine._motion_kernels import agrees_with_cpython
+
+    return agrees_with_cpython()
+
+
 class Strategy(BaseStrategy):
     name = "paper"
     description = "Kabir & Lee 2020: h nearest candidates, cheapest of the h! paths (eq. 4-5), LP (7) hand-out"
@@ -54,6 +60,8 @@ class PaperTurn:
         if self.fused:  # (None: the Held-Karp search)
             n = views.n_select
             self.fused_perms = None if self.methods[n] == "dp" else permutations(n)
+        # ... and, where its compiled move is CPython's to the bit, the move and the hand-out in the same call
+        self.whole = self.fused and hasattr(views, "paper_turn") and _compiled_move_exact()
 
     def __call__(self, k: int, step: int) -> Turn:
         run, views = self.run, self.views
@@ -72,9 +80,16 @@ class PaperTurn:
         positions, totals, cap, hand = self.run.positions, self.run.totals, self.run.cap, self.hand
         both, hand_out, goal_of, rows = self.views.candidates_and_goal, self.views.hand_out, self.goal, self.views.view_rows
         perms, Yx, Yy, u_max, dt, motion = self.fused_perms, self.Yx_list, self.Yy_list, self.u_max, self.dt, self.motion
+        whole = self.views.paper_turn if self.whole else None
 
         def turn(k: int, step: int) -> Turn:
             prev = positions[k]
+            if whole is not None:  # the whole turn in one kernel call, when all n_select candidates are there
+                mass = min(cap, totals[k])
+                done = whole(k, step, prev, mass, perms)
+                if done is not None:
+                    m, goal, new, objective = done
+                    return Turn(prev, new, goal, m, mass, objective, False, None, None, None, None)
             cands, goal = both(k, perms)  # the candidates and the goal (eq. 4-5)
             if goal < 0:  # (fewer candidates than n_select)
                 goal = goal_of(prev, cands, rows[k])

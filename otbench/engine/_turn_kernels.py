@@ -39,6 +39,7 @@ section        arena  holds
 ``DBUF``       F      distances from the agent to its ``ACTIVE`` points (the bound's first pass)
 ``YC``         F      the samples, (x, y) side by side (N by 2)
 ``YX``, ``YY``  F      their x and their y coordinates
+``MOVE``       F      the robot's ``u_max`` and ``dt`` (eq. 8)
 ``CALLS``      I      per agent: bound sums since its ``ACTIVE`` list was last compacted
 =============  =====  ============================================================
 """
@@ -62,16 +63,21 @@ from ._kernels import (
     merge_views_logged,
     merge_views_min,
 )
+from ._motion_kernels import move_xy
 from ._plan_kernels import best_goal_dp
 
-__all__ = ["AVAILABLE", "layout", "in_contact", "search", "candidates", "plan_brute", "plan_dp", "hand_out", "remaining"]
+__all__ = ["AVAILABLE", "layout", "in_contact", "search", "candidates", "plan_brute", "plan_dp", "hand_out", "remaining",
+           "paper_turn_brute", "paper_turn_dp"]
 
 #: sizes at the head of L
 N_, NA_, K_, NC_, NSEL_, GX_, GY_ = range(7)
+#: the run's constants at its tail: a full step's units, whether the bound's sums may skip overflow checks, and
+#: whether the move is eq. (8) as printed (``literal``) or clamped at the goal
+CAP_, PLAIN_, LITERAL_ = 35, 36, 37
 #: int64 sections
 VIEWS, SLOTS, LIVE, CELL, NEAR_I, NEAR_N, COMPLETE, ACTIVE, N_ACTIVE, CBUF, PIDX, PUNITS, DEPLETED, CALLS = range(7, 21)
 #: float64 sections
-VIEWSF, NEAR_D, Q, GRID, CDST, PD, PUNITSF, AX, AY, DBUF, YC, YX, YY = range(21, 34)
+VIEWSF, NEAR_D, Q, GRID, CDST, PD, PUNITSF, AX, AY, DBUF, YC, YX, YY, MOVE = range(21, 35)
 #: the bound's sum compacts an agent's ACTIVE list (drops points of zero weight) every this many calls
 COMPACT_EVERY = 16
 
@@ -80,11 +86,12 @@ def layout(n_agents: int, N: int, K: int, n_cells: int, n_select: int, gx: int, 
     """``(L, size of I, size of F)``: the offsets of every section (see the module's table)."""
     i_sizes = [n_agents * N, n_agents * N, n_agents * n_cells, n_cells + 1, n_agents * K, n_agents, n_agents,
                n_agents * N, n_agents, n_select, K, K, N, n_agents]
-    f_sizes = [n_agents * N, n_agents * K, 3 * n_agents, 4, n_select, K, K, n_agents * N, n_agents * N, N, 2 * N, N, N]
-    L = np.zeros(34, np.int64)
+    f_sizes = [n_agents * N, n_agents * K, 3 * n_agents, 4, n_select, K, K, n_agents * N, n_agents * N, N, 2 * N, N, N,
+               2]
+    L = np.zeros(38, np.int64)
     L[:7] = (N, n_agents, K, n_cells, n_select, gx, gy)
     L[7:21] = np.concatenate([[0], np.cumsum(i_sizes)[:-1]])
-    L[21:34] = np.concatenate([[0], np.cumsum(f_sizes)[:-1]])
+    L[21:35] = np.concatenate([[0], np.cumsum(f_sizes)[:-1]])
     return L, int(sum(i_sizes)), int(sum(f_sizes))
 
 
@@ -219,11 +226,12 @@ def plan_dp(I, F, L, k, x, y):
 
 
 @_jit
-def hand_out(I, F, L, k, x, y, cap, mass, step, log_j, log_len, log, want_rest, plain):
-    """Fill greedily (Proposition 1) from the new position ``(x, y)`` and hand the plan out.
+def hand_out(I, F, L, k, x, y, mass, step, log_j, log_len, log, want_rest):
+    """Search from the new position ``(x, y)`` (:func:`search`), fill greedily (Proposition 1) and hand
+    the plan out, in one call (a call from Python costs more than the search itself).
 
-    The caller has just searched there (:func:`search`: kept out of this kernel
-    so that the grid search is compiled into fewer kernels). Returns
+    The full step's mass ``cap`` and the caller's overflow check ``plain`` (see
+    :func:`remaining`) are the run's constants in ``L``. Returns
     ``(n_planned, objective, log_len, rest)``. ``n_planned = 0``: the listed
     points cannot take the whole mass and nothing was handed out (the caller
     lists more points). The objective is NaN unless the plan has one
@@ -231,8 +239,8 @@ def hand_out(I, F, L, k, x, y, cap, mass, step, log_j, log_len, log, want_rest, 
     does); the log must have room for ``K`` more entries. With ``want_rest``,
     ``rest`` is :func:`remaining` after the hand-out (else NaN).
     """
-    N, K = L[N_], L[K_]
-    c = I[L[NEAR_N] + k]
+    N, K, cap = L[N_], L[K_], L[CAP_]
+    c = search(I, F, L, k, x, y)
     view, viewf = _row(I, L[VIEWS], k, N), _row(F, L[VIEWSF], k, N)
     idx, units, dsel = _row(I, L[PIDX], 0, K), _row(I, L[PUNITS], 0, K), _row(F, L[PD], 0, K)
     nsel, objective = greedy_from_list(view, cap, mass, _row(I, L[NEAR_I], k, K), _row(F, L[NEAR_D], k, K), c,
@@ -245,8 +253,48 @@ def hand_out(I, F, L, k, x, y, cap, mass, step, log_j, log_len, log, want_rest, 
         for p in range(nsel):
             unitsf[p] = np.float64(units[p])
         if want_rest:
-            rest = remaining(I, F, L, k, x, y, plain)
+            rest = remaining(I, F, L, k, x, y, L[PLAIN_] != 0)
     return nsel, objective, log_len, rest
+
+
+@_jit
+def _move_and_hand_out(I, F, L, k, x, y, m, goal, mass, step, log_j, log_len, log, want_rest):
+    """The rest of :func:`paper_turn_brute` once the goal is known: the move, then :func:`hand_out`."""
+    if goal < 0:  # (fewer than n_select candidates: nothing moved, nothing searched elsewhere)
+        return 1, m, goal, x, y, 0, np.nan, log_len, np.nan
+    o = L[MOVE]
+    nx, ny = move_xy(x, y, F[L[YX] + goal], F[L[YY] + goal], F[o], F[o + 1], L[LITERAL_] != 0)
+    nsel, objective, log_len, rest = hand_out(I, F, L, k, nx, ny, mass, step, log_j, log_len, log, want_rest)
+    return (0 if nsel else 2), m, goal, nx, ny, nsel, objective, log_len, rest
+
+
+@_jit
+def paper_turn_brute(I, F, L, k, x, y, perms, mass, step, log_j, log_len, log, want_rest):
+    """The paper's whole turn from ``(x, y)`` in one call (a call from Python costs about a microsecond, as much
+    as the work): the candidates and the goal by every ordering in ``perms`` (eq. 4-5, :func:`plan_brute`, with
+    its search again where the listed points ran out), the move (eq. 8,
+    :func:`~otbench.engine._motion_kernels.move_xy`) and the greedy hand-out (LP 7, :func:`hand_out`).
+
+    Returns ``(code, m, goal, x, y, n_planned, objective, log_len, rest)``: code 0, the turn is done (the
+    position is the new one; the rest as :func:`hand_out`); 1, fewer than ``n_select`` candidates were left, the
+    goal is not computed and nothing moved; 2, the agent moved but the listed points cannot take the whole mass,
+    nothing was handed out (the caller lists more, from the new position).
+    """
+    m, goal = plan_brute(I, F, L, k, x, y, perms)
+    if m < 0:  # too few of the listed points left: search again here
+        search(I, F, L, k, x, y)
+        m, goal = plan_brute(I, F, L, k, x, y, perms)
+    return _move_and_hand_out(I, F, L, k, x, y, m, goal, mass, step, log_j, log_len, log, want_rest)
+
+
+@_jit
+def paper_turn_dp(I, F, L, k, x, y, mass, step, log_j, log_len, log, want_rest):
+    """:func:`paper_turn_brute` with the Held-Karp search for the goal (:func:`plan_dp`)."""
+    m, goal = plan_dp(I, F, L, k, x, y)
+    if m < 0:
+        search(I, F, L, k, x, y)
+        m, goal = plan_dp(I, F, L, k, x, y)
+    return _move_and_hand_out(I, F, L, k, x, y, m, goal, mass, step, log_j, log_len, log, want_rest)
 
 
 @_jit

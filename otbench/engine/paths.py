@@ -361,14 +361,21 @@ class IndexedViews(_LoggedMerges, _Views):
         sec(self.F, tk.GRID, 4)[:] = (grid.x0, grid.y0, grid.cs, grid.slack)
         self.cbuf, self.cdst = sec(self.I, tk.CBUF, self.n_select), sec(self.F, tk.CDST, self.n_select)
         self.plan_unitsf, self.plan_d = sec(self.F, tk.PUNITSF, n_near), sec(self.F, tk.PD, n_near)
+        # a plan of n > 1 points: its objective from these (units, distances) views, by BLAS ddot as the reference's
+        # np.dot (np.vdot takes the same ddot for float64 vectors, with less of numpy's dispatch around it)
+        self.plan_pairs = [(self.plan_unitsf[:n], self.plan_d[:n]) for n in range(n_near + 1)]
         # no coordinate an agent can reach comes near overflow in dx*dx + dy*dy (see _turn_kernels.remaining)
         reach = max(float(np.abs(self.Yc).max(initial=0.0)), max(abs(c) for p in run.positions for c in p))
         self.plain = reach + run.scenario.u_max * run.scenario.dt < 1e149
+        self.L[tk.CAP_], self.L[tk.PLAIN_] = run.cap, self.plain
+        self.L[tk.LITERAL_] = run.scenario.readings.motion == "literal"
+        sec(self.F, tk.MOVE, 2)[:] = (run.scenario.u_max, run.scenario.dt)
         # the kernels with the arenas bound (a call then passes only the agent and its scalars)
         A = (self.I, self.F, self.L)
         self._search, self._candidates = partial(tk.search, *A), partial(tk.candidates, *A)
         self._plan_brute, self._plan_dp = partial(tk.plan_brute, *A), partial(tk.plan_dp, *A)
         self._fill, self._remaining = partial(tk.hand_out, *A), partial(tk.remaining, *A)
+        self._turn_brute, self._turn_dp = partial(tk.paper_turn_brute, *A), partial(tk.paper_turn_dp, *A)
         self.positions, self.totals, self.cap = run.positions, run.totals, run.cap
         self._rest_k, self._rest_v = -1, math.nan  # (agent, its remaining-mass sum) from the last hand-out
         for k, (x, y) in enumerate(run.positions):
@@ -419,18 +426,47 @@ class IndexedViews(_LoggedMerges, _Views):
         if self.log_len + self.n_near > len(self.log_j):
             self._log_room(self.n_near)
         want = step % self.every == 0 or self.totals[k] == mass  # (the bound will ask for this sum)
-        self._search(k, x, y)
-        nsel, objective, self.log_len, rest = self._fill(k, x, y, self.cap, mass, step, self.log_j, self.log_len,
-                                                         self.logging, want, self.plain)
+        nsel, objective, self.log_len, rest = self._fill(k, x, y, mass, step, self.log_j, self.log_len, self.logging,
+                                                         want)
         if not nsel:
             nsel, units, dsel, objective = self._hand_out_many(k, step, new, mass)
             want = False
-        else:
-            units, dsel = self.plan_unitsf, self.plan_d
+            if nsel > 1:
+                objective = float(np.vdot(units[:nsel], dsel[:nsel]))
+        elif nsel > 1:  # (one point: the kernel's product is what np.dot gives)
+            objective = float(np.vdot(*self.plan_pairs[nsel]))
         self._rest_k, self._rest_v = (k, rest) if want else (-1, math.nan)
-        if nsel > 1:  # (one point: the kernel's product is what np.dot gives)
-            objective = float(np.dot(units[:nsel], dsel[:nsel]))
         return objective, False, None, None, None
+
+    def paper_turn(self, k: int, step: int, prev, mass: int, perms: np.ndarray | None):
+        """The paper strategy's turn from ``prev`` in one kernel call: :meth:`candidates_and_goal` (eq. 4-5),
+        the move (eq. 8, bit for bit :func:`~otbench.engine.motion.move`) and :meth:`hand_out` (LP 7).
+
+        Returns ``(n_candidates, goal, new position, objective)``, or ``None`` where fewer than ``n_select``
+        candidates are left (nothing moved or handed out: the caller takes the turn stage by stage).
+        """
+        if self.log_len + self.n_near > len(self.log_j):
+            self._log_room(self.n_near)
+        want = step % self.every == 0 or self.totals[k] == mass  # (the bound will ask for this sum)
+        x, y = prev
+        if perms is None:
+            code, m, goal, x, y, nsel, objective, self.log_len, rest = self._turn_dp(
+                k, x, y, mass, step, self.log_j, self.log_len, self.logging, want)
+        else:
+            code, m, goal, x, y, nsel, objective, self.log_len, rest = self._turn_brute(
+                k, x, y, perms, mass, step, self.log_j, self.log_len, self.logging, want)
+        if code == 1:
+            return None
+        new = (x, y)
+        if code == 2:  # (moved; the listed points cannot take the whole mass)
+            nsel, units, dsel, objective = self._hand_out_many(k, step, new, mass)
+            want = False
+            if nsel > 1:
+                objective = float(np.vdot(units[:nsel], dsel[:nsel]))
+        elif nsel > 1:  # (one point: the kernel's product is what np.dot gives)
+            objective = float(np.vdot(*self.plan_pairs[nsel]))
+        self._rest_k, self._rest_v = (k, rest) if want else (-1, math.nan)
+        return m, goal, new, objective
 
     def _hand_out_many(self, k: int, step: int, new, mass: int):
         """The listed points cannot take the whole mass: list more of them (from twice the fewest that could do)."""

@@ -15,7 +15,7 @@ from scipy.optimize import linprog
 import otbench
 from otbench import BaseSolver, StepLPResult, explore, get_solver
 from otbench.result import STEP_COLUMNS
-from otbench.scenario import Scenario, paper_scenario
+from otbench.scenario import Readings, Scenario, paper_scenario
 from strategies import explorations, readings, scenarios
 
 # -- helpers ------------------------------------------------------------------------
@@ -859,3 +859,33 @@ def test_the_warm_up_never_calls_the_callers_solver():
     finally:
         loop._WARM.update(saved)
     assert s.calls == sum(r.steps_per_agent)
+
+
+@pytest.mark.parametrize("h, changes", [(3, {"r_comm": 30.0}), (7, {}), (3, {"readings": Readings(motion="literal")})])
+def test_whole_turn_kernel_gives_the_stage_by_stage_run(monkeypatch, h, changes):
+    """The indexed path's one-call turn (candidates, goal, compiled move, hand-out) gives the run of its turn
+    stage by stage (Python's move), with the brute-force and the Held-Karp goal and both readings of eq. (8)."""
+    mk = pytest.importorskip("otbench.engine._motion_kernels")
+    from otbench.engine import paths
+
+    calls = []
+    whole = paths.IndexedViews.paper_turn
+    monkeypatch.setattr(paths.IndexedViews, "paper_turn", lambda self, *a: calls.append(1) or whole(self, *a))
+    sc = small_scenario(3, 60, 300, 5, **changes).replace(h=h)
+    one_call = explore(sc, path="indexed")
+    assert calls  # (the one-call turn ran)
+    monkeypatch.setattr(mk, "_AGREES", False)  # (as where the compiled hypot were not this interpreter's)
+    calls.clear()
+    staged = explore(sc, path="indexed")
+    assert not calls and runs_equal(one_call, staged)
+    with numpy_reference():
+        assert runs_equal(one_call, explore(sc))
+
+
+def test_vdot_is_dot_for_the_plan_objective():
+    """np.vdot, which the indexed path uses for a plan's objective, gives np.dot's floats (both are BLAS ddot)."""
+    rng = np.random.default_rng(11)
+    for n in (2, 3, 5, 17, 40):
+        u = rng.integers(1, 1600, (500, n)).astype(np.float64)
+        d = rng.uniform(0, 200, (500, n)) * 10.0 ** rng.integers(-5, 5, (500, 1))
+        assert all(float(np.vdot(a, b)) == float(np.dot(a, b)) for a, b in zip(u, d))
