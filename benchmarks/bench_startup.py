@@ -16,7 +16,9 @@ unless said), timed from outside (wall time, and the child's CPU time: user + sy
 * with ``--cost-model``: the measurements behind ``otbench.engine.paths``' constants: seconds per
   agent-step of the numpy reference path (``OTBENCH_DISABLE_NUMBA=1``) at three sizes N, and the seconds
   that compiling each path's kernels takes (``compile_seconds`` of a run with an empty cache);
-* where a warm run's time goes: each stage of the command timed in one process.
+* where a warm run's time goes: each stage of the command timed in one process;
+* the import floor: the interpreter, numpy, numba and matplotlib's Figure with the Agg canvas imported
+  alone, each in a fresh process (what no warm run with the figure can go below).
 
 With ``--baseline SRC`` the warm and cold runs are made, interleaved, with the otbench source tree SRC on
 ``PYTHONPATH`` too (e.g. the commit before a change), so that the ratio comes from one run::
@@ -140,6 +142,34 @@ def _cost_model(env: dict, d: Path) -> None:
         print(f"  compiling the {path} path's kernels for the paper preset (empty cache): {secs:.2f} s")
 
 
+#: What a warm run with the figure cannot do without: the interpreter, and importing the libraries it draws with.
+FLOOR = {
+    "python -c pass": "pass",
+    "import numpy": "import numpy",
+    "import numpy, numba": "import numpy, numba",
+    "import numpy + matplotlib (Figure, Agg; no pyplot)": ("import numpy\nfrom matplotlib.figure import Figure\n"
+                                                          "from matplotlib.backends.backend_agg import FigureCanvasAgg"),
+    "all three": ("import numpy, numba\nfrom matplotlib.figure import Figure\n"
+                  "from matplotlib.backends.backend_agg import FigureCanvasAgg"),
+}
+
+
+def _floor(env: dict, repeats: int) -> None:
+    """The import floor of a warm run with the figure: each import alone in a fresh process, timed from outside."""
+    print("
+import floor (each line a fresh `python -c`, timed from outside; no otbench code runs):")
+    times: dict[str, list[float]] = {k: [] for k in FLOOR}
+    for _ in range(repeats):  # (interleaved)
+        for k, code in FLOOR.items():
+            t = time.perf_counter()
+            _py(code + "\nprint()", env)
+            times[k].append(time.perf_counter() - t)
+    for k, xs in times.items():
+        print(f"  {k:<52} wall {_stats(xs)}")
+    print(f"  a warm run with the figure imports all three: {statistics.median(times['all three']):.3f} s of the "
+          "1 s target before the CLI, the kernels, the exploration or the drawing start")
+
+
 def _path_of(out: str) -> str:
     s = json.loads((Path(out) / "summary.json").read_text())
     return f"path {s.get('path', '?')!r}, compile_seconds {s['compile_seconds']:.3f}, wall_seconds {s['wall_seconds']:.3f}"
@@ -207,6 +237,7 @@ def main() -> None:
                       f"compile_seconds {s['compile_seconds']:.3f}")
         if a.cost_model:
             _cost_model(env, Path(d))
+        _floor(env, a.repeats)
         print("\nstages of one warm run, timed in one process (wall seconds):")
         for _ in range(3):
             p = subprocess.run([sys.executable, "-c", f"OUT = {out!r}\n" + STAGES], capture_output=True,

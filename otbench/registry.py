@@ -54,9 +54,13 @@ class SolverInfo:
     problem: str = "step"
 
 
+#: the checkout's solver folder (searched where the package ``otbench.solvers`` is not installed)
+_SOURCE = Path(__file__).resolve().parents[1] / "solvers"
+
+
 def solver_dirs() -> list[Path]:
     """The folders searched for solver files, in order."""
-    return folders("otbench.solvers", Path(__file__).resolve().parents[1] / "solvers", "OTBENCH_SOLVERS_PATH")
+    return folders("otbench.solvers", _SOURCE, "OTBENCH_SOLVERS_PATH")
 
 
 def _kind(cls: type) -> str:

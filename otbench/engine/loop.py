@@ -147,20 +147,22 @@ def _loop(run, views, turn, hand, every, compile_seconds, observers, progress) -
     """The loop of Algorithm 1 (steps 1-5 of the module docstring), from the prepared run."""
     clock, nan = time.perf_counter, math.nan
     tc = tt = tb = to = 0.0  # seconds in contact, turn, bound, observe
+    done, totals, exchange, advance, record = run.done, run.totals, views.exchange, run.advance, run.record
+    agents = range(run.n_agents)
     t_start = clock()
     step = 0
     while run.status == "completed":
         step += 1
         run.check_step(step)
         acted = False
-        for k in range(run.n_agents):  # Algorithm 1: the agents one after another, in index order
-            if run.done[k]:
+        for k in agents:  # Algorithm 1: the agents one after another, in index order
+            if done[k]:
                 continue
             t0 = clock()
-            group = views.exchange(k, step)  # 1. contact and merge (eq. 9)
+            group = exchange(k, step)  # 1. contact and merge (eq. 9)
             t1 = clock()
             tc += t1 - t0
-            if run.totals[k] == 0:  # 2. its view is empty: the agent has finished
+            if totals[k] == 0:  # 2. its view is empty: the agent has finished
                 run.finish(k)
                 continue
             tr = turn(k, step)  # 3. candidates, plan (eq. 4-5), move (eq. 8), hand-out (LP 7)
@@ -169,9 +171,9 @@ def _loop(run, views, turn, hand, every, compile_seconds, observers, progress) -
             if tr.failure is not None:
                 run.fail(step, k, tr.failure)
                 break
-            w_tilde = run.advance(k, tr)  # 4. W~ and Theorem 1's bound (eq. 7)
-            w_ub = _w_ub(run, views, k, group) if step % every == 0 or run.totals[k] == 0 else nan
-            run.record(step, k, tr, w_tilde, w_ub)
+            w_tilde = advance(k, tr)  # 4. W~ and Theorem 1's bound (eq. 7)
+            w_ub = _w_ub(run, views, k, group) if step % every == 0 or totals[k] == 0 else nan
+            record(step, k, tr, w_tilde, w_ub)
             acted = True
             t3 = clock()
             tb += t3 - t2

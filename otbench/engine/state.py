@@ -43,6 +43,10 @@ _COLUMN_DTYPES = {
 }
 
 
+#: one row of the per-step table, as recorded (the columns of :data:`~otbench.result.STEP_COLUMNS`).
+_ROW_DTYPE = np.dtype([(c, _COLUMN_DTYPES[c]) for c in STEP_COLUMNS])
+
+
 def resolve_w_ub_every(w_ub_every: int | str, N: int) -> int:
     """Every how many steps W_UB is computed: ``w_ub_every`` itself, or for ``"auto"`` by ``N``.
 
@@ -147,11 +151,12 @@ class RunState:
 
         An agent whose view this empties has finished (it takes no more turns).
         """
-        self.totals[k] -= turn.mass
-        if self.totals[k] == 0:
+        left = self.totals[k] - turn.mass
+        self.totals[k] = left
+        if left == 0:
             self.finish(k)
-        self.positions[k] = turn.position
-        self.P[k, 0], self.P[k, 1] = turn.position
+        self.positions[k] = position = turn.position
+        self.P[k, 0], self.P[k, 1] = position
         self.steps_per_agent[k] += 1
         w_tilde = turn.objective * self.unit
         self.cum_w_tilde[k] += w_tilde
@@ -165,7 +170,8 @@ class RunState:
 
     def result(self, solver: str, timings: dict[str, float]) -> ExplorationResult:
         """The frozen result of the run (the per-step table as read-only columns)."""
-        steps = {c: np.array(v, dtype=_COLUMN_DTYPES[c]) for c, v in zip(STEP_COLUMNS, zip(*self.rows))}
+        table = np.array(self.rows, dtype=_ROW_DTYPE)  # (one pass in C over the row tuples)
+        steps = {c: np.ascontiguousarray(table[c]) for c in STEP_COLUMNS}
         for a in steps.values():
             a.setflags(write=False)
         self.views.setflags(write=False)

@@ -56,9 +56,13 @@ class BaseStrategy:
         raise NotImplementedError
 
 
+#: the checkout's strategy folder (searched where the package ``otbench.strategies`` is not installed)
+_SOURCE = Path(__file__).resolve().parents[2] / "strategies"
+
+
 def strategy_dirs() -> list[Path]:
     """The folders searched for strategy files, in order."""
-    return folders("otbench.strategies", Path(__file__).resolve().parents[2] / "strategies", "OTBENCH_STRATEGIES_PATH")
+    return folders("otbench.strategies", _SOURCE, "OTBENCH_STRATEGIES_PATH")
 
 
 @functools.lru_cache(maxsize=None)
