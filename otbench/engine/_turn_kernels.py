@@ -66,7 +66,7 @@ from ._kernels import (
 from ._motion_kernels import move_xy
 from ._plan_kernels import best_goal_dp
 
-__all__ = ["AVAILABLE", "layout", "in_contact", "search", "candidates", "plan_brute", "plan_dp", "hand_out", "remaining",
+__all__ = ["AVAILABLE", "layout", "in_contact", "nearest_other", "search", "candidates", "plan_brute", "plan_dp", "hand_out", "remaining",
            "paper_turn_brute", "paper_turn_dp"]
 
 #: sizes at the head of L
@@ -107,6 +107,21 @@ def in_contact(P, present, k, r_comm):
         if q != k and present[q] and math.hypot(P[q, 0] - xk, P[q, 1] - yk) <= r_comm:
             return True
     return False
+
+
+@_jit
+def nearest_other(P, present, k):
+    """The smallest ``hypot(x_q - x_k, y_q - y_k)`` (the contact test's distance) over the present agents
+    ``q != k`` whose distance is not NaN; NaN where there is none (so that ``d <= r_comm`` is the contact
+    test of :func:`in_contact`, for every ``r_comm``)."""
+    xk, yk = P[k, 0], P[k, 1]
+    best, found = math.inf, False
+    for q in range(P.shape[0]):
+        if q != k and present[q]:
+            d = math.hypot(P[q, 0] - xk, P[q, 1] - yk)
+            if d == d and (not found or d < best):
+                best, found = d, True
+    return best if found else math.nan
 
 
 @_jit

@@ -211,11 +211,25 @@ class _LoggedMerges:
         self.next_sync = 0
         self.relay = self.comm == "relay"
         self.merge_out = np.empty((2, run.n_agents), np.int64)  # (the group, and each member's change)
+        self._init_apart()
 
     def exchange(self, k: int, step: int) -> list[int]:
-        """Contact and merge (eq. 9): agent ``k`` and the agents it exchanges views with."""
+        """Contact and merge (eq. 9): agent ``k`` and the agents it exchanges views with.
+
+        An agent found farther than ``r_comm`` from every other by ``d`` is not tested again while
+        no sequence of moves since could have closed that gap (:meth:`_apart_for`): each turn moves
+        one agent by at most ``u_max dt``, so the answer, no contact, is the same without the call.
+        """
+        if not self.comm_on:
+            return self.alone[k]
+        turn = self.turns
+        self.turns = turn + 1
+        if turn < self.apart_until[k]:
+            return self.alone[k]
         run = self.run
-        if not (self.comm_on and self.tk.in_contact(run.P, run.present, k, self.r_comm)):
+        d = self.tk.nearest_other(run.P, run.present, k)
+        if not d <= self.r_comm:  # (NaN: no present agent to test)
+            self.apart_until[k] = turn + self._apart_for(d)
             return self.alone[k]
         g, logged = self.tk.merge(run.P, run.present, k, self.r_comm, self.relay, run.views, self.viewsf,
                                   self.log_j, self.log_len, self.sync_id, self.sync_pos, self.next_sync,
@@ -226,6 +240,28 @@ class _LoggedMerges:
             run.totals[q] = run.totals[q] - v if logged else v
         self._record(step, k, group)
         return group
+
+    def _init_apart(self) -> None:
+        """The bookkeeping of :meth:`exchange`'s skipped contact tests."""
+        run = self.run
+        sc = run.scenario
+        self.turns = 0  # agent turns so far (each moves one agent by at most u_max dt)
+        self.apart_until = [0.0] * run.n_agents  # no contact test for agent k before this turn
+        reach = sc.u_max * sc.dt
+        # a position is within one step of a sample or at its start, so each of its coordinates is below C;
+        # one move's rounding is well below 1e-15 C, and a computed distance is within 1e-15 of its own size
+        coords = [abs(c) for p in run.positions for c in p] + [float(np.abs(self.Yc).max(initial=0.0))]
+        c = max(coords) + reach
+        self.step_bound = reach * (1.0 + 1e-9) + 1e-15 * c
+        self.r_margin = 1e-9 * c
+
+    def _apart_for(self, d: float) -> float:
+        """How many turns from a test that found the nearest agent at ``d > r_comm`` none can be within ``r_comm``
+        (``d - m * step_bound > r_comm`` with margins that cover every rounding; inf: nobody moves, or no one to meet)."""
+        if d != d or self.step_bound == 0.0:
+            return math.inf
+        gap = d - self.r_comm - self.r_margin - 1e-9 * d
+        return gap / self.step_bound if gap > 0.0 else 0.0
 
     def _log_room(self, n: int) -> None:
         if self.logging and self.log_len + n > len(self.log_j):

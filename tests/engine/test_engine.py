@@ -889,3 +889,39 @@ def test_vdot_is_dot_for_the_plan_objective():
         u = rng.integers(1, 1600, (500, n)).astype(np.float64)
         d = rng.uniform(0, 200, (500, n)) * 10.0 ** rng.integers(-5, 5, (500, 1))
         assert all(float(np.vdot(a, b)) == float(np.dot(a, b)) for a, b in zip(u, d))
+
+
+@settings(max_examples=60, deadline=None)
+@given(explorations(n_agents=st.integers(2, 4), r_comm=st.sampled_from([0.0, 1.0, 30.0, 200.0, math.inf])
+                    | st.floats(0.0, 500.0)))
+def test_skipped_contact_tests_change_nothing(exploration):
+    """The indexed path's skipped contact tests (no agent can have closed the gap since the last one) give the run
+    of testing at every turn: the same contacts, merges and everything else."""
+    sc, Y = exploration
+    pytest.importorskip("numba")
+    from otbench.engine import paths
+
+    skipping = explore(sc, Y, path="indexed")
+    original = paths._LoggedMerges._apart_for
+    paths._LoggedMerges._apart_for = lambda self, d: 0.0  # (test again at the next turn, always)
+    try:
+        every_turn = explore(sc, Y, path="indexed")
+    finally:
+        paths._LoggedMerges._apart_for = original
+    assert runs_equal(skipping, every_turn)
+
+
+@pytest.mark.parametrize("offset, r_comm", [(0.0, 10.0), (1e9, 10.0), (1e9, 0.0), (0.0, 55.0)])
+def test_agents_closing_in_meet_at_the_reference_turn(offset, r_comm):
+    """Two agents drawn towards each other's samples (far from the origin too) make contact at the very turns of
+    the numpy reference, though the indexed path skips the contact tests while they are still far apart."""
+    rng = np.random.default_rng(4)
+    Y = np.concatenate([rng.uniform(0.0, 6.0, (40, 2)) + (70.0, 20.0), rng.uniform(0.0, 6.0, (40, 2)) + (10.0, 20.0)])
+    Y += offset
+    o = offset
+    sc = Scenario(domain=(o + 100.0, o + 100.0), means=((o + 50.0, o + 50.0),),
+                  covariances=(((1.0, 0.0), (0.0, 1.0)),), mixture_weights=(1.0,), N=80, M=80,
+                  starts=((o + 13.0, o + 23.0), (o + 73.0, o + 23.0)), h=2, u_max=1.5, r_comm=r_comm, seed=0)
+    a, b, c = _three_paths(sc, Y)
+    assert runs_equal(a, b) and runs_equal(a, c)
+    assert (len(a.contacts) > 0) == (r_comm > 0)
