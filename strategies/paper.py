@@ -81,6 +81,7 @@ class PaperTurn:
         both, hand_out, goal_of, rows = self.views.candidates_and_goal, self.views.hand_out, self.goal, self.views.view_rows
         perms, Yx, Yy, u_max, dt, motion = self.fused_perms, self.Yx_list, self.Yy_list, self.u_max, self.dt, self.motion
         whole = self.views.paper_turn if self.whole else None
+        new_turn = tuple.__new__
 
         def turn(k: int, step: int) -> Turn:
             prev = positions[k]
@@ -89,7 +90,8 @@ class PaperTurn:
                 done = whole(k, step, prev, mass, perms)
                 if done is not None:
                     m, goal, new, objective = done
-                    return Turn(prev, new, goal, m, mass, objective, False, None, None, None, None)
+                    # (Turn's fields in order, without the named tuple's Python-level constructor)
+                    return new_turn(Turn, (prev, new, goal, m, mass, objective, False, None, None, None, None))
             cands, goal = both(k, perms)  # the candidates and the goal (eq. 4-5)
             if goal < 0:  # (fewer candidates than n_select)
                 goal = goal_of(prev, cands, rows[k])

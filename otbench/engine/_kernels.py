@@ -255,10 +255,13 @@ def leg_tables(ox, oy, Yx, Yy, weights, cands, first, legs):
     for a in range(c):
         first[a] = math.hypot(px[a] - ox, py[a] - oy) / w[a]
         has_nan |= math.isnan(first[a])
-    for a in range(c):
-        for b in range(c):
-            legs[a, b] = math.hypot(px[a] - px[b], py[a] - py[b]) / w[b]
-            has_nan |= math.isnan(legs[a, b])
+    for a in range(c):  # (hypot of the negated differences is the same float: one call per pair)
+        legs[a, a] = math.hypot(px[a] - px[a], py[a] - py[a]) / w[a]
+        has_nan |= math.isnan(legs[a, a])
+        for b in range(a + 1, c):
+            d = math.hypot(px[a] - px[b], py[a] - py[b])
+            legs[a, b], legs[b, a] = d / w[b], d / w[a]
+            has_nan |= math.isnan(legs[a, b]) or math.isnan(legs[b, a])
     return has_nan
 
 
