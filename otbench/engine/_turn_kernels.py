@@ -63,6 +63,7 @@ from ._kernels import (
     merge_views_logged,
     merge_views_min,
 )
+from ._dot_kernels import MAX_N, short_dot
 from ._motion_kernels import move_xy
 from ._plan_kernels import best_goal_dp
 
@@ -74,6 +75,8 @@ N_, NA_, K_, NC_, NSEL_, GX_, GY_ = range(7)
 #: the run's constants at its tail: a full step's units, whether the bound's sums may skip overflow checks, and
 #: whether the move is eq. (8) as printed (``literal``) or clamped at the goal
 CAP_, PLAIN_, LITERAL_ = 35, 36, 37
+#: ... and whether a plan's objective may be added here (:mod:`otbench.engine._dot_kernels`: np.dot's float)
+DOT_ = 38
 #: int64 sections
 VIEWS, SLOTS, LIVE, CELL, NEAR_I, NEAR_N, COMPLETE, ACTIVE, N_ACTIVE, CBUF, PIDX, PUNITS, DEPLETED, CALLS = range(7, 21)
 #: float64 sections
@@ -88,7 +91,7 @@ def layout(n_agents: int, N: int, K: int, n_cells: int, n_select: int, gx: int, 
                n_agents * N, n_agents, n_select, K, K, N, n_agents]
     f_sizes = [n_agents * N, n_agents * K, 3 * n_agents, 4, n_select, K, K, n_agents * N, n_agents * N, N, 2 * N, N, N,
                2]
-    L = np.zeros(38, np.int64)
+    L = np.zeros(39, np.int64)
     L[:7] = (N, n_agents, K, n_cells, n_select, gx, gy)
     L[7:21] = np.concatenate([[0], np.cumsum(i_sizes)[:-1]])
     L[21:35] = np.concatenate([[0], np.cumsum(f_sizes)[:-1]])
@@ -249,10 +252,11 @@ def hand_out(I, F, L, k, x, y, mass, step, log_j, log_len, log, want_rest):
     :func:`remaining`) are the run's constants in ``L``. Returns
     ``(n_planned, objective, log_len, rest)``. ``n_planned = 0``: the listed
     points cannot take the whole mass and nothing was handed out (the caller
-    lists more points). The objective is NaN unless the plan has one
-    point (the caller then computes ``np.dot(units, d)``, as the reference
-    does); the log must have room for ``K`` more entries. With ``want_rest``,
-    ``rest`` is :func:`remaining` after the hand-out (else NaN).
+    lists more points). The objective is ``np.dot(units, d)``'s float (one point:
+    the product; more, where ``L[DOT_]`` says :func:`~otbench.engine._dot_kernels.short_dot`
+    is this machine's ``np.dot``), else NaN (the caller computes it); the log
+    must have room for ``K`` more entries. With ``want_rest``, ``rest`` is
+    :func:`remaining` after the hand-out (else NaN).
     """
     N, K, cap = L[N_], L[K_], L[CAP_]
     c = search(I, F, L, k, x, y)
@@ -267,6 +271,8 @@ def hand_out(I, F, L, k, x, y, mass, step, log_j, log_len, log, want_rest):
         unitsf = _row(F, L[PUNITSF], 0, K)
         for p in range(nsel):
             unitsf[p] = np.float64(units[p])
+        if nsel > 1 and L[DOT_] != 0 and nsel <= MAX_N:
+            objective = short_dot(unitsf, dsel, nsel)
         if want_rest:
             rest = remaining(I, F, L, k, x, y, L[PLAIN_] != 0)
     return nsel, objective, log_len, rest

@@ -365,6 +365,7 @@ class IndexedViews(_LoggedMerges, _Views):
     near_extra = 2  # (a search lists h + 2 points: enough for the hand-out and the next candidates, mostly)
 
     def __init__(self, run: RunState, kern, *, every: int = 1, **kw):
+        from . import _dot_kernels
         from . import _turn_kernels as tk
         from .spatial import grid_layout
 
@@ -405,6 +406,7 @@ class IndexedViews(_LoggedMerges, _Views):
         self.plain = reach + run.scenario.u_max * run.scenario.dt < 1e149
         self.L[tk.CAP_], self.L[tk.PLAIN_] = run.cap, self.plain
         self.L[tk.LITERAL_] = run.scenario.readings.motion == "literal"
+        self.L[tk.DOT_] = _dot_kernels.matches_numpy()  # (else a plan's objective is np.vdot's, from here)
         sec(self.F, tk.MOVE, 2)[:] = (run.scenario.u_max, run.scenario.dt)
         # the kernels with the arenas bound (a call then passes only the agent and its scalars)
         A = (self.I, self.F, self.L)
@@ -469,7 +471,7 @@ class IndexedViews(_LoggedMerges, _Views):
             want = False
             if nsel > 1:
                 objective = float(np.vdot(units[:nsel], dsel[:nsel]))
-        elif nsel > 1:  # (one point: the kernel's product is what np.dot gives)
+        elif nsel > 1 and objective != objective:  # (NaN: not added by the kernel)
             objective = float(np.vdot(*self.plan_pairs[nsel]))
         self._rest_k, self._rest_v = (k, rest) if want else (-1, math.nan)
         return objective, False, None, None, None
@@ -499,7 +501,7 @@ class IndexedViews(_LoggedMerges, _Views):
             want = False
             if nsel > 1:
                 objective = float(np.vdot(units[:nsel], dsel[:nsel]))
-        elif nsel > 1:  # (one point: the kernel's product is what np.dot gives)
+        elif nsel > 1 and objective != objective:  # (NaN: not added by the kernel)
             objective = float(np.vdot(*self.plan_pairs[nsel]))
         self._rest_k, self._rest_v = (k, rest) if want else (-1, math.nan)
         return m, goal, new, objective

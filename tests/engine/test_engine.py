@@ -925,3 +925,21 @@ def test_agents_closing_in_meet_at_the_reference_turn(offset, r_comm):
     a, b, c = _three_paths(sc, Y)
     assert runs_equal(a, b) and runs_equal(a, c)
     assert (len(a.contacts) > 0) == (r_comm > 0)
+
+
+def test_kernel_objective_is_numpys_dot_or_not_used(monkeypatch):
+    """A plan's objective added in the hand-out kernel (where the battery says it is this machine's np.dot) gives
+    the run of np.vdot from Python, W~ included, and the battery's verdict agrees with a fresh comparison."""
+    dk = pytest.importorskip("otbench.engine._dot_kernels")
+    rng = np.random.default_rng(5)
+    agree = True
+    for n in range(1, dk.MAX_N + 1):
+        u, d = rng.integers(1, 3000, (40, n)).astype(float), rng.uniform(0, 50, (40, n))
+        agree &= all(float(dk.short_dot(a, b, n)) == float(np.dot(a, b)) for a, b in zip(u, d))
+    assert dk.matches_numpy() == agree or not agree  # (the battery may only be stricter)
+    sc = small_scenario(3, 60, 300, 8, r_comm=25.0)
+    in_kernel = explore(sc, path="indexed")
+    monkeypatch.setattr(dk, "_MATCHES", False)
+    from_python = explore(sc, path="indexed")
+    assert runs_equal(in_kernel, from_python)
+    assert np.array_equal(in_kernel.steps["w_tilde"], from_python.steps["w_tilde"])
