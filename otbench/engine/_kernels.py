@@ -244,23 +244,16 @@ def leg_tables(ox, oy, Yx, Yy, weights, cands, first, legs):
     the arithmetic of :func:`otbench.engine.planner.path_costs`, shared by both planner kernels.
     """
     c = cands.shape[0]
-    px = np.empty(c)
-    py = np.empty(c)
-    w = np.empty(c)
-    for a in range(c):
-        px[a] = Yx[cands[a]]
-        py[a] = Yy[cands[a]]
-        w[a] = np.float64(weights[cands[a]])
     has_nan = False
     for a in range(c):
-        first[a] = math.hypot(px[a] - ox, py[a] - oy) / w[a]
-        has_nan |= math.isnan(first[a])
-    for a in range(c):  # (hypot of the negated differences is the same float: one call per pair)
-        legs[a, a] = math.hypot(px[a] - px[a], py[a] - py[a]) / w[a]
-        has_nan |= math.isnan(legs[a, a])
-        for b in range(a + 1, c):
-            d = math.hypot(px[a] - px[b], py[a] - py[b])
-            legs[a, b], legs[b, a] = d / w[b], d / w[a]
+        xa, ya, wa = Yx[cands[a]], Yy[cands[a]], np.float64(weights[cands[a]])
+        first[a] = math.hypot(xa - ox, ya - oy) / wa
+        legs[a, a] = math.hypot(xa - xa, ya - ya) / wa
+        has_nan |= math.isnan(first[a]) or math.isnan(legs[a, a])
+        for b in range(a + 1, c):  # (hypot of the negated differences is the same float: one call per pair)
+            xb, yb, wb = Yx[cands[b]], Yy[cands[b]], np.float64(weights[cands[b]])
+            d = math.hypot(xa - xb, ya - yb)
+            legs[a, b], legs[b, a] = d / wb, d / wa
             has_nan |= math.isnan(legs[a, b]) or math.isnan(legs[b, a])
     return has_nan
 

@@ -10,6 +10,7 @@ the speed path, which is the only code that changes them.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -41,10 +42,6 @@ _COLUMN_DTYPES = {
     "view_mass": np.float64,
     "fallback": np.bool_,
 }
-
-
-#: one row of the per-step table, as recorded (the columns of :data:`~otbench.result.STEP_COLUMNS`).
-_ROW_DTYPE = np.dtype([(c, _COLUMN_DTYPES[c]) for c in STEP_COLUMNS])
 
 
 def resolve_w_ub_every(w_ub_every: int | str, N: int) -> int:
@@ -170,8 +167,11 @@ class RunState:
 
     def result(self, solver: str, timings: dict[str, float]) -> ExplorationResult:
         """The frozen result of the run (the per-step table as read-only columns)."""
-        table = np.array(self.rows, dtype=_ROW_DTYPE)  # (one pass in C over the row tuples)
-        steps = {c: np.ascontiguousarray(table[c]) for c in STEP_COLUMNS}
+        # (one pass in C over the rows' values as float64, exact for these integers (< 2**53), then each column
+        # in its own dtype)
+        flat = np.fromiter(itertools.chain.from_iterable(self.rows), np.float64, len(self.rows) * len(STEP_COLUMNS))
+        table = flat.reshape(len(self.rows), len(STEP_COLUMNS))
+        steps = {c: table[:, i].astype(_COLUMN_DTYPES[c]) for i, c in enumerate(STEP_COLUMNS)}
         for a in steps.values():
             a.setflags(write=False)
         self.views.setflags(write=False)
