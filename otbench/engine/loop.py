@@ -191,8 +191,10 @@ def _loop(run, views, turn, hand, every, compile_seconds, observers, progress) -
 def _w_ub(run: RunState, views, k: int, group: list[int]) -> float:
     """``W_UB^k(t)`` (Theorem 1, eq. 7): the sum over ``N_k`` (``k`` alone, or its contact group) of
     ``sum_{i<=t} W~^q(i) + sum_j n^q_t(y_j) ||x^q_t - y_j||``, in mass x distance."""
+    if run.own_bound:
+        return run.cum_w_tilde[k] + views.remaining_cost(k) * run.unit
     w_ub = 0.0
-    for q in ((k,) if run.own_bound else group):
+    for q in group:
         w_ub += run.cum_w_tilde[q] + views.remaining_cost(q) * run.unit
     return w_ub
 
