@@ -76,22 +76,14 @@ class PaperTurn:
 
     def fused_turn(self):
         """:meth:`__call__` on a path that finds the candidates and the goal in one call, with the run's
-        constants bound once (a turn is a few microseconds: attribute look-ups are a good part of it)."""
+        constants bound once (a turn is a few microseconds: attribute look-ups are a good part of it); where the
+        path also takes the move and the hand-out in that call, its one-call turn, with this one as its fallback."""
         positions, totals, cap, hand = self.run.positions, self.run.totals, self.run.cap, self.hand
         both, hand_out, goal_of, rows = self.views.candidates_and_goal, self.views.hand_out, self.goal, self.views.view_rows
         perms, Yx, Yy, u_max, dt, motion = self.fused_perms, self.Yx_list, self.Yy_list, self.u_max, self.dt, self.motion
-        whole = self.views.paper_turn if self.whole else None
-        new_turn = tuple.__new__
 
         def turn(k: int, step: int) -> Turn:
             prev = positions[k]
-            if whole is not None:  # the whole turn in one kernel call, when all n_select candidates are there
-                mass = min(cap, totals[k])
-                done = whole(k, step, prev, mass, perms)
-                if done is not None:
-                    m, goal, new, objective = done
-                    # (Turn's fields in order, without the named tuple's Python-level constructor)
-                    return new_turn(Turn, (prev, new, goal, m, mass, objective, False, None, None, None, None))
             cands, goal = both(k, perms)  # the candidates and the goal (eq. 4-5)
             if goal < 0:  # (fewer candidates than n_select)
                 goal = goal_of(prev, cands, rows[k])
@@ -100,7 +92,8 @@ class PaperTurn:
             objective, fallback, problem, plan, failure = hand_out(k, step, new, prev, mass, hand)  # LP (7)
             return Turn(prev, new, goal, len(cands), mass, objective, fallback, None, problem, plan, failure)
 
-        return turn
+        # the whole turn in one kernel call, when all n_select candidates are there (else `turn`)
+        return self.views.paper_turn(perms, turn) if self.whole else turn
 
     def goal(self, prev, cands, view) -> int:
         """The first point of the cheapest path through the candidates (eq. 4-5), ties to the first ordering."""

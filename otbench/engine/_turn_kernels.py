@@ -309,8 +309,9 @@ def paper_turn_brute(I, F, L, k, x, y, perms, mass, step, log_j, log_len, log, w
 
 
 @_jit
-def paper_turn_dp(I, F, L, k, x, y, mass, step, log_j, log_len, log, want_rest):
-    """:func:`paper_turn_brute` with the Held-Karp search for the goal (:func:`plan_dp`)."""
+def paper_turn_dp(I, F, L, k, x, y, perms, mass, step, log_j, log_len, log, want_rest):
+    """:func:`paper_turn_brute` with the Held-Karp search for the goal (:func:`plan_dp`; ``perms`` is not read:
+    it is there so that both kernels take the same arguments)."""
     m, goal = plan_dp(I, F, L, k, x, y)
     if m < 0:
         search(I, F, L, k, x, y)

@@ -34,7 +34,7 @@ from ..result import ContactEvent
 from ..steplp import StepProblem, check_plan
 from .contact import contact_group, merge_views
 from .neighbours import count_in_circle, select_candidates
-from .state import RunState
+from .state import RunState, Turn
 
 __all__ = ["PATHS", "choose_path", "auto_path", "AutoChoice", "reference_seconds", "REFERENCE_COST", "REFERENCE_MAX_H",
            "COMPILE_SECONDS", "LOAD_SECONDS", "tiny_run", "HandOut", "ReferenceViews", "CompiledViews", "IndexedViews"]
@@ -476,35 +476,44 @@ class IndexedViews(_LoggedMerges, _Views):
         self._rest_k, self._rest_v = (k, rest) if want else (-1, math.nan)
         return objective, False, None, None, None
 
-    def paper_turn(self, k: int, step: int, prev, mass: int, perms: np.ndarray | None):
-        """The paper strategy's turn from ``prev`` in one kernel call: :meth:`candidates_and_goal` (eq. 4-5),
-        the move (eq. 8, bit for bit :func:`~otbench.engine.motion.move`) and :meth:`hand_out` (LP 7).
+    def paper_turn(self, perms: np.ndarray | None, staged):
+        """The paper strategy's turn function in one kernel call a turn: :meth:`candidates_and_goal` (eq. 4-5),
+        the move (eq. 8, bit for bit :func:`~otbench.engine.motion.move`) and :meth:`hand_out` (LP 7), with the
+        goal by every ordering in ``perms`` or, where it is None, by Held-Karp.
 
-        Returns ``(n_candidates, goal, new position, objective)``, or ``None`` where fewer than ``n_select``
-        candidates are left (nothing moved or handed out: the caller takes the turn stage by stage).
+        Returns ``turn(k, step) -> Turn``; where fewer than ``n_select`` candidates are left (nothing moved or
+        handed out) it returns ``staged(k, step)``, the strategy's turn stage by stage. The run's constants are
+        bound once: a turn is a few microseconds, and attribute look-ups were a good part of it.
         """
-        if self.log_len + self.n_near > len(self.log_j):
-            self._log_room(self.n_near)
-        want = step % self.every == 0 or self.totals[k] == mass  # (the bound will ask for this sum)
-        x, y = prev
-        if perms is None:
-            code, m, goal, x, y, nsel, objective, self.log_len, rest = self._turn_dp(
-                k, x, y, mass, step, self.log_j, self.log_len, self.logging, want)
-        else:
-            code, m, goal, x, y, nsel, objective, self.log_len, rest = self._turn_brute(
-                k, x, y, perms, mass, step, self.log_j, self.log_len, self.logging, want)
-        if code == 1:
-            return None
-        new = (x, y)
-        if code == 2:  # (moved; the listed points cannot take the whole mass)
-            nsel, units, dsel, objective = self._hand_out_many(k, step, new, mass)
-            want = False
-            if nsel > 1:
-                objective = float(np.vdot(units[:nsel], dsel[:nsel]))
-        elif nsel > 1 and objective != objective:  # (NaN: not added by the kernel)
-            objective = float(np.vdot(*self.plan_pairs[nsel]))
-        self._rest_k, self._rest_v = (k, rest) if want else (-1, math.nan)
-        return m, goal, new, objective
+        kernel = self._turn_brute if perms is not None else self._turn_dp
+        perms = perms if perms is not None else np.zeros((0, 0), np.int64)  # (the Held-Karp kernel reads none)
+        positions, totals, cap, every, n_near, many = self.positions, self.totals, self.cap, self.every, self.n_near, \
+            self._hand_out_many
+        pairs, new_turn, nan, vdot, logging = self.plan_pairs, tuple.__new__, math.nan, np.vdot, self.logging
+
+        def turn(k: int, step: int) -> Turn:
+            if self.log_len + n_near > len(self.log_j):
+                self._log_room(n_near)
+            prev = positions[k]
+            mass = min(cap, totals[k])
+            want = step % every == 0 or totals[k] == mass  # (the bound will ask for this sum)
+            code, m, goal, x, y, nsel, objective, self.log_len, rest = kernel(
+                k, prev[0], prev[1], perms, mass, step, self.log_j, self.log_len, logging, want)
+            if code == 1:
+                return staged(k, step)
+            new = (x, y)
+            if code == 2:  # (moved; the listed points cannot take the whole mass)
+                nsel, units, dsel, objective = many(k, step, new, mass)
+                want = False
+                if nsel > 1:
+                    objective = float(vdot(units[:nsel], dsel[:nsel]))
+            elif nsel > 1 and objective != objective:  # (NaN: not added by the kernel)
+                objective = float(vdot(*pairs[nsel]))
+            self._rest_k, self._rest_v = (k, rest) if want else (-1, nan)
+            # (Turn's fields in order, without the named tuple's Python-level constructor)
+            return new_turn(Turn, (prev, new, goal, m, mass, objective, False, None, None, None, None))
+
+        return turn
 
     def _hand_out_many(self, k: int, step: int, new, mass: int):
         """The listed points cannot take the whole mass: list more of them (from twice the fewest that could do)."""
