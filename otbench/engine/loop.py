@@ -234,7 +234,8 @@ def _prepare(scenario, samples, solver, on_failure, observers, planner, w_ub_eve
     rd = scenario.readings
     run = RunState(scenario, Y)
     n_select = scenario.h if rd.neighbours == "knn" else max(scenario.h, rd.max_candidates)
-    views = cls(run, kern, comm=rd.comm, r_comm=scenario.r_comm, n_select=n_select, every=every)
+    views = cls(run, kern, comm=rd.comm, r_comm=scenario.r_comm, n_select=n_select, every=every,
+                bounded_moves=strat.bounded_moves)
     hand = HandOut(solver_obj, fallback, trusted, bool(observers))
     # (W_UB at step 0 by the reference's own expression on every path: the views are full)
     run.record_start([float(np.dot(run.views[k], np.hypot(views.Yx - x, views.Yy - y))) * run.unit

@@ -67,8 +67,9 @@ class _Views:
     #: seconds in the per-step solver and its check (NaN where the hand-out is fused with the search)
     solve_seconds = math.nan
 
-    def __init__(self, run: RunState, kern, *, comm: str, r_comm: float, n_select: int, every: int = 1):
-        self.run, self.kern = run, kern
+    def __init__(self, run: RunState, kern, *, comm: str, r_comm: float, n_select: int, every: int = 1,
+                 bounded_moves: bool = False):
+        self.run, self.kern, self.bounded_moves = run, kern, bounded_moves
         self.comm, self.comm_on, self.r_comm = comm, comm != "off", r_comm
         self.n_select, self.n_near = n_select, n_select + self.near_extra
         Y = run.samples
@@ -254,10 +255,15 @@ class _LoggedMerges:
         c = max(coords) + reach
         self.step_bound = reach * (1.0 + 1e-9) + 1e-15 * c
         self.r_margin = 1e-9 * c
+        if not self.bounded_moves:  # (the strategy does not promise u_max * dt a turn: test at every turn)
+            self.apart_until = [-math.inf] * run.n_agents
+            self.step_bound = math.inf
 
     def _apart_for(self, d: float) -> float:
         """How many turns from a test that found the nearest agent at ``d > r_comm`` none can be within ``r_comm``
         (``d - m * step_bound > r_comm`` with margins that cover every rounding; inf: nobody moves, or no one to meet)."""
+        if self.step_bound == math.inf:
+            return 0.0
         if d != d or self.step_bound == 0.0:
             return math.inf
         gap = d - self.r_comm - self.r_margin - 1e-9 * d

@@ -34,8 +34,12 @@ class BaseStrategy:
 
     Class attributes (literal metadata, as a solver's): ``name`` (what
     ``explore(strategy=...)`` takes), ``description``, ``source`` (where the
-    rule comes from), ``parameters`` (defaults of its keyword parameters) and
-    ``paths`` (the speed paths it can run on).
+    rule comes from), ``parameters`` (defaults of its keyword parameters),
+    ``paths`` (the speed paths it can run on) and ``bounded_moves``: whether
+    every turn moves its agent by at most ``u_max * dt`` (then the compiled
+    paths skip contact tests while no agent can have come within ``r_comm``;
+    leave it False unless the rule guarantees it, since a longer move would go
+    unnoticed there).
     """
 
     name: ClassVar[str] = ""
@@ -43,6 +47,7 @@ class BaseStrategy:
     source: ClassVar[str] = ""
     parameters: ClassVar[dict[str, Any]] = {}
     paths: ClassVar[tuple[str, ...]] = ("reference",)
+    bounded_moves: ClassVar[bool] = False
 
     def __init__(self, **params: Any):
         unknown = set(params) - set(self.parameters)

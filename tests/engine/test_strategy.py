@@ -96,3 +96,35 @@ def test_moved_modules_keep_a_warning_alias(name):
     with pytest.warns(DeprecationWarning, match=f"otbench.engine.{name}"):
         old = importlib.import_module(f"otbench.{name}")
     assert old is importlib.import_module(f"otbench.engine.{name}")
+
+
+class _Teleport(BaseStrategy):
+    """Jumps to a random sample each turn, far beyond u_max * dt (it does not declare bounded_moves)."""
+
+    name = "teleport-test"
+    paths = ("reference", "compiled")
+
+    def start(self, run, views, hand, planner):
+        from otbench.compare.turns import hand_out_turn
+
+        rng = np.random.default_rng(0)
+
+        def turn(k, step):
+            j = int(rng.integers(run.N))
+            return hand_out_turn(run, views, hand, k, step, run.positions[k], tuple(run.samples[j]), goal=j)
+
+        return turn
+
+
+def test_a_strategy_with_long_moves_gets_every_contact_test():
+    """A strategy that moves farther than u_max * dt (not bounded_moves) is tested for contact at every turn on the
+    compiled path, so its contacts are the numpy reference's, though skipping would have missed some."""
+    pytest.importorskip("numba")
+    from otbench.scenario import paper_scenario
+
+    sc = paper_scenario().replace(N=200, M=40, u_max=0.5, r_comm=15.0)
+    compiled = otbench.explore(sc, strategy=_Teleport(), path="compiled")
+    reference = otbench.explore(sc, strategy=_Teleport(), path="reference")
+    assert compiled.path == "compiled" and len(reference.contacts) > 0
+    assert compiled.contacts == reference.contacts
+    assert np.array_equal(compiled.final_weights, reference.final_weights)
