@@ -1,5 +1,6 @@
 """Cold shortlist W1 of one full-size trajectory measure, with and without a first shortlist seeded by the exact
-plan of the points binned on a 16x16 / 32x32 grid (the prototype of otbench.compare.metrics.coarse_arcs).
+plan of the points binned on a 16x16 / 32x32 grid (the prototype of otbench.compare.metrics.coarse_arcs, since replaced by the
+shortlist solver's init="multiscale": benchmarks/compare_metric_cost.py).
 
 Not a test. Usage (output of 2026-12-16 in results/compare/w_solver_profile.txt, section 6)::
 

@@ -150,16 +150,12 @@ def test_run_metrics_w2_equals_a_dense_w2_of_the_visited_points():
     assert math.isclose(rm.w[-1], _cold_w1(m.trajectory(r)[1], r.samples), rel_tol=1e-9)
 
 
-def test_coarse_arcs_seed_a_cold_shortlist_without_changing_its_value():
-    """A trajectory far from the map: the coarse plan's arcs are a valid support (indices in range, every
-    point has one), and the shortlist seeded with them gives the cold dense value to 1e-9."""
-    from otbench.transport.solve import solve
-
+def test_shortlist_w1_of_a_trajectory_far_from_the_map_equals_a_cold_dense_solve():
+    """A trajectory far from the map (the kNN arcs all wrong): the multiscale-seeded shortlist series
+    (dense_max=0 forces it), warm along two prefixes, gives the cold dense values to 1e-9."""
     rng = np.random.default_rng(6)
     Y = rng.normal(900, 40, (200, 2))
     P = rng.uniform(0, 300, (700, 2))
-    prob = m._w1_problem(P, Y)
-    init = m.coarse_arcs(prob, cells=8).tocoo()
-    assert init.shape == (prob.n, prob.m) and set(np.unique(init.row)) == set(range(prob.n))
-    res = solve(prob, "emd-shortlist", plan_init=init)
-    assert res.status == "optimal" and math.isclose(res.value, _cold_w1(P, Y), rel_tol=1e-9)
+    vals, plan = m.w1_series([P[:300], P], Y, dense_max=0)
+    assert math.isclose(vals[0], _cold_w1(P[:300], Y), rel_tol=1e-9)
+    assert math.isclose(vals[1], _cold_w1(P, Y), rel_tol=1e-9) and plan.shape == (700, 200)

@@ -32,17 +32,40 @@ def test_w2_equals_the_dense_simplex_to_1e_9(n, m, seed):
 
 
 def test_far_clouds_need_several_rounds_and_extra_arcs_change_nothing():
-    """Points far from the samples make the kNN shortlist wrong at first (rounds > 1); seeding it with
-    every arc gives one round and the same value."""
+    """Points far from the samples make the kNN shortlist (cells=0) wrong at first (rounds > 1); seeding
+    it with every arc gives one round and the same value."""
     rng = np.random.default_rng(3)
     x, y = rng.uniform(0, 100, (120, 2)), rng.uniform(900, 1000, (80, 2))
     a, b = np.full(120, 1 / 120), np.full(80, 1 / 80)
-    cold = w2_shortlist(x, a, y, b, k=2, add_per_row=1)
+    cold = w2_shortlist(x, a, y, b, k=2, add_per_row=1, cells=0)
     ii, jj = np.meshgrid(np.arange(120), np.arange(80), indexing="ij")
-    warm = w2_shortlist(x, a, y, b, k=2, arcs_init=(ii.ravel(), jj.ravel()))
+    warm = w2_shortlist(x, a, y, b, k=2, arcs_init=(ii.ravel(), jj.ravel()), cells=0)
     assert cold.rounds > 1 and warm.rounds == 1
     assert math.isclose(cold.value, warm.value, rel_tol=1e-12)
     assert math.isclose(cold.value, _dense_w2(x, a, y, b), rel_tol=1e-9)
+
+
+@pytest.mark.parametrize("cells", [None, 1, 5, 60])
+def test_coarse_seeded_w2_equals_the_dense_simplex_on_far_weighted_clouds(cells):
+    """The coarse squared-cost plan's arcs as the first shortlist (any grid, automatic included): on far,
+    weighted clouds the value equals the dense optimum to 1e-9 relative and the interval holds it."""
+    rng = np.random.default_rng(4)
+    x, y = rng.uniform(0, 300, (500, 2)), rng.normal(900, 60, (160, 2))
+    a = rng.integers(1, 9, 500).astype(float)
+    a /= a.sum()
+    b = np.full(160, 1 / 160)
+    ref = _dense_w2(x, a, y, b)
+    r = w2_shortlist(x, a, y, b, cells=cells)
+    assert math.isclose(r.value, ref, rel_tol=1e-9)
+    assert r.lower <= ref ** 2 * (1 + 1e-9) and r.upper >= ref ** 2 * (1 - 1e-9)
+
+
+@pytest.mark.parametrize("cells", [-1, 10_001, 2.5, True])
+def test_bad_cells_are_refused(cells):
+    """A coarse grid size out of [0, 10000] or not an integer is a ValueError naming cells."""
+    x, y = np.zeros((2, 2)), np.ones((3, 2))
+    with pytest.raises(ValueError, match="cells"):
+        w2_shortlist(x, np.full(2, 0.5), y, np.full(3, 1 / 3), cells=cells)
 
 
 def test_bad_masses_are_refused():

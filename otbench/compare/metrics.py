@@ -77,10 +77,12 @@ def w1_series(prefixes, samples: np.ndarray, *, dense_max: int = DENSE_MAX):
     """Exact, certified W1 of a growing trajectory measure at each of ``prefixes`` (arrays of points, each
     extending the previous one); returns ``(values, plan)``, ``plan`` the last solve's optimal plan.
 
-    Problems with ``n * m <= dense_max`` go to ``"emd"``; larger ones to ``"emd-shortlist"`` with the previous
-    solve's plan as ``plan_init`` (:class:`otbench.transport.carry.CarriedCertificate`), or, for the first,
-    the arcs of :func:`coarse_arcs`: they change the work, never the value, which is certified by the
-    solver's all-pairs dual check to 1e-9 relative.
+    Problems with ``n * m <= dense_max`` go to ``"emd"``; larger ones to ``"emd-shortlist"`` with
+    ``init = "multiscale"`` (the first shortlist from an exact plan between both measures on coarse grids)
+    and the previous solve's plan as ``plan_init`` (:class:`otbench.transport.carry.CarriedCertificate`):
+    they change the work, never the value, which is certified by the solver's all-pairs dual check to
+    1e-9 relative. Measured against the previous seeds (the kNN shortlist with the carried plan, the first
+    solve seeded by binned points): ``benchmarks/compare_metric_cost.py``, ``results/compare/metric_cost/``.
     """
     from ..transport.carry import CarriedCertificate
     from ..transport.solve import solve
@@ -94,59 +96,13 @@ def w1_series(prefixes, samples: np.ndarray, *, dense_max: int = DENSE_MAX):
         if prob.n * prob.m <= dense_max:
             res = solve(prob, "emd")
         else:
-            init = carried.plan_init(prob) if carried.ready else coarse_arcs(prob)
-            res = solve(prob, "emd-shortlist", plan_init=init)
+            res = solve(prob, "emd-shortlist", init="multiscale", plan_init=carried.plan_init(prob))
         if res.status != "optimal":
             raise RuntimeError(f"exact W1 not certified: status {res.status} ({res.message})")
         carried.keep(prob, res.plan, res.potentials[1])
         vals.append(float(res.value))
         plan = res.plan
     return np.array(vals, dtype=np.float64), plan
-
-
-def coarse_arcs(problem, cells: int = 32, per_point: int = 8):
-    """A first shortlist for a cold solve: the points binned on a ``cells x cells`` grid (each bin one point at
-    its mass centre, with its mass), the exact plan of that small problem against the samples (dense
-    ``"emd"``), and each bin's arcs shared among its points, ``per_point`` each in turn (so that a bin of
-    many points sending to many samples, e.g. Lloyd's agents at rest, adds at most ``per_point`` arcs a
-    point); returned as a plan whose support is those arcs.
-
-    It only seeds the shortlist: the far arcs that a kNN shortlist lacks (a trajectory far from the map's
-    mass) are there from the first round. Measured on the random walk's 8899 points of seed 0: 5 rounds
-    instead of 8, 34 s instead of 76 s on a busy core (``results/compare/w_solver_profile.txt``).
-    """
-    import scipy.sparse as sp
-
-    from ..transport.certificate import as_coo_parts
-    from ..transport.problem import TransportProblem
-    from ..transport.solve import solve
-
-    x = problem.x
-    span = float(np.ptp(x, axis=0).max()) or 1.0
-    g = np.clip(np.floor((x - x.min(axis=0)) / span * cells), 0, cells - 1).astype(np.int64)
-    _, inv = np.unique(g[:, 0] * cells + g[:, 1], return_inverse=True)
-    inv = inv.ravel()
-    mass = np.bincount(inv, problem.a)
-    centre = np.column_stack([np.bincount(inv, problem.a * x[:, 0]), np.bincount(inv, problem.a * x[:, 1])])
-    res = solve(TransportProblem(centre / mass[:, None], mass, problem.y, problem.b), "emd")
-    rc, cc, _ = as_coo_parts(res.plan)
-    members = np.argsort(inv, kind="stable")
-    first = np.searchsorted(inv[members], np.arange(len(mass)))
-    size = np.bincount(inv, minlength=len(mass))
-    order = np.argsort(rc, kind="stable")
-    rc, cc = rc[order], cc[order]
-    lo, hi = np.searchsorted(rc, np.arange(len(mass))), np.searchsorted(rc, np.arange(len(mass)), side="right")
-    rows, cols = [], []
-    for b in range(len(mass)):  # each point of bin b gets `per_point` of the bin's samples, in turn
-        pts, js = members[first[b]:first[b] + size[b]], cc[lo[b]:hi[b]]
-        if len(js) == 0:
-            continue
-        k = min(per_point, len(js))
-        idx = (np.arange(len(pts))[:, None] * k + np.arange(k)[None, :]) % len(js)
-        rows.append(np.repeat(pts, k))
-        cols.append(js[idx].ravel())
-    r, c = np.concatenate(rows), np.concatenate(cols)
-    return sp.coo_array((np.ones(len(r)), (r, c)), shape=(problem.n, problem.m))
 
 
 def w1(points: np.ndarray, samples: np.ndarray) -> float:

@@ -4,8 +4,10 @@ The dense network simplex (``ot.emd2`` on the full ``n x m`` squared-distance
 matrix) took 27-86 s for one W2 of a full-size trajectory measure (3600-8900
 points against 1600 samples) on this machine. Here, as in the W1 shortlist
 solver (``solvers/transport_shortlist.py``), ``ot.emd`` runs on a sparse set of
-arcs (each point's ``k`` nearest partners from both sides and a north-west-corner
-plan, so that a feasible plan is always there), every reduced cost
+arcs (by default the arcs of an exact squared-cost plan between both measures
+binned on coarse grids, :func:`otbench.transport.coarse.multiscale_arcs` with
+``power = 2``, or else each point's ``k`` nearest partners from both sides; and
+a north-west-corner plan, so that a feasible plan is always there), every reduced cost
 ``|x_i - y_j|^2 - u_i - v_j`` over all pairs is checked, the violated arcs join
 the shortlist, and this repeats until none is left. The answer is then
 certified: ``v`` made feasible by c-transforms gives a lower bound (weak
@@ -68,13 +70,27 @@ def _unique(keys):
     return s[np.concatenate([[True], s[1:] != s[:-1]])] if len(s) else s
 
 
-def _initial_keys(x, a, y, b, k, extra=None):
+#: Largest automatic coarse grid (``cells = None``), as in the W1 shortlist solver's ``init = "multiscale"``.
+AUTO_CELLS = 2000
+#: Most arcs the coarse plan may add to the first shortlist.
+MAX_COARSE_ARCS = 20_000_000
+
+
+def _initial_keys(x, a, y, b, k, extra=None, cells=0):
+    """The first shortlist: the coarse plan's arcs (``cells > 0``) or the kNN arcs, a north-west-corner
+    plan along ``x`` (feasibility) and ``extra``."""
     from ..transport.certificate import northwest_corner
+    from ..transport.coarse import multiscale_arcs
+    from ..transport.problem import TransportProblem
 
     m = len(y)
     oi, oj = np.argsort(x[:, 0], kind="stable"), np.argsort(y[:, 0], kind="stable")
     wi, wj, _ = northwest_corner(a[oi], b[oj])
-    parts = [_knn_keys(x, y, k, m, False), _knn_keys(y, x, k, m, True), oi[wi] * m + oj[wj]]
+    if cells > 0:
+        parts = [multiscale_arcs(TransportProblem(x, a, y, b), cells, MAX_COARSE_ARCS, power=2)]
+    else:
+        parts = [_knn_keys(x, y, k, m, False), _knn_keys(y, x, k, m, True)]
+    parts.append(oi[wi] * m + oj[wj])
     if extra is not None:
         parts.append(np.asarray(extra[0], np.int64) * m + np.asarray(extra[1], np.int64))
     return _unique(np.concatenate(parts))
@@ -118,11 +134,15 @@ def _upper_bound(x, a, y, b, G):
 
 
 def w2_shortlist(x: np.ndarray, a: np.ndarray, y: np.ndarray, b: np.ndarray, *, k: int = 20,
-                 add_per_row: int = 20, max_rounds: int = 100, rtol: float = 1e-9, arcs_init=None) -> W2Result:
+                 add_per_row: int = 20, max_rounds: int = 100, rtol: float = 1e-9, arcs_init=None,
+                 cells: int | None = None) -> W2Result:
     """Exact, certified W2 between ``Σ a_i δ_{x_i}`` and ``Σ b_j δ_{y_j}`` (positive masses, equal totals).
 
+    ``cells``: the first shortlist holds the arcs of the exact squared-cost plan between both measures
+    binned on grids of about ``cells`` occupied cells (``None``: a third of the smaller side, at most
+    :data:`AUTO_CELLS`); ``0``: each point's ``k`` nearest partners from both sides instead.
     ``arcs_init``: ``(rows, cols)`` of extra arcs for the first shortlist (e.g. the support of the W1
-    plan of the same measures); they change the work, never the certified value.
+    plan of the same measures). Both change the work, never the certified value.
 
     Raises
     ------
@@ -138,9 +158,13 @@ def w2_shortlist(x: np.ndarray, a: np.ndarray, y: np.ndarray, b: np.ndarray, *, 
         raise ValueError("x, y must be (n, 2), (m, 2) with masses a (n,), b (m,)")
     if not (np.all(a > 0) and np.all(b > 0)):
         raise ValueError("masses a and b must be > 0")
+    if cells is not None and (isinstance(cells, bool) or not isinstance(cells, (int, np.integer))
+                              or not 0 <= cells <= 10_000):
+        raise ValueError(f"cells must be None (automatic) or an integer in [0, 10000], got {cells!r}")
+    cells = max(1, min(AUTO_CELLS, min(len(x), len(y)) // 3)) if cells is None else int(cells)
     scale = float(np.ptp(np.concatenate([x, y]), axis=0).max()) or 1.0
     xs, ys, an, bn = x / scale, y / scale, a / a.sum(), b / b.sum()  # the simplex's tolerances are absolute
-    m, keys, rounds = len(ys), _initial_keys(xs, an, ys, bn, k, arcs_init), 0
+    m, keys, rounds = len(ys), _initial_keys(xs, an, ys, bn, k, arcs_init, cells), 0
     while True:
         rounds += 1
         i, j = np.divmod(keys, m)
