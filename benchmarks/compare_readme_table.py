@@ -8,6 +8,7 @@ the early steps of ``curves_early.parquet`` when there is one (``benchmarks/comp
 also draws ``w_curves_with_early.png``)::
 
     python benchmarks/compare_readme_table.py results/compare/paper_full_20 > results/compare/paper_full_20/readme_tables.md
+    python benchmarks/compare_readme_table.py results/compare/paper_full_20_all --steps 250,500,1000,1500,2000,3000
 """
 
 from __future__ import annotations
@@ -60,8 +61,8 @@ def paired(runs: pd.DataFrame, ref: str = "paper") -> list[str]:
     return out
 
 
-def along(curves: pd.DataFrame) -> list[str]:
-    steps = sorted(curves["step"].unique())
+def along(curves: pd.DataFrame, steps=None) -> list[str]:
+    steps = sorted(curves["step"].unique()) if steps is None else sorted(steps)
     out = ["| strategy | " + " | ".join(f"t = {s}" for s in steps) + " |", "|---|" + "---|" * len(steps)]
     for name, g in curves.groupby("strategy"):
         out.append(f"| {name} | " + " | ".join(_cell(g[g["step"] == s]["w"], 1) for s in steps) + " |")
@@ -71,6 +72,7 @@ def along(curves: pd.DataFrame) -> list[str]:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("folder", type=Path)
+    p.add_argument("--steps", help="comma-separated grid steps for the W1-along-the-run table (default: all)")
     args = p.parse_args(argv)
     runs = pd.read_parquet(args.folder / "runs.parquet")
     curves = pd.read_parquet(args.folder / "curves.parquet")
@@ -88,7 +90,10 @@ def main(argv=None) -> int:
           f"({len(seeds)}); at step M; mean [95 % Student-t CI] over seeds.\n")
     print("\n".join(summary(runs)) + "\n")
     print("\n".join(paired(runs)) + "\n")
-    print("\n".join(along(curves)) + "\n")
+    steps = None if args.steps is None else [int(t) for t in args.steps.split(",")]
+    if steps is not None and not set(steps) <= set(curves["step"]):
+        raise SystemExit(f"--steps: {sorted(set(steps) - set(curves['step']))} not on the grid of {args.folder}")
+    print("\n".join(along(curves, steps)) + "\n")
     solves = runs.groupby("strategy")[["metric_seconds", "exact_solves"]].median()
     print("Median per run of the metrics' time (exact W solves and the rest) and of the exact solves:\n")
     print("| strategy | metric seconds (median) | exact solves (median) |\n|---|---|---|")

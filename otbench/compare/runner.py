@@ -38,10 +38,10 @@ class CompareSettings:
     agent_curves : bool
         Each agent's exact W on the whole grid (else at the last grid step only).
     w2 : bool
-        Compute the exact W2 at the last grid step (else NaN: at the paper's size it is the most expensive
-        solve of a run, 3-60 s).
+        Compute the exact W2 at the last grid step (else NaN: at the paper's size one W2 took 1-5 s,
+        ``results/compare/metric_cost/after.txt``).
     agent_w : bool
-        Compute each agent's exact W1 (else NaN: at the paper's size each costs about one team solve).
+        Compute each agent's exact W1 (else NaN: at the paper's size 0.3-1 s an agent, same file).
     """
 
     every: int = 25
