@@ -49,6 +49,33 @@ def machine() -> dict[str, str]:
     return info
 
 
+def contact_tests(sc, samples) -> tuple[int | None, int | None]:
+    """``(tests, merges)``: how many contact tests and merges one more run makes (None on a tree without the skip)."""
+    try:
+        from otbench.engine import _turn_kernels as tk
+    except ImportError:
+        return None, None
+    if not hasattr(tk, "nearest_other"):
+        return None, None
+    counts = {"tests": 0, "merges": 0}
+    test, merge = tk.nearest_other, tk.merge
+
+    def counted_test(*a):
+        counts["tests"] += 1
+        return test(*a)
+
+    def counted_merge(*a):
+        counts["merges"] += 1
+        return merge(*a)
+
+    tk.nearest_other, tk.merge = counted_test, counted_merge
+    try:
+        otbench.explore(sc, samples)
+    finally:
+        tk.nearest_other, tk.merge = test, merge
+    return counts["tests"], counts["merges"]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=7, help="timed runs (default 7)")
@@ -100,6 +127,10 @@ def main(argv: list[str] | None = None) -> int:
     if "compile_seconds" in res.timings:
         print(f"  compile/load    {results[0].timings['compile_seconds']:.3f} s in the first timed run "
               "(0: done by the warm-up in this process)")
+    tests, merges = contact_tests(sc, samples)
+    if tests is not None:
+        print(f"contact tests     {tests} of {n_steps} agent turns ran the test (the rest skipped it: no agent could "
+              f"have come within r_comm since); {merges} merges")
     verdict = "meets" if med <= 0.03 else "MISSES"
     print(f"target            median {med * 1e3:.1f} ms vs 30 ms: {verdict}")
     return 0

@@ -18,6 +18,8 @@ class Strategy(BaseStrategy):
     source = "where the rule comes from (paper, code)"
     parameters = {}  # default keyword parameters (self.params holds the run's values)
     paths = ("reference",)  # the speed paths it runs on: "reference" works with any strategy
+    bounded_moves = False  # True only if every turn moves the agent by at most u_max * dt (lets the compiled
+    #                        path skip contact tests that cannot succeed; a longer move would then go unseen)
 
     def start(self, run, views, hand, planner):
         def turn(k: int, step: int) -> Turn:

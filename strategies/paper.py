@@ -29,7 +29,8 @@ class Strategy(BaseStrategy):
     source = "Kabir & Lee, arXiv 2009.14434, Algorithm 1 and eq. (4)-(9)"
     parameters = {}
     paths = ("indexed", "compiled", "reference")
-    bounded_moves = True  # (eq. 8 moves at most u_max * dt: clamped at the goal, or exactly that, literal)
+    # eq. (8) moves at most u_max * dt, clamped or literal (a subclass that moves otherwise sets this False)
+    bounded_moves = True
 
     def start(self, run, views, hand, planner):
         turn = PaperTurn(run, views, hand, planner)

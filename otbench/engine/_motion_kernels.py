@@ -7,9 +7,10 @@ square of each scaled coordinate, a compensated sum and one differential correct
 the square root), faithfully and almost always correctly rounded, and so different from
 libm's in the last bit now and then. :func:`py_hypot` is that algorithm for two
 coordinates, written again here so that the indexed path can take the whole turn in one
-kernel call: CPython 3.8-3.11's (Veltkamp's split, three compensated terms) or 3.12's
-(Dekker's exact product, where CPython takes ``fma``: the same exact error of ``x * x``),
-the one of the running interpreter. ``tests/engine/test_motion.py`` compares both
+kernel call: CPython 3.11's (Veltkamp's split, three compensated terms) or 3.12's, also
+3.13's (Dekker's exact product, where CPython takes ``fma``: the same exact error of
+``x * x``), the one of the running interpreter; they differ only where both coordinates
+are subnormal. ``tests/engine/test_motion.py`` compares both
 functions with CPython's on random, huge, tiny, subnormal, zero, infinite and NaN
 coordinates, and :func:`agrees_with_cpython` checks a battery once per process before
 the engine relies on it.
@@ -63,7 +64,7 @@ def _split(x):
 
 @_jit
 def _norm2_311(x0, x1, mx):
-    """CPython 3.8-3.11's ``vector_norm`` for two finite coordinates ``x0, x1 >= 0`` of maximum ``mx > 0``."""
+    """CPython 3.11's ``vector_norm`` (also 3.10's) for two finite coordinates ``x0, x1 >= 0`` of maximum ``mx > 0``."""
     csum, frac1, frac2, frac3 = 1.0, 0.0, 0.0, 0.0
     _, max_e = math.frexp(mx)
     if max_e < -1023:  # (ldexp(1.0, -max_e) would overflow: divide by the maximum instead)
@@ -130,7 +131,7 @@ def _norm2_312(x0, x1, mx):
     return unscale * (h / scale)
 
 
-#: the ``vector_norm`` of the running interpreter (3.12 replaced 3.8-3.11's three-term sum)
+#: the ``vector_norm`` of the running interpreter (3.12 replaced 3.11's three-term sum)
 _norm2 = _norm2_311 if sys.version_info < (3, 12) else _norm2_312
 
 
@@ -170,6 +171,24 @@ def move_xy(x, y, gx, gy, u_max, dt, literal):
     return x + f * dx, y + f * dy
 
 
+#: Pairs (float.hex) where CPython 3.11 and 3.12's hypot differ (both coordinates subnormal, where 3.11 divides by
+#: the maximum and 3.12 rescales by DBL_MIN), so that the battery tells the two variants apart.
+_VARIANT_PAIRS = (
+    ("-0x0.09e8b62898297p-1022", "-0x0.09e8be8a8fb9dp-1022"),
+    ("-0x0.363b3c95bd9cdp-1022", "-0x0.363b3c95bd9cdp-1022"),
+    ("-0x0.0f67819ea90afp-1022", "-0x0.0f67819ea9175p-1022"),
+    ("-0x0.00a786009604ep-1022", "-0x0.01360e91c97b3p-1022"),
+    ("0x0.00d666b0e184cp-1022", "-0x0.060662d8fda40p-1022"),
+    ("0x0.01a98966d57c3p-1022", "0x0.0e1b222919f3ep-1022"),
+    ("-0x0.0201514c0d114p-1022", "-0x0.362a87bb7c254p-1022"),
+    ("-0x0.0092ec058633bp-1022", "0x0.1b40024584dc2p-1022"),
+    ("0x0.0130dcba50a37p-1022", "0x0.348afff3ca524p-1022"),
+    ("-0x0.015b6e4888052p-1022", "-0x0.039d2525256d7p-1022"),
+    ("0x0.00e9b5ab5ea84p-1022", "0x0.2278c04fffc88p-1022"),
+    ("-0x0.00b51af410bd0p-1022", "0x0.246c57cb28529p-1022"),
+)
+
+
 def agrees_with_cpython() -> bool:
     """Whether :func:`py_hypot` gives this interpreter's ``math.hypot`` on a fixed battery of coordinates
     (random at every scale, near-ties, subnormals, zeros, infinities, NaN); checked once per process.
@@ -187,6 +206,7 @@ def agrees_with_cpython() -> bool:
                             a[200:] * (1.0 + rng.normal(size=200) * 1e-9)])
         edge = [0.0, -0.0, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, math.inf, -math.inf, math.nan, 1.0]
         pairs = list(zip(a.tolist(), b.tolist())) + [(x, y) for x in edge for y in edge]
+        pairs += [(float.fromhex(x), float.fromhex(y)) for x, y in _VARIANT_PAIRS]
         _AGREES = all(_same(math.hypot(x, y), float(py_hypot(x, y))) for x, y in pairs)
     return _AGREES
 

@@ -1,10 +1,14 @@
 """Compiled pieces of one agent turn on the indexed path (:class:`otbench.engine.paths.IndexedViews`).
 
 Each kernel here strings together kernels of :mod:`otbench.engine._kernels` that the
-loop used to call one by one from Python, so that a turn crosses from Python into
-compiled code three times (contact, candidates and goal, hand-out) instead of seven. They add no
-arithmetic of their own: the same kernels run in the same order on the same
-buffers, so the run is the same bit for bit (the identical-run tests in
+loop used to call one by one from Python, so that the paper's turn crosses from Python
+into compiled code once (:func:`paper_turn_brute`: candidates and goal, move, search,
+hand-out and the bound's sum), plus a contact test where one is due (:func:`nearest_other`)
+and a merge where agents meet. Their only arithmetic of their own is the move
+(:mod:`otbench.engine._motion_kernels`, CPython's ``hypot`` to the bit) and a short plan's
+objective (:mod:`otbench.engine._dot_kernels`, ``np.dot``'s float), each used only where a
+battery checked once per process confirms it; otherwise the same kernels run in the same
+order on the same buffers, so the run is the same bit for bit (the identical-run tests in
 ``tests/engine/test_engine.py`` check it).
 
 A call into a kernel costs about 50-75 ns per array argument, so the indexed path

@@ -630,6 +630,13 @@ def test_paper_scenario_scaled_down_runs_and_checks():
 # -- the three paths (indexed, compiled, reference) and the engine's speed options --------------
 
 
+def _need_kernels():
+    """Skip where the engine's numba kernels cannot run (numba absent, or OTBENCH_DISABLE_NUMBA set)."""
+    kernels = pytest.importorskip("otbench.engine._kernels")
+    if kernels.load() is None:
+        pytest.skip("numba kernels not available here")
+
+
 def _three_paths(sc, Y=None, **kw):
     """The run on the indexed path (default), the compiled path (an observer) and the numpy reference."""
     kernels = pytest.importorskip("otbench.engine._kernels")
@@ -865,7 +872,8 @@ def test_the_warm_up_never_calls_the_callers_solver():
 def test_whole_turn_kernel_gives_the_stage_by_stage_run(monkeypatch, h, changes):
     """The indexed path's one-call turn (candidates, goal, compiled move, hand-out) gives the run of its turn
     stage by stage (Python's move), with the brute-force and the Held-Karp goal and both readings of eq. (8)."""
-    mk = pytest.importorskip("otbench.engine._motion_kernels")
+    _need_kernels()
+    from otbench.engine import _motion_kernels as mk
     from otbench.engine import paths
 
     calls = []
@@ -898,7 +906,7 @@ def test_skipped_contact_tests_change_nothing(exploration):
     """The indexed path's skipped contact tests (no agent can have closed the gap since the last one) give the run
     of testing at every turn: the same contacts, merges and everything else."""
     sc, Y = exploration
-    pytest.importorskip("numba")
+    _need_kernels()
     from otbench.engine import paths
 
     skipping = explore(sc, Y, path="indexed")
@@ -930,7 +938,9 @@ def test_agents_closing_in_meet_at_the_reference_turn(offset, r_comm):
 def test_kernel_objective_is_numpys_dot_or_not_used(monkeypatch):
     """A plan's objective added in the hand-out kernel (where the battery says it is this machine's np.dot) gives
     the run of np.vdot from Python, W~ included, and the battery's verdict agrees with a fresh comparison."""
-    dk = pytest.importorskip("otbench.engine._dot_kernels")
+    _need_kernels()
+    from otbench.engine import _dot_kernels as dk
+
     rng = np.random.default_rng(5)
     agree = True
     for n in range(1, dk.MAX_N + 1):
@@ -943,3 +953,24 @@ def test_kernel_objective_is_numpys_dot_or_not_used(monkeypatch):
     from_python = explore(sc, path="indexed")
     assert runs_equal(in_kernel, from_python)
     assert np.array_equal(in_kernel.steps["w_tilde"], from_python.steps["w_tilde"])
+
+
+@pytest.mark.parametrize("offset", [0.0, 2.0**30])
+@pytest.mark.parametrize("r_comm", [10.5, 10.0, 11.0])
+def test_head_on_agents_meet_at_the_counted_turn(offset, r_comm):
+    """Two agents walking head-on at exactly 1 a turn (literal eq. 8, binary-exact coordinates, also 2**30 from the
+    origin) meet at the turn a hand count gives and the reference finds: a contact-test skip longer by even one
+    move in a thousand would test too late."""
+    _need_kernels()
+    o = offset
+    Y = np.full((4, 2), (o + 50.0, o + 20.0))
+    sc = Scenario(domain=(o + 100.0, o + 40.0), means=((o + 50.0, o + 20.0),), covariances=(((1.0, 0.0), (0.0, 1.0)),),
+                  mixture_weights=(1.0,), N=4, M=60, starts=((o + 0.0, o + 20.0), (o + 100.0, o + 20.0)), h=1,
+                  u_max=1.0, r_comm=r_comm, seed=0, readings=Readings(motion="literal"))
+    a, b, c = _three_paths(sc, Y)
+    assert runs_equal(a, b) and runs_equal(a, c)
+    # turn n (from 0: agent 0 at step 1, agent 1 at step 1, agent 0 at step 2, ...) tests a gap of 100 - n; the first
+    # gap <= r_comm is at n = ceil(100 - r_comm): agent n % 2 at step n // 2 + 1
+    n = math.ceil(100 - r_comm)
+    first = a.contacts[0]
+    assert (first.step, first.agent) == (n // 2 + 1, n % 2)

@@ -103,7 +103,9 @@ any_float = st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True)
 
 
 def _kernels():
-    pytest.importorskip("numba")
+    kernels = pytest.importorskip("otbench.engine._kernels")
+    if kernels.load() is None:
+        pytest.skip("numba kernels not available here")
     from otbench.engine import _motion_kernels
 
     return _motion_kernels
@@ -120,7 +122,8 @@ def test_compiled_hypot_is_cpythons_on_any_floats(a, b):
 
 
 def test_compiled_hypot_is_cpythons_at_every_scale():
-    """On 200,000 random pairs from 1e-320 to 1e300, near-ties and subnormal pairs, no bit differs from CPython's."""
+    """On 200,000 random pairs (at every scale from 1e-320 to 1e300, near-ties, subnormal pairs and ordinary
+    coordinates), no bit differs from CPython's."""
     import numpy as np
 
     mk = _kernels()
@@ -147,8 +150,25 @@ def test_compiled_move_is_the_reference_move(position, goal, u_max, dt, mode):
 @given(st.tuples(any_float, any_float), st.tuples(any_float, any_float), st.floats(1e-300, 1e300), st.floats(1e-3, 1e3),
        st.sampled_from(["clamped", "literal"]))
 def test_compiled_move_is_the_reference_move_at_extremes(position, goal, u_max, dt, mode):
-    """At any finite or infinite coordinates (NaN where the reference gives NaN), the same floats as motion.move."""
+    """At any finite coordinates, huge speeds and tiny steps included, the same floats as motion.move (NaN where it
+    gives NaN)."""
     assume(all(math.isfinite(c) for c in (*position, *goal)))
     got = tuple(map(float, _kernels().move_xy(position[0], position[1], goal[0], goal[1], u_max, dt, mode == "literal")))
     want = move(position, goal, u_max, dt, mode)
     assert all(_same(g, w) for g, w in zip(got, want))
+
+
+def test_both_cpython_hypot_variants_on_the_pairs_where_311_and_312_differ():
+    """Each ported vector_norm gives its own CPython's math.hypot on the 109 pairs (of 500,000 random ones) where
+    CPython 3.11.7 and 3.12.1 differ, and on 40 where they agree (outputs recorded under both interpreters)."""
+    import pathlib
+
+    mk = _kernels()
+    rows = [line.split() for line in (pathlib.Path(__file__).parents[1] / "data" / "hypot_cpython_311_312.txt")
+            .read_text().splitlines() if line and not line.startswith("#")]
+    assert len(rows) == 149
+    for name, col, norm in (("3.11", 2, mk._norm2_311), ("3.12", 3, mk._norm2_312)):
+        for row in rows:
+            a, b, want = float.fromhex(row[0]), float.fromhex(row[1]), float.fromhex(row[col])
+            x0, x1 = abs(a), abs(b)
+            assert float(norm(x0, x1, max(x0, x1))) == want, (name, row)

@@ -119,7 +119,9 @@ class _Teleport(BaseStrategy):
 def test_a_strategy_with_long_moves_gets_every_contact_test():
     """A strategy that moves farther than u_max * dt (not bounded_moves) is tested for contact at every turn on the
     compiled path, so its contacts are the numpy reference's, though skipping would have missed some."""
-    pytest.importorskip("numba")
+    kernels = pytest.importorskip("otbench.engine._kernels")
+    if kernels.load() is None:
+        pytest.skip("numba kernels not available here")
     from otbench.scenario import paper_scenario
 
     sc = paper_scenario().replace(N=200, M=40, u_max=0.5, r_comm=15.0)
