@@ -156,13 +156,12 @@ FLOOR = {
 
 def _floor(env: dict, repeats: int) -> None:
     """The import floor of a warm run with the figure: each import alone in a fresh process, timed from outside."""
-    print("
-import floor (each line a fresh `python -c`, timed from outside; no otbench code runs):")
+    print("\nimport floor (each line a fresh `python -c`, timed from outside; no otbench code runs):")
     times: dict[str, list[float]] = {k: [] for k in FLOOR}
     for _ in range(repeats):  # (interleaved)
         for k, code in FLOOR.items():
             t = time.perf_counter()
-            _py(code + "\nprint()", env)
+            _py(code + "\nprint(1)", env)
             times[k].append(time.perf_counter() - t)
     for k, xs in times.items():
         print(f"  {k:<52} wall {_stats(xs)}")
