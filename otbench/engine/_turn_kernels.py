@@ -71,8 +71,8 @@ from ._dot_kernels import MAX_N, short_dot
 from ._motion_kernels import move_xy
 from ._plan_kernels import best_goal_dp
 
-__all__ = ["AVAILABLE", "layout", "in_contact", "nearest_other", "search", "candidates", "plan_brute", "plan_dp", "hand_out", "remaining",
-           "paper_turn_brute", "paper_turn_dp"]
+__all__ = ["AVAILABLE", "layout", "nearest_other", "search", "candidates", "plan_brute", "plan_dp", "hand_out",
+           "remaining", "paper_turn_brute", "paper_turn_dp"]
 
 #: sizes at the head of L
 N_, NA_, K_, NC_, NSEL_, GX_, GY_ = range(7)
@@ -103,24 +103,11 @@ def layout(n_agents: int, N: int, K: int, n_cells: int, n_select: int, gx: int, 
 
 
 @_jit
-def in_contact(P, present, k, r_comm):
-    """Whether some present agent is within ``r_comm`` of agent ``k`` (the first test of ``contact_group``).
-
-    Where it is not, agent ``k``'s contact group is ``[k]`` under every reading;
-    this test allocates nothing, so the common case costs one short call.
-    """
-    xk, yk = P[k, 0], P[k, 1]
-    for q in range(P.shape[0]):
-        if q != k and present[q] and math.hypot(P[q, 0] - xk, P[q, 1] - yk) <= r_comm:
-            return True
-    return False
-
-
-@_jit
 def nearest_other(P, present, k):
     """The smallest ``hypot(x_q - x_k, y_q - y_k)`` (the contact test's distance) over the present agents
-    ``q != k`` whose distance is not NaN; NaN where there is none (so that ``d <= r_comm`` is the contact
-    test of :func:`in_contact`, for every ``r_comm``)."""
+    ``q != k`` whose distance is not NaN; NaN where there is none. So ``d <= r_comm`` is the first test of
+    ``contact_group`` for every ``r_comm`` (some present agent within reach), and ``d`` also says how far
+    the nearest one is (:meth:`otbench.engine.paths._LoggedMerges.exchange` skips tests with it)."""
     xk, yk = P[k, 0], P[k, 1]
     best, found = math.inf, False
     for q in range(P.shape[0]):
