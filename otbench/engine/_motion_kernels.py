@@ -32,34 +32,21 @@ _DBL_MIN = 2.2250738585072014e-308
 
 
 @_jit
-def _square(x):
-    """``(hi, lo)`` with ``hi = fl(x * x)`` and ``hi + lo == x * x`` exactly (Dekker, with Veltkamp's split)."""
-    z = x * x
-    t = _SPLIT * x
-    hx = t - (t - x)
-    lx = x - hx
-    return z, ((hx * hx - z) + 2.0 * (hx * lx)) + lx * lx
-
-
-@_jit
-def _mul(x, y):
-    """``(hi, lo)`` with ``hi = fl(x * y)`` and ``hi + lo == x * y`` exactly (Dekker's product)."""
-    z = x * y
-    t = _SPLIT * x
-    hx = t - (t - x)
-    lx = x - hx
-    t = _SPLIT * y
-    hy = t - (t - y)
-    ly = y - hy
-    return z, ((hx * hy - z) + hx * ly + lx * hy) + lx * ly
-
-
-@_jit
 def _split(x):
     """Veltkamp's split: ``hi + lo == x`` with ``hi`` of 26 significant bits."""
     t = x * _SPLIT
     hi = t - (t - x)
     return hi, x - hi
+
+
+@_jit
+def _mul(x, y):
+    """``(hi, lo)`` with ``hi = fl(x * y)`` and ``hi + lo == x * y`` exactly (Dekker's product: the exact error
+    that CPython 3.12 gets from ``fma``)."""
+    z = x * y
+    hx, lx = _split(x)
+    hy, ly = _split(y)
+    return z, ((hx * hy - z) + hx * ly + lx * hy) + lx * ly
 
 
 @_jit
@@ -115,7 +102,7 @@ def _norm2_312(x0, x1, mx):
     scale = math.ldexp(1.0, -max_e)
     csum, frac1, frac2 = 1.0, 0.0, 0.0
     for x in (x0 * scale, x1 * scale):
-        hi, lo = _square(x)
+        hi, lo = _mul(x, x)
         s = csum + hi  # (the fast two-sum: csum >= 1 > hi)
         frac2 += hi - (s - csum)
         csum = s
