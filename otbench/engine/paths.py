@@ -76,6 +76,8 @@ class _Views:
         self.Yx = np.ascontiguousarray(Y[:, 0], dtype=np.float64)
         self.Yy = np.ascontiguousarray(Y[:, 1], dtype=np.float64)
         self.Yc = np.ascontiguousarray(Y, dtype=np.float64)  # (x, y) side by side: one cache line per point
+        # the largest |coordinate| of a sample or a start (an agent stays within one step of these)
+        self.coord_scale = max(float(np.abs(self.Yc).max(initial=0.0)), max(abs(c) for p in run.positions for c in p))
         self.view_rows = list(run.views)
         self.alone = [[k] for k in range(run.n_agents)]  # (the group of an agent in contact with nobody)
 
@@ -251,12 +253,10 @@ class _LoggedMerges:
         reach = sc.u_max * sc.dt
         # a position is within one step of a sample or at its start, so each of its coordinates is below C;
         # one move's rounding is well below 1e-15 C, and a computed distance is within 1e-15 of its own size
-        coords = [abs(c) for p in run.positions for c in p] + [float(np.abs(self.Yc).max(initial=0.0))]
-        c = max(coords) + reach
+        c = self.coord_scale + reach
         self.step_bound = reach * (1.0 + 1e-9) + 1e-15 * c
         self.r_margin = 1e-9 * c
         if not self.bounded_moves:  # (the strategy does not promise u_max * dt a turn: test at every turn)
-            self.apart_until = [-math.inf] * run.n_agents
             self.step_bound = math.inf
 
     def _apart_for(self, d: float) -> float:
@@ -404,12 +404,10 @@ class IndexedViews(_LoggedMerges, _Views):
         sec(self.F, tk.GRID, 4)[:] = (grid.x0, grid.y0, grid.cs, grid.slack)
         self.cbuf, self.cdst = sec(self.I, tk.CBUF, self.n_select), sec(self.F, tk.CDST, self.n_select)
         self.plan_unitsf, self.plan_d = sec(self.F, tk.PUNITSF, n_near), sec(self.F, tk.PD, n_near)
-        # a plan of n > 1 points: its objective from these (units, distances) views, by BLAS ddot as the reference's
-        # np.dot (np.vdot takes the same ddot for float64 vectors, with less of numpy's dispatch around it)
+        # a plan of n > 1 points: its (units, distances) as views, for :meth:`_complete`
         self.plan_pairs = [(self.plan_unitsf[:n], self.plan_d[:n]) for n in range(n_near + 1)]
         # no coordinate an agent can reach comes near overflow in dx*dx + dy*dy (see _turn_kernels.remaining)
-        reach = max(float(np.abs(self.Yc).max(initial=0.0)), max(abs(c) for p in run.positions for c in p))
-        self.plain = reach + run.scenario.u_max * run.scenario.dt < 1e149
+        self.plain = self.coord_scale + run.scenario.u_max * run.scenario.dt < 1e149
         self.L[tk.CAP_], self.L[tk.PLAIN_] = run.cap, self.plain
         self.L[tk.LITERAL_] = run.scenario.readings.motion == "literal"
         self.L[tk.DOT_] = _dot_kernels.matches_numpy()  # (else a plan's objective is np.vdot's, from here)
@@ -472,15 +470,24 @@ class IndexedViews(_LoggedMerges, _Views):
         want = step % self.every == 0 or self.totals[k] == mass  # (the bound will ask for this sum)
         nsel, objective, self.log_len, rest = self._fill(k, x, y, mass, step, self.log_j, self.log_len, self.logging,
                                                          want)
-        if not nsel:
-            nsel, units, dsel, objective = self._hand_out_many(k, step, new, mass)
-            want = False
-            if nsel > 1:
-                objective = float(np.vdot(units[:nsel], dsel[:nsel]))
-        elif nsel > 1 and objective != objective:  # (NaN: not added by the kernel)
-            objective = float(np.vdot(*self.plan_pairs[nsel]))
+        if not nsel or objective != objective:
+            objective, want = self._complete(k, step, new, mass, nsel, want)
         self._rest_k, self._rest_v = (k, rest) if want else (-1, math.nan)
         return objective, False, None, None, None
+
+    def _complete(self, k: int, step: int, new, mass: int, nsel: int, want: bool) -> tuple[float, bool]:
+        """The hand-out kernel left the plan's objective to Python: ``(objective, want)``.
+
+        ``nsel = 0``: the listed points could not take the whole mass, so more are listed and handed out
+        from ``new`` (:meth:`_hand_out_many`), and the bound's sum is not the kernel's (``want`` False);
+        else the kernel did not add a plan of ``nsel > 1`` points (not this machine's ``np.dot``). Either
+        way the objective is ``np.dot(units, d)``'s float, by ``np.vdot`` (the same BLAS ``ddot`` for
+        float64 vectors, with less of numpy's dispatch around it).
+        """
+        if not nsel:
+            nsel, units, dsel, objective = self._hand_out_many(k, step, new, mass)
+            return (float(np.vdot(units[:nsel], dsel[:nsel])) if nsel > 1 else objective), False
+        return float(np.vdot(*self.plan_pairs[nsel])), want
 
     def paper_turn(self, perms: np.ndarray | None, staged):
         """The paper strategy's turn function in one kernel call a turn: :meth:`candidates_and_goal` (eq. 4-5),
@@ -493,9 +500,8 @@ class IndexedViews(_LoggedMerges, _Views):
         """
         kernel = self._turn_brute if perms is not None else self._turn_dp
         perms = perms if perms is not None else np.zeros((0, 0), np.int64)  # (the Held-Karp kernel reads none)
-        positions, totals, cap, every, n_near, many = self.positions, self.totals, self.cap, self.every, self.n_near, \
-            self._hand_out_many
-        pairs, new_turn, nan, vdot, logging = self.plan_pairs, tuple.__new__, math.nan, np.vdot, self.logging
+        positions, totals, cap, every, n_near = self.positions, self.totals, self.cap, self.every, self.n_near
+        complete, new_turn, nan, logging = self._complete, tuple.__new__, math.nan, self.logging
 
         def turn(k: int, step: int) -> Turn:
             if self.log_len + n_near > len(self.log_j):
@@ -508,13 +514,8 @@ class IndexedViews(_LoggedMerges, _Views):
             if code == 1:
                 return staged(k, step)
             new = (x, y)
-            if code == 2:  # (moved; the listed points cannot take the whole mass)
-                nsel, units, dsel, objective = many(k, step, new, mass)
-                want = False
-                if nsel > 1:
-                    objective = float(vdot(units[:nsel], dsel[:nsel]))
-            elif nsel > 1 and objective != objective:  # (NaN: not added by the kernel)
-                objective = float(vdot(*pairs[nsel]))
+            if code == 2 or objective != objective:  # (moved, but more points must be listed; or NaN: not added)
+                objective, want = complete(k, step, new, mass, nsel, want)
             self._rest_k, self._rest_v = (k, rest) if want else (-1, nan)
             # (Turn's fields in order, without the named tuple's Python-level constructor)
             return new_turn(Turn, (prev, new, goal, m, mass, objective, False, None, None, None, None))
