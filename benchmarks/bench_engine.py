@@ -68,11 +68,25 @@ def contact_tests(sc, samples) -> tuple[int | None, int | None]:
         counts["merges"] += 1
         return merge(*a)
 
+    made = []  # (the one-call agent turn tests contact inside its kernel: it counts them itself)
+    try:
+        from otbench.engine import whole
+    except ImportError:
+        whole = None
+    if whole is not None:
+        init = whole.WholeTurns.__init__
+        whole.WholeTurns.__init__ = lambda self, *a: (made.append(self), init(self, *a))[1]
     tk.nearest_other, tk.merge = counted_test, counted_merge
     try:
-        otbench.explore(sc, samples)
+        res = otbench.explore(sc, samples)
     finally:
         tk.nearest_other, tk.merge = test, merge
+        if whole is not None:
+            whole.WholeTurns.__init__ = init
+    if made:
+        from otbench.engine import _agent_kernels as ak
+
+        return counts["tests"] + int(made[0].S[ak.TESTS]), len(res.contacts)
     return counts["tests"], counts["merges"]
 
 

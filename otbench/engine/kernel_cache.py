@@ -34,9 +34,10 @@ _RENT: dict[str, float] = {}  # rent by key in this process (where the file cann
 
 
 def _modules():
-    from . import _dot_kernels, _kernels, _motion_kernels, _plan_kernels, _turn_kernels
+    from . import _agent_kernels, _dot_kernels, _kernels, _motion_kernels, _plan_kernels, _turn_kernels
 
-    return (_kernels, _plan_kernels, _turn_kernels, _motion_kernels, _dot_kernels) if _kernels.AVAILABLE else ()
+    mods = (_kernels, _plan_kernels, _turn_kernels, _agent_kernels, _motion_kernels, _dot_kernels)
+    return mods if _kernels.AVAILABLE else ()
 
 
 def _dispatchers() -> dict[str, object]:

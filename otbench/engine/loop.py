@@ -145,47 +145,81 @@ def explore(
 
 def _loop(run, views, turn, hand, every, compile_seconds, observers, progress) -> ExplorationResult:
     """The loop of Algorithm 1 (steps 1-5 of the module docstring), from the prepared run."""
-    clock, nan = time.perf_counter, math.nan
-    tc = tt = tb = to = 0.0  # seconds in contact, turn, bound, observe
-    done, totals, exchange, advance, record = run.done, run.totals, views.exchange, run.advance, run.record
+    clock = time.perf_counter
+    stages = StagedTurn(run, views, turn, every, observers)
+    play = views.whole_turns(turn, stages) if hasattr(views, "whole_turns") and not observers else stages
     agents = range(run.n_agents)
     t_start = clock()
     step = 0
     while run.status == "completed":
         step += 1
+        if step > run.M:  # (the guard reads the run's state)
+            play.sync()
         run.check_step(step)
         acted = False
         for k in agents:  # Algorithm 1: the agents one after another, in index order
-            if done[k]:
-                continue
-            t0 = clock()
-            group = exchange(k, step)  # 1. contact and merge (eq. 9)
-            t1 = clock()
-            tc += t1 - t0
-            if totals[k] == 0:  # 2. its view is empty: the agent has finished
-                run.finish(k)
-                continue
-            tr = turn(k, step)  # 3. candidates, plan (eq. 4-5), move (eq. 8), hand-out (LP 7)
-            t2 = clock()
-            tt += t2 - t1
-            if tr.failure is not None:
-                run.fail(step, k, tr.failure)
+            outcome = play(k, step)  # stages 1-5 of agent k's turn
+            if outcome is None:  # (the per-step solver failed: the run stops here)
                 break
-            w_tilde = advance(k, tr)  # 4. W~ and Theorem 1's bound (eq. 7)
-            w_ub = _w_ub(run, views, k, group) if step % every == 0 or totals[k] == 0 else nan
-            record(step, k, tr, w_tilde, w_ub)
-            acted = True
-            t3 = clock()
-            tb += t3 - t2
-            if observers:  # 5. the observers
-                _notify(observers, run, views, step, k, group, tr, w_tilde, w_ub)
-                to += clock() - t3
+            acted = acted or outcome
         if not acted:
             break
         if progress is not None:
             progress(step)
-    t = {"contact": tc, "turn": tt, "bound": tb, "observe": to}
-    return run.result(hand.solver.name, _timings(clock() - t_start, compile_seconds, t, views))
+    play.sync()
+    return run.result(hand.solver.name, _timings(clock() - t_start, compile_seconds, play.seconds(), views))
+
+
+class StagedTurn:
+    """One agent's turn of Algorithm 1, stage by stage (steps 1-5 of the module docstring), timed per stage.
+
+    ``turn(k, step) -> Turn`` is the strategy's stage 3. A call returns True when
+    the agent took its turn, False when it had none (it had finished, or it
+    finishes now), None when the per-step solver failed (the run stops).
+    """
+
+    def __init__(self, run: RunState, views, turn, every: int, observers: tuple):
+        self.run, self.views, self.turn, self.every, self.observers = run, views, turn, every, observers
+        self.done, self.totals, self.exchange = run.done, run.totals, views.exchange
+        self.t = [0.0, 0.0, 0.0, 0.0]  # seconds in contact, turn, bound, observe
+
+    def __call__(self, k: int, step: int) -> bool | None:
+        if self.done[k]:
+            return False
+        t0 = time.perf_counter()
+        group = self.exchange(k, step)  # 1. contact and merge (eq. 9)
+        t1 = time.perf_counter()
+        self.t[0] += t1 - t0
+        return self.after_contact(k, step, group, self.turn, t1)
+
+    def after_contact(self, k: int, step: int, group: list[int], turn, t1: float) -> bool | None:
+        """Stages 2-5 of agent ``k``'s turn, once its contact group is known (``t1``: the clock then)."""
+        run, clock, t = self.run, time.perf_counter, self.t
+        if self.totals[k] == 0:  # 2. its view is empty: the agent has finished
+            run.finish(k)
+            return False
+        tr = turn(k, step)  # 3. candidates, plan (eq. 4-5), move (eq. 8), hand-out (LP 7)
+        t2 = clock()
+        t[1] += t2 - t1
+        if tr.failure is not None:
+            run.fail(step, k, tr.failure)
+            return None
+        w_tilde = run.advance(k, tr)  # 4. W~ and Theorem 1's bound (eq. 7)
+        w_ub = _w_ub(run, self.views, k, group) if step % self.every == 0 or self.totals[k] == 0 else math.nan
+        run.record(step, k, tr, w_tilde, w_ub)
+        t3 = clock()
+        t[2] += t3 - t2
+        if self.observers:  # 5. the observers
+            _notify(self.observers, run, self.views, step, k, group, tr, w_tilde, w_ub)
+            t[3] += clock() - t3
+        return True
+
+    def seconds(self) -> dict[str, float]:
+        """Seconds spent in each stage so far."""
+        return dict(zip(("contact", "turn", "bound", "observe"), self.t))
+
+    def sync(self) -> None:
+        """Nothing to hand back: every stage writes the run's state as it goes."""
 
 
 def _w_ub(run: RunState, views, k: int, group: list[int]) -> float:

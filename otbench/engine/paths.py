@@ -499,6 +499,7 @@ class IndexedViews(_LoggedMerges, _Views):
         bound once: a turn is a few microseconds, and attribute look-ups were a good part of it.
         """
         kernel = self._turn_brute if perms is not None else self._turn_dp
+        whole = (perms, staged)
         perms = perms if perms is not None else np.zeros((0, 0), np.int64)  # (the Held-Karp kernel reads none)
         positions, totals, cap, every, n_near = self.positions, self.totals, self.cap, self.every, self.n_near
         complete, new_turn, nan, logging = self._complete, tuple.__new__, math.nan, self.logging
@@ -520,7 +521,26 @@ class IndexedViews(_LoggedMerges, _Views):
             # (Turn's fields in order, without the named tuple's Python-level constructor)
             return new_turn(Turn, (prev, new, goal, m, mass, objective, False, None, None, None, None))
 
+        turn.one_call = whole  # (for :meth:`whole_turns`: this turn's kernel can take the agent's whole turn)
         return turn
+
+    def whole_turns(self, turn, stages):
+        """The loop's agent turn (stages 1-5): :class:`WholeTurns` where ``turn`` is this path's one-call paper
+        turn (:meth:`paper_turn`), else ``stages`` (the :class:`~otbench.engine.loop.StagedTurn`)."""
+        from .whole import WholeTurns
+
+        one_call = getattr(turn, "one_call", None)
+        return stages if one_call is None else WholeTurns(self, *one_call, stages)
+
+    def completed_turn(self, k: int, step: int, code: tuple) -> Turn:
+        """The turn a kernel left to Python after the move (``code`` as :func:`~otbench.engine._turn_kernels.
+        paper_turn_brute` returns it, less its first and ``log_len``): the hand-out completed (:meth:`_complete`)."""
+        m, goal, x, y, nsel, objective, rest, mass, want = code
+        new = (x, y)
+        if nsel == 0 or objective != objective:
+            objective, want = self._complete(k, step, new, mass, nsel, want)
+        self._rest_k, self._rest_v = (k, rest) if want else (-1, math.nan)
+        return Turn(self.positions[k], new, goal, m, mass, objective)
 
     def _hand_out_many(self, k: int, step: int, new, mass: int):
         """The listed points cannot take the whole mass: list more of them (from twice the fewest that could do)."""

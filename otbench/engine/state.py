@@ -122,6 +122,7 @@ class RunState:
         self.depleted_at = np.full(sc.N, -1, dtype=np.int64)
         self.contacts: list[ContactEvent] = []
         self.rows: list[tuple] = []
+        self.blocks: list[tuple[int, np.ndarray]] = []  # (rows before it, a block of rows: :meth:`add_rows`)
         self.status, self.message = "completed", ""
 
     def finish(self, k: int) -> None:
@@ -165,18 +166,33 @@ class RunState:
         self.rows.append((step, k, x, y, turn.goal, turn.n_candidates, turn.mass, w_tilde, w_ub,
                           self.totals[k] * self.unit, turn.fallback))
 
+    def add_rows(self, block: np.ndarray) -> None:
+        """Append rows of the per-step table written elsewhere (a float64 array, one row per agent-step)."""
+        self.blocks.append((len(self.rows), block))
+
+    def _table(self) -> np.ndarray:
+        """The per-step table as float64: the rows appended one by one and the blocks, in the order they came."""
+        n_col, parts, start = len(STEP_COLUMNS), [], 0
+        for at, block in [*self.blocks, (len(self.rows), None)]:
+            if at > start:  # (one pass in C over the rows' values, exact for these integers (< 2**53))
+                rows = itertools.chain.from_iterable(self.rows[start:at])
+                parts.append(np.fromiter(rows, np.float64, (at - start) * n_col).reshape(at - start, n_col))
+            if block is not None:
+                parts.append(block)
+            start = at
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
     def result(self, solver: str, timings: dict[str, float]) -> ExplorationResult:
         """The frozen result of the run (the per-step table as read-only columns)."""
         # (one pass in C over the rows' values as float64, exact for these integers (< 2**53), then each column
         # in its own dtype)
-        flat = np.fromiter(itertools.chain.from_iterable(self.rows), np.float64, len(self.rows) * len(STEP_COLUMNS))
-        table = flat.reshape(len(self.rows), len(STEP_COLUMNS))
+        table = self._table()
         steps = {c: table[:, i].astype(_COLUMN_DTYPES[c]) for i, c in enumerate(STEP_COLUMNS)}
         for a in steps.values():
             a.setflags(write=False)
         self.views.setflags(write=False)
         self.depleted_at.setflags(write=False)
-        T = int(steps["step"].max()) if len(self.rows) > self.n_agents else 0
+        T = int(steps["step"].max()) if len(table) > self.n_agents else 0
         return ExplorationResult(
             scenario=self.scenario,
             solver=solver,

@@ -974,3 +974,66 @@ def test_head_on_agents_meet_at_the_counted_turn(offset, r_comm):
     n = math.ceil(100 - r_comm)
     first = a.contacts[0]
     assert (first.step, first.agent) == (n // 2 + 1, n % 2)
+
+
+# -- the indexed path's agent turn in one kernel call (otbench.engine.whole) ----------------------------------
+
+
+def _whole_and_staged(monkeypatch, sc, Y=None):
+    """The run with the one-call agent turn (the default), and the same run with the staged turn."""
+    from otbench.engine.paths import IndexedViews
+    from otbench.engine.whole import WholeTurns
+
+    made = []
+    init = WholeTurns.__init__
+    monkeypatch.setattr(WholeTurns, "__init__", lambda self, *a: (made.append(self), init(self, *a))[1])
+    whole = explore(sc, Y, path="indexed")
+    assert made, "the run did not take the one-call agent turn"
+    monkeypatch.setattr(IndexedViews, "whole_turns", lambda self, turn, stages: stages)
+    return whole, explore(sc, Y, path="indexed")
+
+
+def _same_to_the_bit(a, b) -> bool:
+    """runs_equal, and W_UB equal bit for bit too (both sides sum with the same kernel)."""
+    wa, wb = a.steps["w_ub"], b.steps["w_ub"]
+    return runs_equal(a, b) and np.array_equal(wa, wb, equal_nan=True)
+
+
+@settings(max_examples=25)
+@given(explorations(readings_strategy=readings(neighbours="knn")))
+def test_the_one_call_agent_turn_is_the_staged_turn(ex):
+    """On hypothesis scenarios the one-call agent turn (stages 1-5 in a kernel) gives the staged run, W_UB to the bit."""
+    _need_kernels()
+    sc, Y = ex
+    with pytest.MonkeyPatch.context() as mp:
+        whole, staged = _whole_and_staged(mp, sc, Y)
+    assert _same_to_the_bit(whole, staged)
+
+
+@pytest.mark.parametrize("comm,bound", [("relay", "own"), ("relay", "component"), ("pairwise", "component")])
+@pytest.mark.parametrize("size,code", [((2, 20, 4, 0), "STAGED"), ((3, 20, 200, 0), "COMPLETE")])
+def test_the_one_call_agent_turn_hands_turns_to_python_and_back(monkeypatch, comm, bound, size, code):
+    """Turns the kernel leaves to Python (STAGED: few candidates left; COMPLETE: more points to list for the
+    hand-out), between merges, keep the staged run."""
+    _need_kernels()
+    from otbench.engine import _agent_kernels as ak
+    from otbench.engine import whole as whole_module
+
+    codes = []
+    orig = whole_module.WholeTurns._in_python
+    monkeypatch.setattr(whole_module.WholeTurns, "_in_python",
+                        lambda self, k, step, out: (codes.append(out[0]), orig(self, k, step, out))[1])
+    sc = small_scenario(*size, r_comm=30.0).replace(readings=Readings(comm=comm, bound=bound))
+    whole, staged = _whole_and_staged(monkeypatch, sc)
+    assert _same_to_the_bit(whole, staged)
+    assert getattr(ak, code) in codes
+    assert len(whole.contacts) > 0
+
+
+def test_the_one_call_agent_turn_grows_its_tables_on_the_paper_preset(monkeypatch):
+    """The paper preset (more rows than the kernel's first table of 1024 and more merges than its 64) is the staged
+    run, W_UB to the bit, with its pinned table."""
+    _need_kernels()
+    whole, staged = _whole_and_staged(monkeypatch, paper_scenario())
+    assert _same_to_the_bit(whole, staged)
+    assert len(whole.steps["step"]) > 1024 and len(whole.contacts) > 64

@@ -1,0 +1,189 @@
+"""One agent's whole turn of Algorithm 1 in one kernel call, on the indexed path with the paper's strategy.
+
+:func:`agent_turn` does what :func:`otbench.engine.loop._staged_turn` does stage by
+stage from Python, in the same order and with the same floating-point operations:
+
+1. contact and merge (eq. 9): :meth:`otbench.engine.paths._LoggedMerges.exchange`,
+   with its skip of contact tests that cannot find anyone;
+2. an agent whose view is empty finishes;
+3. the paper's turn (eq. 4-5, eq. 8, LP 7): :func:`~otbench.engine._turn_kernels.paper_turn_brute`
+   (or ``_dp``), the kernel the one-call turn of :meth:`~otbench.engine.paths.IndexedViews.paper_turn` calls;
+4. ``W~`` and ``W_UB`` (Theorem 1, eq. 7): :meth:`otbench.engine.state.RunState.advance`
+   and :func:`otbench.engine.loop._w_ub`;
+5. the row of the per-step table, and the contact event, into tables that
+   :class:`otbench.engine.paths.WholeTurns` hands to the run state.
+
+Where a turn needs what only Python does (fewer than ``n_select`` candidates
+left; more points to list for the hand-out; a plan's objective this machine's
+``np.dot`` must add), it stops after stage 1 or 3 and says so: Python finishes
+that turn with the same code as every other path. Each call costs one crossing
+into compiled code instead of about a dozen Python calls (a turn is a few
+microseconds of work; the Python around it was twice that).
+
+The run's state that the Python stages keep in lists (the totals, the sums of
+``W~``, ...) lives here in two small arrays, ``S`` (int64) and ``SF`` (float64),
+cut as :func:`state_layout` says; :class:`~otbench.engine.paths.WholeTurns` copies
+it to the lists and back around a turn that Python finishes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._kernels import _jit
+from ._turn_kernels import (
+    CAP_, K_, N_, NA_, PLAIN_, VIEWS, VIEWSF, merge, nearest_other, paper_turn_brute, paper_turn_dp, remaining,
+)
+
+__all__ = ["state_layout", "agent_turn", "ACTED", "FINISHED", "STAGED", "COMPLETE", "ROOM"]
+
+#: what :func:`agent_turn` returns: the turn is done and recorded; the agent's view was empty (it finished, no
+#: row); Python takes the turn from stage 3 (fewer than n_select candidates); Python completes the hand-out of a
+#: turn that moved (more points to list, or the objective to add); nothing was done, a table needs room first
+ACTED, FINISHED, STAGED, COMPLETE, ROOM = range(5)
+
+#: int64 scalars at the head of ``S``: agent turns so far (the contact skip's clock), the log's length, the next
+#: merge's sync mark, rows and contacts written, contact tests run, and the run's switches
+TURNS, LOG_LEN, NEXT_SYNC, N_ROWS, N_CONT, TESTS, COMM, RELAY, OWN, EVERY, FIN_COMM, NEAR, LOGGING, DP = range(14)
+#: float64 scalars at the head of ``SF``: r_comm, one unit's mass, the skip's step bound and margin
+R_COMM, UNIT, STEP_BOUND, R_MARGIN = range(4)
+#: where the per-agent rows start (``S``: totals, done, steps, sync id, sync position, the merge's output (2 rows);
+#: ``SF``: the sums of W~, the contact skip's next test)
+HEAD = 16
+
+
+def state_layout(n_agents: int) -> dict[str, int]:
+    """Offsets of the per-agent rows of ``S`` and ``SF`` (each ``n_agents`` long) and the two arrays' sizes."""
+    n = n_agents
+    return {"totals": HEAD, "done": HEAD + n, "steps": HEAD + 2 * n, "sync_id": HEAD + 3 * n,
+            "sync_pos": HEAD + 4 * n, "merge_out": HEAD + 5 * n, "size": HEAD + 7 * n,
+            "cum": HEAD, "apart": HEAD + n, "size_f": HEAD + 2 * n}
+
+
+@_jit
+def _apart_for(d, r_comm, step_bound, r_margin):
+    """:meth:`otbench.engine.paths._LoggedMerges._apart_for`: turns during which no agent can come within reach."""
+    if step_bound == math.inf:
+        return 0.0
+    if d != d or step_bound == 0.0:
+        return math.inf
+    gap = d - r_comm - r_margin - 1e-9 * d
+    return gap / step_bound if gap > 0.0 else 0.0
+
+
+@_jit
+def _finish(S, present, q, n):
+    """:meth:`otbench.engine.state.RunState.finish`."""
+    S[HEAD + n + q] = 1
+    present[q] = S[FIN_COMM] != 0
+
+
+@_jit
+def _contact(I, F, L, S, SF, P, present, log_j, cont, k, step):
+    """Stage 1 (:meth:`otbench.engine.paths._LoggedMerges.exchange`): the group's size, written in the merge's
+    output row 0 (1: ``k`` alone)."""
+    n, N = L[NA_], L[N_]
+    mout = S[HEAD + 5 * n : HEAD + 7 * n].reshape((2, n))
+    mout[0, 0] = k
+    if S[COMM] == 0:
+        return 1
+    turn = S[TURNS]
+    S[TURNS] = turn + 1
+    if turn < SF[HEAD + n + k]:
+        return 1
+    S[TESTS] += 1
+    d = nearest_other(P, present, k)
+    if not d <= SF[R_COMM]:  # (NaN: no present agent to test)
+        SF[HEAD + n + k] = turn + _apart_for(d, SF[R_COMM], SF[STEP_BOUND], SF[R_MARGIN])
+        return 1
+    views = I[L[VIEWS] : L[VIEWS] + n * N].reshape((n, N))
+    viewsf = F[L[VIEWSF] : L[VIEWSF] + n * N].reshape((n, N))
+    g, logged = merge(P, present, k, SF[R_COMM], S[RELAY] != 0, views, viewsf, log_j, S[LOG_LEN],
+                      S[HEAD + 3 * n : HEAD + 4 * n], S[HEAD + 4 * n : HEAD + 5 * n], S[NEXT_SYNC], mout)
+    S[NEXT_SYNC] += 1
+    c = S[N_CONT]
+    cont[c, 0], cont[c, 1], cont[c, 2] = step, k, g
+    for a in range(g):
+        q = mout[0, a]
+        S[HEAD + q] = S[HEAD + q] - mout[1, a] if logged else mout[1, a]
+        cont[c, 3 + a] = q
+    S[N_CONT] = c + 1
+    for a in range(g):  # (:meth:`otbench.engine.paths._Views._record`)
+        if S[HEAD + mout[0, a]] == 0:
+            _finish(S, present, mout[0, a], n)
+    return g
+
+
+@_jit
+def _bound(I, F, L, S, SF, P, k, g, rest):
+    """Stage 4's ``W_UB^k`` (:func:`otbench.engine.loop._w_ub`): ``k``'s own terms, or its group's."""
+    n, unit = L[NA_], SF[UNIT]
+    if S[OWN] != 0:
+        return SF[HEAD + k] + rest * unit
+    w_ub = 0.0
+    for a in range(g):
+        q = S[HEAD + 5 * n + a]
+        r = rest if q == k else remaining(I, F, L, q, P[q, 0], P[q, 1], L[PLAIN_] != 0)
+        w_ub += SF[HEAD + q] + r * unit
+    return w_ub
+
+
+@_jit
+def _advance(S, SF, P, present, k, mass, x, y, objective, n):
+    """Stage 4 (:meth:`otbench.engine.state.RunState.advance`): returns ``W~^k`` in mass x distance."""
+    left = S[HEAD + k] - mass
+    S[HEAD + k] = left
+    if left == 0:
+        _finish(S, present, k, n)
+    P[k, 0], P[k, 1] = x, y
+    S[HEAD + 2 * n + k] += 1
+    w_tilde = objective * SF[UNIT]
+    SF[HEAD + k] += w_tilde
+    return w_tilde
+
+
+@_jit
+def agent_turn(I, F, L, S, SF, P, present, perms, log_j, rows, cont, k, step):
+    """Agent ``k``'s turn of ``step``, stages 1-5 (see the module docstring).
+
+    Returns ``(code, g, m, goal, x, y, n_planned, objective, rest, mass, want)``:
+    the code (:data:`ACTED` ... :data:`ROOM`), the contact group's size (its
+    members in the merge's output row 0) and, for :data:`COMPLETE`, what
+    :func:`~otbench.engine._turn_kernels.paper_turn_brute` returned, for Python to
+    finish the turn as :meth:`~otbench.engine.paths.IndexedViews.paper_turn` does.
+    An agent that had finished takes no turn (:data:`FINISHED`).
+    """
+    n, nan = L[NA_], np.nan
+    if S[HEAD + n + k] != 0:
+        return FINISHED, 0, 0, -1, nan, nan, 0, nan, nan, 0, False
+    if (S[LOGGING] != 0 and S[LOG_LEN] + S[NEAR] > log_j.shape[0]) or S[N_ROWS] >= rows.shape[0] \
+            or S[N_CONT] >= cont.shape[0]:
+        return ROOM, 0, 0, -1, nan, nan, 0, nan, nan, 0, False
+    g = _contact(I, F, L, S, SF, P, present, log_j, cont, k, step)
+    total = S[HEAD + k]
+    if total == 0:
+        _finish(S, present, k, n)
+        return FINISHED, g, 0, -1, nan, nan, 0, nan, nan, 0, False
+    mass = min(L[CAP_], total)
+    want = step % S[EVERY] == 0 or total == mass  # (the bound will ask for this sum)
+    x0, y0 = P[k, 0], P[k, 1]
+    if S[DP] != 0:
+        code, m, goal, x, y, nsel, objective, log_len, rest = paper_turn_dp(
+            I, F, L, k, x0, y0, perms, mass, step, log_j, S[LOG_LEN], S[LOGGING] != 0, want)
+    else:
+        code, m, goal, x, y, nsel, objective, log_len, rest = paper_turn_brute(
+            I, F, L, k, x0, y0, perms, mass, step, log_j, S[LOG_LEN], S[LOGGING] != 0, want)
+    S[LOG_LEN] = log_len
+    if code == 1:
+        return STAGED, g, m, goal, x, y, nsel, objective, rest, mass, want
+    if code == 2 or objective != objective:
+        return COMPLETE, g, m, goal, x, y, nsel, objective, rest, mass, want
+    w_tilde = _advance(S, SF, P, present, k, mass, x, y, objective, n)
+    w_ub = _bound(I, F, L, S, SF, P, k, g, rest) if step % S[EVERY] == 0 or S[HEAD + k] == 0 else nan
+    r = rows[S[N_ROWS]]
+    r[0], r[1], r[2], r[3], r[4], r[5] = step, k, x, y, goal, m
+    r[6], r[7], r[8], r[9], r[10] = mass, w_tilde, w_ub, S[HEAD + k] * SF[UNIT], 0.0
+    S[N_ROWS] += 1
+    return ACTED, g, m, goal, x, y, nsel, objective, rest, mass, want

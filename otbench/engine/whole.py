@@ -1,0 +1,137 @@
+"""The indexed path's agent turn in one kernel call: stages 1-5 of the loop (:func:`~otbench.engine._agent_kernels.agent_turn`).
+
+:class:`WholeTurns` stands where the loop calls :class:`~otbench.engine.loop.StagedTurn`
+(the same call, the same answer), when the run takes the paper's strategy on the
+indexed path with no observer. The kernel keeps the state that the stages keep in
+Python lists (totals, the sums of ``W~``, who is done, the contact skip's clock) in
+two small arrays, and writes the per-step rows and the contact events into tables;
+:meth:`WholeTurns.sync_out` copies all of it to the run and its views, and
+:meth:`WholeTurns.sync_in` back, around a turn that the kernel leaves to Python
+(:data:`~otbench.engine._agent_kernels.STAGED`, :data:`~otbench.engine._agent_kernels.COMPLETE`)
+and at the end of the run.
+"""
+
+from __future__ import annotations
+
+import time
+from functools import partial
+
+import numpy as np
+
+from ..result import STEP_COLUMNS, ContactEvent
+
+__all__ = ["WholeTurns"]
+
+
+class WholeTurns:
+    """Agent turns of the paper's strategy on the indexed path, each in one kernel call.
+
+    Parameters
+    ----------
+    views : IndexedViews
+        The run's views (their arenas, merge state and log).
+    perms : ndarray or None
+        The orderings the goal is scored by (eq. 4-5); None: Held-Karp.
+    staged : callable
+        The strategy's stage-3 turn, for turns with fewer than ``n_select`` candidates left.
+    stages : StagedTurn
+        The loop's staged turn: stages 2-5 of a turn that Python finishes.
+    """
+
+    def __init__(self, views, perms, staged, stages):
+        from . import _agent_kernels as ak
+
+        run = views.run
+        self.ak, self.views, self.run, self.staged, self.stages = ak, views, run, staged, stages
+        n = run.n_agents
+        lay = self.lay = ak.state_layout(n)
+        S, SF = self.S, self.SF = np.zeros(lay["size"], np.int64), np.zeros(lay["size_f"])
+        S[[ak.COMM, ak.RELAY, ak.OWN, ak.EVERY, ak.FIN_COMM, ak.NEAR, ak.LOGGING, ak.DP]] = (
+            views.comm_on, views.relay, run.own_bound, views.every, run.finished_communicate, views.n_near,
+            views.logging, perms is None)
+        SF[[ak.R_COMM, ak.UNIT, ak.STEP_BOUND, ak.R_MARGIN]] = views.r_comm, run.unit, views.step_bound, views.r_margin
+        # the merge's arrays live in S from now on: the Python stages and the kernel share them
+        for name in ("sync_id", "sync_pos"):
+            S[lay[name] : lay[name] + n] = getattr(views, name)
+            setattr(views, name, S[lay[name] : lay[name] + n])
+        views.merge_out = S[lay["merge_out"] : lay["merge_out"] + 2 * n].reshape(2, n)
+        self.rows = np.empty((1024, len(STEP_COLUMNS)))
+        self.cont = np.empty((64, 3 + n), np.int64)
+        self.perms = perms if perms is not None else np.zeros((0, 0), np.int64)
+        self.kernel = partial(ak.agent_turn, views.I, views.F, views.L, S, SF, run.P, run.present, self.perms)
+        self.t = 0.0
+        self.sync_in()
+
+    def __call__(self, k: int, step: int) -> bool | None:
+        """Agent ``k``'s turn of ``step`` (stages 1-5), as :meth:`~otbench.engine.loop.StagedTurn.__call__`."""
+        t0 = time.perf_counter()
+        out = self.kernel(self.views.log_j, self.rows, self.cont, k, step)
+        code = out[0]
+        if code == 0:  # (ACTED)
+            self.t += time.perf_counter() - t0
+            return True
+        while code == self.ak.ROOM:
+            self._room()
+            out = self.kernel(self.views.log_j, self.rows, self.cont, k, step)
+            code = out[0]
+        result = False if code == self.ak.FINISHED else True if code == self.ak.ACTED else self._in_python(k, step, out)
+        self.t += time.perf_counter() - t0
+        return result
+
+    def _in_python(self, k: int, step: int, out: tuple) -> bool | None:
+        """Stages 2-5 (or 3-5) of a turn the kernel left to Python, after its contact stage."""
+        self.sync_out()
+        group = self.views.merge_out[0, : out[1]].tolist()
+        if out[0] == self.ak.STAGED:
+            turn = self.staged
+        else:
+            tr = self.views.completed_turn(k, step, out[2:])
+            turn = lambda k, step: tr  # noqa: E731  (the turn is done: the stages take it as it is)
+        result = self.stages.after_contact(k, step, group, turn, time.perf_counter())
+        self.sync_in()
+        return result
+
+    def _room(self) -> None:
+        """Make room in the log (the hand-out's), the rows' table or the contacts' table."""
+        views, ak, S = self.views, self.ak, self.S
+        views.log_len = int(S[ak.LOG_LEN])
+        views._log_room(views.n_near)
+        if S[ak.N_ROWS] >= len(self.rows):
+            self.rows = np.concatenate([self.rows, np.empty_like(self.rows)])
+        if S[ak.N_CONT] >= len(self.cont):
+            self.cont = np.concatenate([self.cont, np.empty_like(self.cont)])
+
+    def sync_out(self) -> None:
+        """The kernel's state into the run and its views: the lists, the log's length, the rows and contacts."""
+        run, views, S, SF, ak, lay, n = self.run, self.views, self.S, self.SF, self.ak, self.lay, self.run.n_agents
+        run.totals[:] = S[lay["totals"] : lay["totals"] + n].tolist()
+        run.done[:] = (S[lay["done"] : lay["done"] + n] != 0).tolist()
+        run.steps_per_agent[:] = S[lay["steps"] : lay["steps"] + n].tolist()
+        run.cum_w_tilde[:] = SF[lay["cum"] : lay["cum"] + n].tolist()
+        views.apart_until[:] = SF[lay["apart"] : lay["apart"] + n].tolist()
+        run.positions[:] = [(x, y) for x, y in run.P.tolist()]
+        views.turns, views.log_len, views.next_sync = int(S[ak.TURNS]), int(S[ak.LOG_LEN]), int(S[ak.NEXT_SYNC])
+        if S[ak.N_ROWS]:
+            run.add_rows(self.rows[: S[ak.N_ROWS]].copy())
+            S[ak.N_ROWS] = 0
+        for c in self.cont[: S[ak.N_CONT]].tolist():
+            run.contacts.append(ContactEvent(c[0], c[1], tuple(c[3 : 3 + c[2]])))
+        S[ak.N_CONT] = 0
+
+    def sync_in(self) -> None:
+        """The run's state (as the Python stages left it) into the kernel's arrays."""
+        run, views, S, SF, ak, lay, n = self.run, self.views, self.S, self.SF, self.ak, self.lay, self.run.n_agents
+        S[lay["totals"] : lay["totals"] + n] = run.totals
+        S[lay["done"] : lay["done"] + n] = run.done
+        S[lay["steps"] : lay["steps"] + n] = run.steps_per_agent
+        SF[lay["cum"] : lay["cum"] + n] = run.cum_w_tilde
+        SF[lay["apart"] : lay["apart"] + n] = views.apart_until
+        S[ak.TURNS], S[ak.LOG_LEN], S[ak.NEXT_SYNC] = views.turns, views.log_len, views.next_sync
+
+    def seconds(self) -> dict[str, float]:
+        """Seconds in the turns: the kernel takes the whole turn, so contact and bound are in ``turn``."""
+        return {"contact": 0.0, "turn": self.t, "bound": 0.0, "observe": 0.0}
+
+    def sync(self) -> None:
+        """Everything the kernel holds goes to the run (at its end, and before a guard reads it)."""
+        self.sync_out()
