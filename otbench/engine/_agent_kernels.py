@@ -34,7 +34,8 @@ import numpy as np
 
 from ._kernels import _jit
 from ._turn_kernels import (
-    CAP_, K_, N_, NA_, PLAIN_, VIEWS, VIEWSF, merge, nearest_other, paper_turn_brute, paper_turn_dp, remaining,
+    CAP_, CONT, CONT_CAP, N_, NA_, PLAIN_, PXY, ROW_CAP, ROW_LEN, ROWS, STATE, STATE_HEAD, STATEF, VIEWS, VIEWSF,
+    merge, nearest_other, paper_turn_brute, paper_turn_dp, remaining,
 )
 
 __all__ = ["state_layout", "agent_turn", "ACTED", "FINISHED", "STAGED", "COMPLETE", "ROOM"]
@@ -45,17 +46,21 @@ __all__ = ["state_layout", "agent_turn", "ACTED", "FINISHED", "STAGED", "COMPLET
 ACTED, FINISHED, STAGED, COMPLETE, ROOM = range(5)
 
 #: int64 scalars at the head of ``S``: agent turns so far (the contact skip's clock), the log's length, the next
-#: merge's sync mark, rows and contacts written, contact tests run, and the run's switches
-TURNS, LOG_LEN, NEXT_SYNC, N_ROWS, N_CONT, TESTS, COMM, RELAY, OWN, EVERY, FIN_COMM, NEAR, LOGGING, DP = range(14)
-#: float64 scalars at the head of ``SF``: r_comm, one unit's mass, the skip's step bound and margin
-R_COMM, UNIT, STEP_BOUND, R_MARGIN = range(4)
+#: merge's sync mark, rows and contacts written, contact tests run, the run's switches, and what a turn left to
+#: Python needs (the group's size, the candidates' count, the goal, the points planned, the mass, ``want``)
+(TURNS, LOG_LEN, NEXT_SYNC, N_ROWS, N_CONT, TESTS, COMM, RELAY, OWN, EVERY, FIN_COMM, NEAR, LOGGING, DP,
+ OUT_G, OUT_M, OUT_GOAL, OUT_NSEL, OUT_MASS, OUT_WANT) = range(20)
+#: float64 scalars at the head of ``SF``: r_comm, one unit's mass, the skip's step bound and margin, and what a
+#: turn left to Python needs (the new position, the objective, the bound's sum)
+R_COMM, UNIT, STEP_BOUND, R_MARGIN, OUT_X, OUT_Y, OUT_OBJ, OUT_REST = range(8)
 #: where the per-agent rows start (``S``: totals, done, steps, sync id, sync position, the merge's output (2 rows);
 #: ``SF``: the sums of W~, the contact skip's next test)
-HEAD = 16
+HEAD = STATE_HEAD
 
 
 def state_layout(n_agents: int) -> dict[str, int]:
-    """Offsets of the per-agent rows of ``S`` and ``SF`` (each ``n_agents`` long) and the two arrays' sizes."""
+    """Offsets of the per-agent rows of ``S`` and ``SF`` (each ``n_agents`` long) and the two sections' sizes
+    (:func:`~otbench.engine._turn_kernels.layout` makes room for them in the arenas)."""
     n = n_agents
     return {"totals": HEAD, "done": HEAD + n, "steps": HEAD + 2 * n, "sync_id": HEAD + 3 * n,
             "sync_pos": HEAD + 4 * n, "merge_out": HEAD + 5 * n, "size": HEAD + 7 * n,
@@ -81,7 +86,7 @@ def _finish(S, present, q, n):
 
 
 @_jit
-def _contact(I, F, L, S, SF, P, present, log_j, cont, k, step):
+def _contact(I, F, L, S, SF, P, present, log_j, k, step):
     """Stage 1 (:meth:`otbench.engine.paths._LoggedMerges.exchange`): the group's size, written in the merge's
     output row 0 (1: ``k`` alone)."""
     n, N = L[NA_], L[N_]
@@ -104,11 +109,12 @@ def _contact(I, F, L, S, SF, P, present, log_j, cont, k, step):
                       S[HEAD + 3 * n : HEAD + 4 * n], S[HEAD + 4 * n : HEAD + 5 * n], S[NEXT_SYNC], mout)
     S[NEXT_SYNC] += 1
     c = S[N_CONT]
-    cont[c, 0], cont[c, 1], cont[c, 2] = step, k, g
+    row = I[L[CONT] + c * (3 + n) : L[CONT] + (c + 1) * (3 + n)]
+    row[0], row[1], row[2] = step, k, g
     for a in range(g):
         q = mout[0, a]
         S[HEAD + q] = S[HEAD + q] - mout[1, a] if logged else mout[1, a]
-        cont[c, 3 + a] = q
+        row[3 + a] = q
     S[N_CONT] = c + 1
     for a in range(g):  # (:meth:`otbench.engine.paths._Views._record`)
         if S[HEAD + mout[0, a]] == 0:
@@ -145,45 +151,59 @@ def _advance(S, SF, P, present, k, mass, x, y, objective, n):
 
 
 @_jit
-def agent_turn(I, F, L, S, SF, P, present, perms, log_j, rows, cont, k, step):
-    """Agent ``k``'s turn of ``step``, stages 1-5 (see the module docstring).
+def _out(S, SF, g, m, goal, x, y, nsel, objective, rest, mass, want):
+    """What a turn left to Python needs, into the scalars of ``S`` and ``SF``."""
+    S[OUT_G], S[OUT_M], S[OUT_GOAL], S[OUT_NSEL], S[OUT_MASS], S[OUT_WANT] = g, m, goal, nsel, mass, want
+    SF[OUT_X], SF[OUT_Y], SF[OUT_OBJ], SF[OUT_REST] = x, y, objective, rest
 
-    Returns ``(code, g, m, goal, x, y, n_planned, objective, rest, mass, want)``:
-    the code (:data:`ACTED` ... :data:`ROOM`), the contact group's size (its
-    members in the merge's output row 0) and, for :data:`COMPLETE`, what
-    :func:`~otbench.engine._turn_kernels.paper_turn_brute` returned, for Python to
-    finish the turn as :meth:`~otbench.engine.paths.IndexedViews.paper_turn` does.
-    An agent that had finished takes no turn (:data:`FINISHED`).
-    """
-    n, nan = L[NA_], np.nan
-    if S[HEAD + n + k] != 0:
-        return FINISHED, 0, 0, -1, nan, nan, 0, nan, nan, 0, False
-    if (S[LOGGING] != 0 and S[LOG_LEN] + S[NEAR] > log_j.shape[0]) or S[N_ROWS] >= rows.shape[0] \
-            or S[N_CONT] >= cont.shape[0]:
-        return ROOM, 0, 0, -1, nan, nan, 0, nan, nan, 0, False
-    g = _contact(I, F, L, S, SF, P, present, log_j, cont, k, step)
-    total = S[HEAD + k]
-    if total == 0:
-        _finish(S, present, k, n)
-        return FINISHED, g, 0, -1, nan, nan, 0, nan, nan, 0, False
-    mass = min(L[CAP_], total)
-    want = step % S[EVERY] == 0 or total == mass  # (the bound will ask for this sum)
-    x0, y0 = P[k, 0], P[k, 1]
-    if S[DP] != 0:
-        code, m, goal, x, y, nsel, objective, log_len, rest = paper_turn_dp(
-            I, F, L, k, x0, y0, perms, mass, step, log_j, S[LOG_LEN], S[LOGGING] != 0, want)
-    else:
-        code, m, goal, x, y, nsel, objective, log_len, rest = paper_turn_brute(
-            I, F, L, k, x0, y0, perms, mass, step, log_j, S[LOG_LEN], S[LOGGING] != 0, want)
-    S[LOG_LEN] = log_len
-    if code == 1:
-        return STAGED, g, m, goal, x, y, nsel, objective, rest, mass, want
-    if code == 2 or objective != objective:
-        return COMPLETE, g, m, goal, x, y, nsel, objective, rest, mass, want
-    w_tilde = _advance(S, SF, P, present, k, mass, x, y, objective, n)
-    w_ub = _bound(I, F, L, S, SF, P, k, g, rest) if step % S[EVERY] == 0 or S[HEAD + k] == 0 else nan
-    r = rows[S[N_ROWS]]
+
+@_jit
+def _record(F, L, S, SF, step, k, x, y, goal, m, mass, w_tilde, w_ub):
+    """Stage 5: the row of the per-step table (:meth:`otbench.engine.state.RunState.record`)."""
+    o = L[ROWS] + S[N_ROWS] * ROW_LEN
+    r = F[o : o + ROW_LEN]
     r[0], r[1], r[2], r[3], r[4], r[5] = step, k, x, y, goal, m
     r[6], r[7], r[8], r[9], r[10] = mass, w_tilde, w_ub, S[HEAD + k] * SF[UNIT], 0.0
     S[N_ROWS] += 1
-    return ACTED, g, m, goal, x, y, nsel, objective, rest, mass, want
+
+
+@_jit
+def agent_turn(I, F, L, present, perms, log_j, k, step):
+    """Agent ``k``'s turn of ``step``, stages 1-5 (see the module docstring).
+
+    Returns the code (:data:`ACTED` ... :data:`ROOM`); for :data:`STAGED` and
+    :data:`COMPLETE` the contact group's size (its members in the merge's output
+    row 0) and what :func:`~otbench.engine._turn_kernels.paper_turn_brute`
+    returned are in the ``OUT_`` scalars, for Python to finish the turn as
+    :meth:`~otbench.engine.paths.IndexedViews.paper_turn` does. An agent that had
+    finished takes no turn (:data:`FINISHED`).
+    """
+    n = L[NA_]
+    S, SF = I[L[STATE] : L[STATE] + HEAD + 7 * n], F[L[STATEF] : L[STATEF] + HEAD + 2 * n]
+    if S[HEAD + n + k] != 0:
+        return FINISHED
+    if (S[LOGGING] != 0 and S[LOG_LEN] + S[NEAR] > log_j.shape[0]) or S[N_ROWS] >= ROW_CAP or S[N_CONT] >= CONT_CAP:
+        return ROOM
+    P = F[L[PXY] : L[PXY] + 2 * n].reshape((n, 2))
+    g = _contact(I, F, L, S, SF, P, present, log_j, k, step)
+    total = S[HEAD + k]
+    if total == 0:
+        _finish(S, present, k, n)
+        return FINISHED
+    mass = min(L[CAP_], total)
+    want = step % S[EVERY] == 0 or total == mass  # (the bound will ask for this sum)
+    x0, y0, logging = P[k, 0], P[k, 1], S[LOGGING] != 0
+    if S[DP] != 0:
+        code, m, goal, x, y, nsel, objective, log_len, rest = paper_turn_dp(
+            I, F, L, k, x0, y0, perms, mass, step, log_j, S[LOG_LEN], logging, want)
+    else:
+        code, m, goal, x, y, nsel, objective, log_len, rest = paper_turn_brute(
+            I, F, L, k, x0, y0, perms, mass, step, log_j, S[LOG_LEN], logging, want)
+    S[LOG_LEN] = log_len
+    if code != 0 or objective != objective:  # (1: few candidates left; 2 or NaN: the hand-out to complete)
+        _out(S, SF, g, m, goal, x, y, nsel, objective, rest, mass, want)
+        return STAGED if code == 1 else COMPLETE
+    w_tilde = _advance(S, SF, P, present, k, mass, x, y, objective, n)
+    w_ub = _bound(I, F, L, S, SF, P, k, g, rest) if step % S[EVERY] == 0 or S[HEAD + k] == 0 else np.nan
+    _record(F, L, S, SF, step, k, x, y, goal, m, mass, w_tilde, w_ub)
+    return ACTED

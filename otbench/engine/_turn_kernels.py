@@ -45,6 +45,11 @@ section        arena  holds
 ``YX``, ``YY``  F      their x and their y coordinates
 ``MOVE``       F      the robot's ``u_max`` and ``dt`` (eq. 8)
 ``CALLS``      I      per agent: bound sums since its ``ACTIVE`` list was last compacted
+``STATE``      I      the one-call agent turn's state (:mod:`~otbench.engine._agent_kernels`)
+``CONT``       I      ... its contact events not yet handed to the run (CONT_CAP rows)
+``STATEF``     F      ... its float state
+``ROWS``       F      ... its rows of the per-step table not yet handed to the run (ROW_CAP rows)
+``PXY``        F      the agents' positions, one row each (the run's ``P``)
 =============  =====  ============================================================
 """
 
@@ -87,18 +92,27 @@ VIEWS, SLOTS, LIVE, CELL, NEAR_I, NEAR_N, COMPLETE, ACTIVE, N_ACTIVE, CBUF, PIDX
 VIEWSF, NEAR_D, Q, GRID, CDST, PD, PUNITSF, AX, AY, DBUF, YC, YX, YY, MOVE = range(21, 35)
 #: the bound's sum compacts an agent's ACTIVE list (drops points of zero weight) every this many calls
 COMPACT_EVERY = 16
+#: the sections of the one-call agent turn (:mod:`otbench.engine._agent_kernels`), after the others: its state
+#: (int64, float64), its tables of contact events and of rows (ROW_CAP and CONT_CAP long; Python empties them
+#: when full) and the agents' positions (the run's ``P``)
+STATE, CONT, STATEF, ROWS, PXY = range(39, 44)
+#: the per-agent rows of the agent turn's state start here in STATE and STATEF (scalars before)
+STATE_HEAD = 24
+ROW_CAP, CONT_CAP, ROW_LEN = 1024, 256, 11
 
 
 def layout(n_agents: int, N: int, K: int, n_cells: int, n_select: int, gx: int, gy: int):
     """``(L, size of I, size of F)``: the offsets of every section (see the module's table)."""
-    i_sizes = [n_agents * N, n_agents * N, n_agents * n_cells, n_cells + 1, n_agents * K, n_agents, n_agents,
-               n_agents * N, n_agents, n_select, K, K, N, n_agents]
-    f_sizes = [n_agents * N, n_agents * K, 3 * n_agents, 4, n_select, K, K, n_agents * N, n_agents * N, N, 2 * N, N, N,
-               2]
-    L = np.zeros(39, np.int64)
-    L[:7] = (N, n_agents, K, n_cells, n_select, gx, gy)
-    L[7:21] = np.concatenate([[0], np.cumsum(i_sizes)[:-1]])
-    L[21:35] = np.concatenate([[0], np.cumsum(f_sizes)[:-1]])
+    n = n_agents
+    i_sizes = [n * N, n * N, n * n_cells, n_cells + 1, n * K, n, n, n * N, n, n_select, K, K, N, n,
+               STATE_HEAD + 7 * n, CONT_CAP * (3 + n)]
+    f_sizes = [n * N, n * K, 3 * n, 4, n_select, K, K, n * N, n * N, N, 2 * N, N, N, 2,
+               STATE_HEAD + 2 * n, ROW_CAP * ROW_LEN, 2 * n]
+    L = np.zeros(44, np.int64)
+    L[:7] = (N, n, K, n_cells, n_select, gx, gy)
+    i_at, f_at = np.concatenate([[0], np.cumsum(i_sizes)[:-1]]), np.concatenate([[0], np.cumsum(f_sizes)[:-1]])
+    L[7:21], L[21:35] = i_at[:14], f_at[:14]
+    L[[STATE, CONT]], L[[STATEF, ROWS, PXY]] = i_at[14:], f_at[14:]
     return L, int(sum(i_sizes)), int(sum(f_sizes))
 
 

@@ -386,6 +386,8 @@ class IndexedViews(_LoggedMerges, _Views):
         run.views[:] = run.M
         run.depleted_at = sec(self.I, tk.DEPLETED, N)
         run.depleted_at[:] = -1
+        P, run.P = run.P, sec(self.F, tk.PXY, 2 * n_a).reshape(n_a, 2)
+        run.P[:] = P
         super().__init__(run, kern, **kw)
         self._init_merges()
         self.viewsf = sec(self.F, tk.VIEWSF, n_a * N).reshape(n_a, N)

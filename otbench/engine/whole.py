@@ -18,7 +18,7 @@ from functools import partial
 
 import numpy as np
 
-from ..result import STEP_COLUMNS, ContactEvent
+from ..result import ContactEvent
 
 __all__ = ["WholeTurns"]
 
@@ -40,12 +40,14 @@ class WholeTurns:
 
     def __init__(self, views, perms, staged, stages):
         from . import _agent_kernels as ak
+        from . import _turn_kernels as tk
 
         run = views.run
         self.ak, self.views, self.run, self.staged, self.stages = ak, views, run, staged, stages
         n = run.n_agents
         lay = self.lay = ak.state_layout(n)
-        S, SF = self.S, self.SF = np.zeros(lay["size"], np.int64), np.zeros(lay["size_f"])
+        S = self.S = views._section(views.I, tk.STATE, lay["size"])
+        SF = self.SF = views._section(views.F, tk.STATEF, lay["size_f"])
         S[[ak.COMM, ak.RELAY, ak.OWN, ak.EVERY, ak.FIN_COMM, ak.NEAR, ak.LOGGING, ak.DP]] = (
             views.comm_on, views.relay, run.own_bound, views.every, run.finished_communicate, views.n_near,
             views.logging, perms is None)
@@ -55,51 +57,59 @@ class WholeTurns:
             S[lay[name] : lay[name] + n] = getattr(views, name)
             setattr(views, name, S[lay[name] : lay[name] + n])
         views.merge_out = S[lay["merge_out"] : lay["merge_out"] + 2 * n].reshape(2, n)
-        self.rows = np.empty((1024, len(STEP_COLUMNS)))
-        self.cont = np.empty((64, 3 + n), np.int64)
+        self.rows = views._section(views.F, tk.ROWS, tk.ROW_CAP * tk.ROW_LEN).reshape(tk.ROW_CAP, tk.ROW_LEN)
+        self.cont = views._section(views.I, tk.CONT, tk.CONT_CAP * (3 + n)).reshape(tk.CONT_CAP, 3 + n)
         self.perms = perms if perms is not None else np.zeros((0, 0), np.int64)
-        self.kernel = partial(ak.agent_turn, views.I, views.F, views.L, S, SF, run.P, run.present, self.perms)
+        self.kernel = partial(ak.agent_turn, views.I, views.F, views.L, run.present, self.perms)
         self.t = 0.0
         self.sync_in()
 
     def __call__(self, k: int, step: int) -> bool | None:
         """Agent ``k``'s turn of ``step`` (stages 1-5), as :meth:`~otbench.engine.loop.StagedTurn.__call__`."""
         t0 = time.perf_counter()
-        out = self.kernel(self.views.log_j, self.rows, self.cont, k, step)
-        code = out[0]
+        code = self.kernel(self.views.log_j, k, step)
         if code == 0:  # (ACTED)
             self.t += time.perf_counter() - t0
             return True
         while code == self.ak.ROOM:
             self._room()
-            out = self.kernel(self.views.log_j, self.rows, self.cont, k, step)
-            code = out[0]
-        result = False if code == self.ak.FINISHED else True if code == self.ak.ACTED else self._in_python(k, step, out)
+            code = self.kernel(self.views.log_j, k, step)
+        result = False if code == self.ak.FINISHED else True if code == self.ak.ACTED else self._in_python(k, step, code)
         self.t += time.perf_counter() - t0
         return result
 
-    def _in_python(self, k: int, step: int, out: tuple) -> bool | None:
+    def _in_python(self, k: int, step: int, code: int) -> bool | None:
         """Stages 2-5 (or 3-5) of a turn the kernel left to Python, after its contact stage."""
+        ak, S, SF = self.ak, self.S, self.SF
         self.sync_out()
-        group = self.views.merge_out[0, : out[1]].tolist()
-        if out[0] == self.ak.STAGED:
+        group = self.views.merge_out[0, : S[ak.OUT_G]].tolist()
+        if code == ak.STAGED:
             turn = self.staged
         else:
-            tr = self.views.completed_turn(k, step, out[2:])
+            m, goal, nsel, mass, want = S[[ak.OUT_M, ak.OUT_GOAL, ak.OUT_NSEL, ak.OUT_MASS, ak.OUT_WANT]].tolist()
+            x, y, objective, rest = SF[[ak.OUT_X, ak.OUT_Y, ak.OUT_OBJ, ak.OUT_REST]].tolist()
+            tr = self.views.completed_turn(k, step, (m, goal, x, y, nsel, objective, rest, mass, bool(want)))
             turn = lambda k, step: tr  # noqa: E731  (the turn is done: the stages take it as it is)
         result = self.stages.after_contact(k, step, group, turn, time.perf_counter())
         self.sync_in()
         return result
 
     def _room(self) -> None:
-        """Make room in the log (the hand-out's), the rows' table or the contacts' table."""
+        """Make room in the log (the hand-out's): grow it; or in the tables of rows and contacts: hand them over."""
         views, ak, S = self.views, self.ak, self.S
         views.log_len = int(S[ak.LOG_LEN])
         views._log_room(views.n_near)
-        if S[ak.N_ROWS] >= len(self.rows):
-            self.rows = np.concatenate([self.rows, np.empty_like(self.rows)])
-        if S[ak.N_CONT] >= len(self.cont):
-            self.cont = np.concatenate([self.cont, np.empty_like(self.cont)])
+        self._hand_over()
+
+    def _hand_over(self) -> None:
+        """The rows and contact events the kernel wrote, to the run (the tables are empty again)."""
+        ak, S, run = self.ak, self.S, self.run
+        if S[ak.N_ROWS]:
+            run.add_rows(self.rows[: S[ak.N_ROWS]].copy())
+            S[ak.N_ROWS] = 0
+        for c in self.cont[: S[ak.N_CONT]].tolist():
+            run.contacts.append(ContactEvent(c[0], c[1], tuple(c[3 : 3 + c[2]])))
+        S[ak.N_CONT] = 0
 
     def sync_out(self) -> None:
         """The kernel's state into the run and its views: the lists, the log's length, the rows and contacts."""
@@ -111,12 +121,7 @@ class WholeTurns:
         views.apart_until[:] = SF[lay["apart"] : lay["apart"] + n].tolist()
         run.positions[:] = [(x, y) for x, y in run.P.tolist()]
         views.turns, views.log_len, views.next_sync = int(S[ak.TURNS]), int(S[ak.LOG_LEN]), int(S[ak.NEXT_SYNC])
-        if S[ak.N_ROWS]:
-            run.add_rows(self.rows[: S[ak.N_ROWS]].copy())
-            S[ak.N_ROWS] = 0
-        for c in self.cont[: S[ak.N_CONT]].tolist():
-            run.contacts.append(ContactEvent(c[0], c[1], tuple(c[3 : 3 + c[2]])))
-        S[ak.N_CONT] = 0
+        self._hand_over()
 
     def sync_in(self) -> None:
         """The run's state (as the Python stages left it) into the kernel's arrays."""

@@ -1022,7 +1022,7 @@ def test_the_one_call_agent_turn_hands_turns_to_python_and_back(monkeypatch, com
     codes = []
     orig = whole_module.WholeTurns._in_python
     monkeypatch.setattr(whole_module.WholeTurns, "_in_python",
-                        lambda self, k, step, out: (codes.append(out[0]), orig(self, k, step, out))[1])
+                        lambda self, k, step, code: (codes.append(code), orig(self, k, step, code))[1])
     sc = small_scenario(*size, r_comm=30.0).replace(readings=Readings(comm=comm, bound=bound))
     whole, staged = _whole_and_staged(monkeypatch, sc)
     assert _same_to_the_bit(whole, staged)
@@ -1030,10 +1030,13 @@ def test_the_one_call_agent_turn_hands_turns_to_python_and_back(monkeypatch, com
     assert len(whole.contacts) > 0
 
 
-def test_the_one_call_agent_turn_grows_its_tables_on_the_paper_preset(monkeypatch):
-    """The paper preset (more rows than the kernel's first table of 1024 and more merges than its 64) is the staged
-    run, W_UB to the bit, with its pinned table."""
+def test_the_one_call_agent_turn_hands_over_full_tables_on_the_paper_preset(monkeypatch):
+    """The paper preset (more rows and merges than the kernel's tables hold, so that Python empties them during
+    the run) is the staged run, W_UB to the bit."""
     _need_kernels()
     whole, staged = _whole_and_staged(monkeypatch, paper_scenario())
     assert _same_to_the_bit(whole, staged)
-    assert len(whole.steps["step"]) > 1024 and len(whole.contacts) > 64
+    from otbench.engine import _turn_kernels as tk
+
+    assert len(whole.steps["step"]) > tk.ROW_CAP and len(whole.contacts) > tk.CONT_CAP
+    assert tk.ROW_LEN == len(STEP_COLUMNS)
