@@ -1,6 +1,6 @@
 """One agent's whole turn of Algorithm 1 in one kernel call, on the indexed path with the paper's strategy.
 
-:func:`agent_turn` does what :func:`otbench.engine.loop._staged_turn` does stage by
+:func:`agent_turn_brute` (and ``_dp``) does what :func:`otbench.engine.loop._staged_turn` does stage by
 stage from Python, in the same order and with the same floating-point operations:
 
 1. contact and merge (eq. 9): :meth:`otbench.engine.paths._LoggedMerges.exchange`,
@@ -38,9 +38,9 @@ from ._turn_kernels import (
     merge, nearest_other, paper_turn_brute, paper_turn_dp, remaining,
 )
 
-__all__ = ["state_layout", "agent_turn", "ACTED", "FINISHED", "STAGED", "COMPLETE", "ROOM"]
+__all__ = ["state_layout", "agent_turn_brute", "agent_turn_dp", "ACTED", "FINISHED", "STAGED", "COMPLETE", "ROOM"]
 
-#: what :func:`agent_turn` returns: the turn is done and recorded; the agent's view was empty (it finished, no
+#: what :func:`agent_turn_brute` returns: the turn is done and recorded; the agent's view was empty (it finished, no
 #: row); Python takes the turn from stage 3 (fewer than n_select candidates); Python completes the hand-out of a
 #: turn that moved (more points to list, or the objective to add); nothing was done, a table needs room first
 ACTED, FINISHED, STAGED, COMPLETE, ROOM = range(5)
@@ -48,7 +48,7 @@ ACTED, FINISHED, STAGED, COMPLETE, ROOM = range(5)
 #: int64 scalars at the head of ``S``: agent turns so far (the contact skip's clock), the log's length, the next
 #: merge's sync mark, rows and contacts written, contact tests run, the run's switches, and what a turn left to
 #: Python needs (the group's size, the candidates' count, the goal, the points planned, the mass, ``want``)
-(TURNS, LOG_LEN, NEXT_SYNC, N_ROWS, N_CONT, TESTS, COMM, RELAY, OWN, EVERY, FIN_COMM, NEAR, LOGGING, DP,
+(TURNS, LOG_LEN, NEXT_SYNC, N_ROWS, N_CONT, TESTS, COMM, RELAY, OWN, EVERY, FIN_COMM, NEAR, LOGGING, _,
  OUT_G, OUT_M, OUT_GOAL, OUT_NSEL, OUT_MASS, OUT_WANT) = range(20)
 #: float64 scalars at the head of ``SF``: r_comm, one unit's mass, the skip's step bound and margin, and what a
 #: turn left to Python needs (the new position, the objective, the bound's sum)
@@ -168,37 +168,33 @@ def _record(F, L, S, SF, step, k, x, y, goal, m, mass, w_tilde, w_ub):
 
 
 @_jit
-def agent_turn(I, F, L, present, perms, log_j, k, step):
-    """Agent ``k``'s turn of ``step``, stages 1-5 (see the module docstring).
-
-    Returns the code (:data:`ACTED` ... :data:`ROOM`); for :data:`STAGED` and
-    :data:`COMPLETE` the contact group's size (its members in the merge's output
-    row 0) and what :func:`~otbench.engine._turn_kernels.paper_turn_brute`
-    returned are in the ``OUT_`` scalars, for Python to finish the turn as
-    :meth:`~otbench.engine.paths.IndexedViews.paper_turn` does. An agent that had
-    finished takes no turn (:data:`FINISHED`).
-    """
+def _stages_1_2(I, F, L, present, log_j, k, step):
+    """Room in the tables, then stages 1 and 2: ``(code, group size, mass, want)``, the code -1 where the turn
+    goes on to stage 3."""
     n = L[NA_]
-    S, SF = I[L[STATE] : L[STATE] + HEAD + 7 * n], F[L[STATEF] : L[STATEF] + HEAD + 2 * n]
+    S = I[L[STATE] : L[STATE] + HEAD + 7 * n]
     if S[HEAD + n + k] != 0:
-        return FINISHED
+        return FINISHED, 0, 0, False
     if (S[LOGGING] != 0 and S[LOG_LEN] + S[NEAR] > log_j.shape[0]) or S[N_ROWS] >= ROW_CAP or S[N_CONT] >= CONT_CAP:
-        return ROOM
-    P = F[L[PXY] : L[PXY] + 2 * n].reshape((n, 2))
+        return ROOM, 0, 0, False
+    SF, P = F[L[STATEF] : L[STATEF] + HEAD + 2 * n], F[L[PXY] : L[PXY] + 2 * n].reshape((n, 2))
     g = _contact(I, F, L, S, SF, P, present, log_j, k, step)
     total = S[HEAD + k]
     if total == 0:
         _finish(S, present, k, n)
-        return FINISHED
+        return FINISHED, g, 0, False
     mass = min(L[CAP_], total)
-    want = step % S[EVERY] == 0 or total == mass  # (the bound will ask for this sum)
-    x0, y0, logging = P[k, 0], P[k, 1], S[LOGGING] != 0
-    if S[DP] != 0:
-        code, m, goal, x, y, nsel, objective, log_len, rest = paper_turn_dp(
-            I, F, L, k, x0, y0, perms, mass, step, log_j, S[LOG_LEN], logging, want)
-    else:
-        code, m, goal, x, y, nsel, objective, log_len, rest = paper_turn_brute(
-            I, F, L, k, x0, y0, perms, mass, step, log_j, S[LOG_LEN], logging, want)
+    return -1, g, mass, step % S[EVERY] == 0 or total == mass  # (want: the bound will ask for this sum)
+
+
+@_jit
+def _stages_4_5(I, F, L, present, k, step, g, mass, want, turn):
+    """Stages 4 and 5 after the paper's turn (``turn``: what :func:`~otbench.engine._turn_kernels.paper_turn_brute`
+    returned), or the turn's data into the ``OUT_`` scalars where Python must finish it; returns the code."""
+    n = L[NA_]
+    S, SF = I[L[STATE] : L[STATE] + HEAD + 7 * n], F[L[STATEF] : L[STATEF] + HEAD + 2 * n]
+    P = F[L[PXY] : L[PXY] + 2 * n].reshape((n, 2))
+    code, m, goal, x, y, nsel, objective, log_len, rest = turn
     S[LOG_LEN] = log_len
     if code != 0 or objective != objective:  # (1: few candidates left; 2 or NaN: the hand-out to complete)
         _out(S, SF, g, m, goal, x, y, nsel, objective, rest, mass, want)
@@ -207,3 +203,34 @@ def agent_turn(I, F, L, present, perms, log_j, k, step):
     w_ub = _bound(I, F, L, S, SF, P, k, g, rest) if step % S[EVERY] == 0 or S[HEAD + k] == 0 else np.nan
     _record(F, L, S, SF, step, k, x, y, goal, m, mass, w_tilde, w_ub)
     return ACTED
+
+
+@_jit
+def agent_turn_brute(I, F, L, present, perms, log_j, k, step):
+    """Agent ``k``'s turn of ``step``, stages 1-5 (see the module docstring), the goal by every ordering in ``perms``.
+
+    Returns the code (:data:`ACTED` ... :data:`ROOM`); for :data:`STAGED` and
+    :data:`COMPLETE` the contact group's size (its members in the merge's output
+    row 0) and what :func:`~otbench.engine._turn_kernels.paper_turn_brute`
+    returned are in the ``OUT_`` scalars, for Python to finish the turn as
+    :meth:`~otbench.engine.paths.IndexedViews.paper_turn` does. An agent that had
+    finished takes no turn (:data:`FINISHED`).
+    """
+    code, g, mass, want = _stages_1_2(I, F, L, present, log_j, k, step)
+    if code >= 0:
+        return code
+    S, o = I[L[STATE] : L[STATE] + HEAD], L[PXY] + 2 * k
+    turn = paper_turn_brute(I, F, L, k, F[o], F[o + 1], perms, mass, step, log_j, S[LOG_LEN], S[LOGGING] != 0, want)
+    return _stages_4_5(I, F, L, present, k, step, g, mass, want, turn)
+
+
+@_jit
+def agent_turn_dp(I, F, L, present, perms, log_j, k, step):
+    """:func:`agent_turn_brute` with the Held-Karp search for the goal (``perms`` is not read); a kernel of its
+    own, so that a run compiles only the planner it uses."""
+    code, g, mass, want = _stages_1_2(I, F, L, present, log_j, k, step)
+    if code >= 0:
+        return code
+    S, o = I[L[STATE] : L[STATE] + HEAD], L[PXY] + 2 * k
+    turn = paper_turn_dp(I, F, L, k, F[o], F[o + 1], perms, mass, step, log_j, S[LOG_LEN], S[LOGGING] != 0, want)
+    return _stages_4_5(I, F, L, present, k, step, g, mass, want, turn)

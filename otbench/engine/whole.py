@@ -1,4 +1,4 @@
-"""The indexed path's agent turn in one kernel call: stages 1-5 of the loop (:func:`~otbench.engine._agent_kernels.agent_turn`).
+"""The indexed path's agent turn in one kernel call: stages 1-5 of the loop (:func:`~otbench.engine._agent_kernels.agent_turn_brute`).
 
 :class:`WholeTurns` stands where the loop calls :class:`~otbench.engine.loop.StagedTurn`
 (the same call, the same answer), when the run takes the paper's strategy on the
@@ -48,9 +48,9 @@ class WholeTurns:
         lay = self.lay = ak.state_layout(n)
         S = self.S = views._section(views.I, tk.STATE, lay["size"])
         SF = self.SF = views._section(views.F, tk.STATEF, lay["size_f"])
-        S[[ak.COMM, ak.RELAY, ak.OWN, ak.EVERY, ak.FIN_COMM, ak.NEAR, ak.LOGGING, ak.DP]] = (
+        S[[ak.COMM, ak.RELAY, ak.OWN, ak.EVERY, ak.FIN_COMM, ak.NEAR, ak.LOGGING]] = (
             views.comm_on, views.relay, run.own_bound, views.every, run.finished_communicate, views.n_near,
-            views.logging, perms is None)
+            views.logging)
         SF[[ak.R_COMM, ak.UNIT, ak.STEP_BOUND, ak.R_MARGIN]] = views.r_comm, run.unit, views.step_bound, views.r_margin
         # the merge's arrays live in S from now on: the Python stages and the kernel share them
         for name in ("sync_id", "sync_pos"):
@@ -60,7 +60,8 @@ class WholeTurns:
         self.rows = views._section(views.F, tk.ROWS, tk.ROW_CAP * tk.ROW_LEN).reshape(tk.ROW_CAP, tk.ROW_LEN)
         self.cont = views._section(views.I, tk.CONT, tk.CONT_CAP * (3 + n)).reshape(tk.CONT_CAP, 3 + n)
         self.perms = perms if perms is not None else np.zeros((0, 0), np.int64)
-        self.kernel = partial(ak.agent_turn, views.I, views.F, views.L, run.present, self.perms)
+        kernel = ak.agent_turn_dp if perms is None else ak.agent_turn_brute
+        self.kernel = partial(kernel, views.I, views.F, views.L, run.present, self.perms)
         self.t = 0.0
         self.sync_in()
 
