@@ -12,6 +12,8 @@ Each step, agents act one after another (the for-loop of Algorithm 1). Agent
 4. update ``W~`` and ``W_UB`` (Theorem 1, eq. 7) recursively;
 5. record the row and show the observers.
 
+:class:`StagedTurn` is this turn, stage by stage; the indexed path may take it in
+one kernel call instead (:class:`otbench.engine.whole.WholeTurns`, the same run).
 ``T`` is the last step at which any agent handed out mass. Where each stage
 lives and how one turn's data flow: ``docs/architecture.md``.
 """
@@ -125,7 +127,9 @@ def explore(
     ``turn`` (the strategy: candidates, plan, move and hand-out), ``solve``
     (the part of ``turn`` in the per-step solver and its check; NaN on the
     indexed path, whose greedy hand-out is fused with the search), ``bound``
-    and ``observe``.
+    and ``observe``. Where the whole agent turn is one kernel call (the indexed
+    path with the paper's strategy), all of it is in ``turn``: ``contact`` and
+    ``bound`` read 0.
     """
     run, views, turn, hand, every, compile_seconds, choice, key = _prepare(
         scenario, samples, solver, on_failure, observers, planner, w_ub_every, strategy, path)
@@ -147,14 +151,15 @@ def _loop(run, views, turn, hand, every, compile_seconds, observers, progress) -
     """The loop of Algorithm 1 (steps 1-5 of the module docstring), from the prepared run."""
     clock = time.perf_counter
     stages = StagedTurn(run, views, turn, every, observers)
-    play = views.whole_turns(turn, stages) if hasattr(views, "whole_turns") and not observers else stages
+    turns = views.whole_turns(turn, stages) if hasattr(views, "whole_turns") and not observers else stages
+    play = turns.play
     agents = range(run.n_agents)
     t_start = clock()
     step = 0
     while run.status == "completed":
         step += 1
         if step > run.M:  # (the guard reads the run's state)
-            play.sync()
+            turns.sync()
         run.check_step(step)
         acted = False
         for k in agents:  # Algorithm 1: the agents one after another, in index order
@@ -166,15 +171,15 @@ def _loop(run, views, turn, hand, every, compile_seconds, observers, progress) -
             break
         if progress is not None:
             progress(step)
-    play.sync()
-    return run.result(hand.solver.name, _timings(clock() - t_start, compile_seconds, play.seconds(), views))
+    turns.sync()
+    return run.result(hand.solver.name, _timings(clock() - t_start, compile_seconds, turns.seconds(), views))
 
 
 class StagedTurn:
     """One agent's turn of Algorithm 1, stage by stage (steps 1-5 of the module docstring), timed per stage.
 
-    ``turn(k, step) -> Turn`` is the strategy's stage 3. A call returns True when
-    the agent took its turn, False when it had none (it had finished, or it
+    ``turn(k, step) -> Turn`` is the strategy's stage 3. :meth:`play` returns True
+    when the agent took its turn, False when it had none (it had finished, or it
     finishes now), None when the per-step solver failed (the run stops).
     """
 
@@ -183,7 +188,8 @@ class StagedTurn:
         self.done, self.totals, self.exchange = run.done, run.totals, views.exchange
         self.t = [0.0, 0.0, 0.0, 0.0]  # seconds in contact, turn, bound, observe
 
-    def __call__(self, k: int, step: int) -> bool | None:
+    def play(self, k: int, step: int) -> bool | None:
+        """Agent ``k``'s turn of ``step``: True if it took it, False if it had none, None if the run must stop."""
         if self.done[k]:
             return False
         t0 = time.perf_counter()

@@ -62,22 +62,31 @@ class WholeTurns:
         self.perms = perms if perms is not None else np.zeros((0, 0), np.int64)
         kernel = ak.agent_turn_dp if perms is None else ak.agent_turn_brute
         self.kernel = partial(kernel, views.I, views.F, views.L, run.present, self.perms)
-        self.t = 0.0
+        self.t = [0.0]  # seconds in the turns
         self.sync_in()
 
-    def __call__(self, k: int, step: int) -> bool | None:
-        """Agent ``k``'s turn of ``step`` (stages 1-5), as :meth:`~otbench.engine.loop.StagedTurn.__call__`."""
-        t0 = time.perf_counter()
-        code = self.kernel(self.views.log_j, k, step)
-        if code == 0:  # (ACTED)
-            self.t += time.perf_counter() - t0
-            return True
-        while code == self.ak.ROOM:
-            self._room()
-            code = self.kernel(self.views.log_j, k, step)
-        result = False if code == self.ak.FINISHED else True if code == self.ak.ACTED else self._in_python(k, step, code)
-        self.t += time.perf_counter() - t0
-        return result
+        self.play = self._play()
+
+    def _play(self):
+        """``play(k, step)``: agent ``k``'s turn of ``step`` (stages 1-5), as :meth:`~otbench.engine.loop.StagedTurn.
+        play` (a closure over the run's constants: this call is a good part of the turn's Python)."""
+        kernel, views, clock, t = self.kernel, self.views, time.perf_counter, self.t
+        ACTED, FINISHED, ROOM, room, in_python = self.ak.ACTED, self.ak.FINISHED, self.ak.ROOM, self._room, self._in_python
+
+        def play(k: int, step: int) -> bool | None:
+            t0 = clock()
+            code = kernel(views.log_j, k, step)
+            if code == ACTED:
+                t[0] += clock() - t0
+                return True
+            while code == ROOM:
+                room()
+                code = kernel(views.log_j, k, step)
+            result = False if code == FINISHED else True if code == ACTED else in_python(k, step, code)
+            t[0] += clock() - t0
+            return result
+
+        return play
 
     def _in_python(self, k: int, step: int, code: int) -> bool | None:
         """Stages 2-5 (or 3-5) of a turn the kernel left to Python, after its contact stage."""
@@ -136,7 +145,7 @@ class WholeTurns:
 
     def seconds(self) -> dict[str, float]:
         """Seconds in the turns: the kernel takes the whole turn, so contact and bound are in ``turn``."""
-        return {"contact": 0.0, "turn": self.t, "bound": 0.0, "observe": 0.0}
+        return {"contact": 0.0, "turn": self.t[0], "bound": 0.0, "observe": 0.0}
 
     def sync(self) -> None:
         """Everything the kernel holds goes to the run (at its end, and before a guard reads it)."""
