@@ -827,6 +827,7 @@ def test_each_path_named_gives_the_same_run(path):
 
 def test_a_path_that_cannot_run_says_why():
     """The indexed path with an observer or another solver is refused with its reason, before any work."""
+    _need_kernels()  # (without them every named compiled path is refused for the missing kernels instead)
     sc = small_scenario(2, 5, 20, 0)
     with pytest.raises(ValueError, match="observers read every distance"):
         explore(sc, path="indexed", observers=[lambda s: None])
@@ -845,6 +846,7 @@ def test_compile_time_is_reported_apart_from_the_loop():
 
 def test_the_warm_up_never_calls_the_callers_solver():
     """The engine's kernel warm-up runs the registry's greedy: a solver instance sees exactly the run's calls."""
+    _need_kernels()  # (the warm-up and path="compiled" need them)
     from otbench.engine import loop
 
     class Counting(type(get_solver("greedy"))):

@@ -69,6 +69,9 @@ def test_a_strategy_file_in_the_path_runs_without_engine_changes(tmp_path, monke
         assert r.status == "completed" and r.final_weights.sum() == 0
         paper = otbench.explore(sc)  # with h = 1 the paper's goal is the nearest positive point too
         assert np.array_equal(r.steps["goal"], paper.steps["goal"]) and r.T == paper.T
+        kernels = pytest.importorskip("otbench.engine._kernels")
+        if kernels.load() is None:  # (the indexed path is then refused for the missing kernels instead)
+            pytest.skip("numba kernels not available here: the indexed path's refusal of the strategy is not checked")
         with pytest.raises(ValueError, match="runs on the path"):
             otbench.explore(sc, strategy="nearest-first", path="indexed")
     finally:
