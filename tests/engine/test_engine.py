@@ -820,7 +820,7 @@ def test_paper_preset_table_hash_is_pinned():
 @pytest.mark.parametrize("path", ["indexed", "compiled", "reference"])
 def test_each_path_named_gives_the_same_run(path):
     """Asking for a path by name runs that path and gives the run of the default choice."""
-    pytest.importorskip("numba")
+    _need_kernels()  # (importorskip("numba") alone would not skip with OTBENCH_DISABLE_NUMBA set)
     sc = small_scenario(3, 40, 200, 4, r_comm=30.0)
     assert runs_equal(explore(sc, path=path), explore(sc))
 
