@@ -1024,21 +1024,47 @@ def _guard(run: _Run, body: Callable[[], None]):
     return _finish(run)
 
 
-def bench_steplp(
-    sizes: Sequence[int] | None = None,
-    *,
-    solvers: Sequence[str] | None = None,
-    instances: Sequence[str] = STEPLP_INSTANCES,
-    repeats: int | None = None,
-    warmup: int = 1,
-    time_limit: float | None = None,
-    cell_budget: float | None = None,
-    seed: int = 0,
-    quick: bool = False,
-    progress: bool | None = None,
-    checkpoint: Callable[[Any], None] | None = None,
-    command: str = "",
-):
+def _limits(d: dict, repeats: int | None, warmup: int, time_limit: float | None,
+            cell_budget: float | None) -> tuple[int, float, float]:
+    """The repeats, time limit and cell budget asked for (``d``'s defaults where None), checked."""
+    repeats = d["repeats"] if repeats is None else repeats
+    time_limit = d["time_limit"] if time_limit is None else time_limit
+    cell_budget = d["cell_budget"] if cell_budget is None else cell_budget
+    _check_common(repeats, warmup, time_limit, cell_budget)
+    return repeats, time_limit, cell_budget
+
+
+def _steplp_cells(run: _Run, sizes, instances, seed: int, infos, warmup: int, keys: list) -> None:
+    """Run every solver's cell at every ``N`` of bench steplp, smallest first, on that size's instances."""
+    for N in sorted(sizes):
+        run.progress.cell(f"instances @ N = {N}")
+        insts = steplp_instances(N, kinds=instances, seed=seed)
+        warm = random_problem(N, seed=seed + 1_000_003)
+        per_instance = {i.kind: {"step": i.step, "n_positive": i.n_positive, "greedy_objective": i.greedy_objective,
+                                 "capture_seconds": i.capture_seconds} for i in insts}
+        payload_problems = {i.kind: (i.problem.distances, i.problem.weights, i.problem.cap, i.problem.mass)
+                            for i in insts}
+        for info in infos:
+            base = {"solver": info.name, "solver_version": info.version, "size": N, "N": N, "exact": bool(info.exact),
+                    "tolerance": float(info.tolerance)}
+            payload = {"solver": info.name, "problems": payload_problems, "warmup": warmup,
+                       "warm_problem": (warm.distances, warm.weights, warm.cap, warm.mass)}
+            run.cell(_Cell("steplp", info.name, N, keys, payload, base, per_instance), info)
+
+
+def _add_gaps(rows: list[dict]) -> None:
+    """Set each row's ``gap``: (objective - greedy's) / greedy's on its instance (absolute if 0), both finite."""
+    for r in rows:
+        ref, obj = r.get("greedy_objective", float("nan")), r.get("objective", float("nan"))
+        if obj is not None and ref is not None and np.isfinite(obj) and np.isfinite(ref):
+            r["gap"] = (obj - ref) / ref if ref != 0 else obj - ref
+
+
+def bench_steplp(sizes: Sequence[int] | None = None, *, solvers: Sequence[str] | None = None,
+                 instances: Sequence[str] = STEPLP_INSTANCES, repeats: int | None = None, warmup: int = 1,
+                 time_limit: float | None = None, cell_budget: float | None = None, seed: int = 0,
+                 quick: bool = False, progress: bool | None = None,
+                 checkpoint: Callable[[Any], None] | None = None, command: str = ""):
     """Time every per-step solver on LP (7) over a range of ``N``.
 
     Parameters
@@ -1078,10 +1104,7 @@ def bench_steplp(
     """
     d = default_settings("steplp", quick)
     sizes = _check_sizes_int(d["sizes"] if sizes is None else sizes)
-    repeats = d["repeats"] if repeats is None else repeats
-    time_limit = d["time_limit"] if time_limit is None else time_limit
-    cell_budget = d["cell_budget"] if cell_budget is None else cell_budget
-    _check_common(repeats, warmup, time_limit, cell_budget)
+    repeats, time_limit, cell_budget = _limits(d, repeats, warmup, time_limit, cell_budget)
     instances = _check_kinds(instances)
     seed = check_int("seed", seed, low=0)
     infos = _solver_choice(solvers, exact_only=False)
@@ -1090,24 +1113,8 @@ def bench_steplp(
                checkpoint=checkpoint, progress=progress, total=len(sizes) * len(infos) * len(keys))
 
     def body() -> None:
-        for N in sorted(sizes):
-            run.progress.cell(f"instances @ N = {N}")
-            insts = steplp_instances(N, kinds=instances, seed=seed)
-            warm = random_problem(N, seed=seed + 1_000_003)
-            per_instance = {i.kind: {"step": i.step, "n_positive": i.n_positive, "greedy_objective": i.greedy_objective,
-                                     "capture_seconds": i.capture_seconds} for i in insts}
-            payload_problems = {i.kind: (i.problem.distances, i.problem.weights, i.problem.cap, i.problem.mass)
-                                for i in insts}
-            for info in infos:
-                base = {"solver": info.name, "solver_version": info.version, "size": N, "N": N, "exact": bool(info.exact),
-                        "tolerance": float(info.tolerance)}
-                payload = {"solver": info.name, "problems": payload_problems, "warmup": warmup,
-                           "warm_problem": (warm.distances, warm.weights, warm.cap, warm.mass)}
-                run.cell(_Cell("steplp", info.name, N, keys, payload, base, per_instance), info)
-        for r in run.rows:
-            ref, obj = r.get("greedy_objective", float("nan")), r.get("objective", float("nan"))
-            if obj is not None and ref is not None and np.isfinite(obj) and np.isfinite(ref):
-                r["gap"] = (obj - ref) / ref if ref != 0 else obj - ref
+        _steplp_cells(run, sizes, instances, seed, infos, warmup, keys)
+        _add_gaps(run.rows)
 
     return _guard(run, body)
 
@@ -1120,20 +1127,48 @@ class _BackendInfo:
     version: str
 
 
-def bench_exact(
-    sizes: Sequence[tuple[int, int] | int] | None = None,
-    *,
-    backends: Sequence[str] | None = None,
-    repeats: int | None = None,
-    warmup: int = 1,
-    time_limit: float | None = None,
-    cell_budget: float | None = None,
-    seed: int = 0,
-    quick: bool = False,
-    progress: bool | None = None,
-    checkpoint: Callable[[Any], None] | None = None,
-    command: str = "",
-):
+def _backend_infos(backends: Sequence[str] | str | None) -> list[_BackendInfo]:
+    """The exact-W backends asked for (default all), checked, each with its availability and version."""
+    from ..transport.exact import BACKENDS
+
+    if backends is None:
+        backends = BACKENDS
+    backends = [backends] if isinstance(backends, str) else list(backends)
+    bad = [b for b in backends if b not in BACKENDS]
+    if bad or not backends or len(set(backends)) != len(backends):
+        raise ValueError(f"backends must be distinct names among {', '.join(BACKENDS)}; got {backends!r}")
+    infos = []
+    for b in backends:
+        missing = [m for m in _BACKEND_MODULES[b][1] if importlib.util.find_spec(m) is None]
+        dist = {"pot": "POT", "highs": "scipy", "clarabel": "clarabel"}[b]
+        try:
+            version = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            version = ""
+        infos.append(_BackendInfo(b, not missing, f"missing module(s): {', '.join(missing)}" if missing else "",
+                                  version))
+    return infos
+
+
+def _compare_to_pot(rows: list[dict]) -> None:
+    """Set ``pot_value`` and ``rel_diff_to_pot`` on each row of a size where POT found the optimum."""
+    pot = {}
+    for r in rows:
+        if r["solver"] == "pot" and r.get("status") == "optimal":
+            pot.setdefault((r["m"], r["n"]), r["value"])
+    for r in rows:
+        ref = pot.get((r["m"], r["n"]))
+        if ref is not None:
+            r["pot_value"] = ref
+            v = r.get("value")
+            if r.get("status") == "optimal" and v is not None and np.isfinite(v):
+                r["rel_diff_to_pot"] = abs(v - ref) / abs(ref) if ref else abs(v - ref)
+
+
+def bench_exact(sizes: Sequence[tuple[int, int] | int] | None = None, *, backends: Sequence[str] | None = None,
+                repeats: int | None = None, warmup: int = 1, time_limit: float | None = None,
+                cell_budget: float | None = None, seed: int = 0, quick: bool = False, progress: bool | None = None,
+                checkpoint: Callable[[Any], None] | None = None, command: str = ""):
     """Time every exact-W backend on uniform clouds of growing size.
 
     Parameters
@@ -1155,31 +1190,11 @@ def bench_exact(
         x repeat; ``size`` is ``m * n`` and ``rel_diff_to_pot`` compares each
         value with POT's on the same instance.
     """
-    from ..transport.exact import BACKENDS
-
     d = default_settings("exact", quick)
     sizes = _check_pairs(d["sizes"] if sizes is None else sizes, "sizes", "(m, n)")
-    repeats = d["repeats"] if repeats is None else repeats
-    time_limit = d["time_limit"] if time_limit is None else time_limit
-    cell_budget = d["cell_budget"] if cell_budget is None else cell_budget
-    _check_common(repeats, warmup, time_limit, cell_budget)
+    repeats, time_limit, cell_budget = _limits(d, repeats, warmup, time_limit, cell_budget)
     seed = check_int("seed", seed, low=0)
-    if backends is None:
-        backends = BACKENDS
-    backends = [backends] if isinstance(backends, str) else list(backends)
-    bad = [b for b in backends if b not in BACKENDS]
-    if bad or not backends or len(set(backends)) != len(backends):
-        raise ValueError(f"backends must be distinct names among {', '.join(BACKENDS)}; got {backends!r}")
-    infos = []
-    for b in backends:
-        missing = [m for m in _BACKEND_MODULES[b][1] if importlib.util.find_spec(m) is None]
-        dist = {"pot": "POT", "highs": "scipy", "clarabel": "clarabel"}[b]
-        try:
-            version = importlib.metadata.version(dist)
-        except importlib.metadata.PackageNotFoundError:
-            version = ""
-        infos.append(_BackendInfo(b, not missing, f"missing module(s): {', '.join(missing)}" if missing else "",
-                                  version))
+    infos = _backend_infos(backends)
     keys = [("uniform", r) for r in range(repeats)]
     order = sorted(sizes, key=lambda s: (s[0] * s[1], s))
     run = _Run("exact", time_limit=time_limit, cell_budget=cell_budget, warmup=warmup, command=command,
@@ -1192,17 +1207,7 @@ def bench_exact(
                 payload = {"solver": info.name, "m": m, "n": n, "seed": seed, "time_limit": float(time_limit),
                            "warmup": warmup}
                 run.cell(_Cell("exact", info.name, m * n, keys, payload, base), info)
-        pot = {}
-        for r in run.rows:
-            if r["solver"] == "pot" and r.get("status") == "optimal":
-                pot.setdefault((r["m"], r["n"]), r["value"])
-        for r in run.rows:
-            ref = pot.get((r["m"], r["n"]))
-            if ref is not None:
-                r["pot_value"] = ref
-                v = r.get("value")
-                if r.get("status") == "optimal" and v is not None and np.isfinite(v):
-                    r["rel_diff_to_pot"] = abs(v - ref) / abs(ref) if ref else abs(v - ref)
+        _compare_to_pot(run.rows)
 
     return _guard(run, body)
 
@@ -1254,10 +1259,7 @@ def bench_explore(
 
     d = default_settings("explore", quick)
     sizes = _check_pairs(d["sizes"] if sizes is None else sizes, "sizes", "(N, M)")
-    repeats = d["repeats"] if repeats is None else repeats
-    time_limit = d["time_limit"] if time_limit is None else time_limit
-    cell_budget = d["cell_budget"] if cell_budget is None else cell_budget
-    _check_common(repeats, warmup, time_limit, cell_budget)
+    repeats, time_limit, cell_budget = _limits(d, repeats, warmup, time_limit, cell_budget)
     base_sc = paper_scenario()
     if seed is not None:
         base_sc = base_sc.replace(seed=check_int("seed", seed, low=0))
