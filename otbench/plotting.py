@@ -317,20 +317,77 @@ def _bench_colours(names: Sequence[str]) -> dict[str, object]:
     return {n: cmap(i % cmap.N) for i, n in enumerate(sorted(names))}
 
 
-def plot_bench_times(
-    table,
-    *,
-    x: str = "size",
-    y: str = "seconds",
-    by: str = "solver",
-    slopes=None,
-    ax=None,
-    title: str = "",
-    xlabel: str | None = None,
-    ylabel: str = "seconds per call",
-    colours: dict | None = None,
-    timeout_y=None,
-):
+def _median_band(ax, ok, x: str, y: str, colour, label: str) -> None:
+    """Draw the median of the measured rows at each size, shaded from the fastest to the slowest call."""
+    stats = ok.groupby(x)[y].agg(["median", "min", "max"]).sort_index()
+    ax.plot(stats.index, stats["median"], "o-", color=colour, ms=4, lw=1.4, label=label)
+    ax.fill_between(stats.index, stats["min"], stats["max"], color=colour, alpha=0.15, lw=0)
+
+
+def _timeout_marks(ax, timeout_sizes: list, colour, limit: float, timeout_y, dodge: dict, label) -> None:
+    """Draw an open triangle at the time limit (or ``timeout_y``) at each size where a call timed out."""
+    xs = []
+    for size in timeout_sizes:
+        if isinstance(timeout_y, Mapping) and size not in timeout_y:
+            continue
+        k = dodge.get(size, 0)
+        dodge[size] = k + 1
+        xs.append(size * 1.03 ** ((k + 1) // 2 * (1 if k % 2 else -1)))
+    ys = [timeout_y[s] if isinstance(timeout_y, Mapping) else (limit if timeout_y is None else timeout_y)
+          for s in timeout_sizes if not isinstance(timeout_y, Mapping) or s in timeout_y]
+    ax.plot(xs, ys, "^", mfc="none", mec=colour, ms=8, mew=1.5, label=label)
+
+
+def _failed_marks(ax, g, ok, timeout_sizes: list, x: str, y: str, colour) -> bool:
+    """Draw a cross at the median time of each size where every call failed; whether any was drawn."""
+    failed = g[g["status"].isin(_FAILED)]
+    only_failed = [s for s in sorted(set(failed[x])) if s not in set(ok[x]) and s not in timeout_sizes]
+    if only_failed:
+        med = failed[failed[x].isin(only_failed)].groupby(x)[y].median()
+        med = med[np.isfinite(med.astype(float))]
+        if len(med):
+            ax.plot(med.index, med.to_numpy(), "x", color=colour, ms=8, mew=2)
+            return True
+    return False
+
+
+def _bench_line(ax, g, name: str, colour, *, x: str, y: str, slope: float, limit: float, timeout_y,
+                dodge: dict) -> tuple[bool, bool]:
+    """Draw one line's rows (median and band, timeouts, all-failed sizes); whether timeouts, failures were drawn."""
+    from .bench.runner import OK_STATUSES
+
+    ok = g[g["status"].isin(OK_STATUSES) & np.isfinite(g[y].astype(float))]
+    timeout_sizes = sorted(set(g.loc[g["status"] == "timeout", x]))
+    if len(ok):
+        _median_band(ax, ok, x, y, colour, f"{name} (slope {slope:.2f})" if np.isfinite(slope) else f"{name}")
+    timed_out = bool(timeout_sizes and np.isfinite(limit))
+    if timed_out:
+        _timeout_marks(ax, timeout_sizes, colour, limit, timeout_y, dodge, None if len(ok) else f"{name}")
+    return timed_out, _failed_marks(ax, g, ok, timeout_sizes, x, y, colour)
+
+
+def _bench_axes(ax, *, x: str, xlabel: str | None, ylabel: str, title: str, n_lines: int, limit: float, timeout_y,
+                shown_timeout: bool, shown_failed: bool) -> None:
+    """Log-log axes with labels, grid, title and a legend (with the timeout and failure markers when drawn)."""
+    if shown_timeout:
+        where = f"limit {limit:g} s" if timeout_y is None else "a lower bound"
+        ax.plot([], [], "^", mfc="none", mec="0.4", ms=8, label=f"timed out (at {where})")
+    if shown_failed:
+        ax.plot([], [], "x", color="0.4", ms=8, mew=2, label="every call failed")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.25)
+    ax.set_xlabel(xlabel or x)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title, fontsize=10)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="upper left", ncol=1 if n_lines <= 6 else 2)
+
+
+def plot_bench_times(table, *, x: str = "size", y: str = "seconds", by: str = "solver", slopes=None, ax=None,
+                     title: str = "", xlabel: str | None = None, ylabel: str = "seconds per call",
+                     colours: dict | None = None, timeout_y=None):
     """Time against size on log-log axes, one line per solver, with the fitted slope in the legend.
 
     Parameters
@@ -362,7 +419,7 @@ def plot_bench_times(
         an open triangle at the time limit (the time is only known to exceed
         it); a size where every call failed is a cross at their median time.
     """
-    from .bench.runner import OK_STATUSES, fit_slopes
+    from .bench.runner import fit_slopes
 
     plt = _pyplot()
     if ax is None:
@@ -378,50 +435,12 @@ def plot_bench_times(
     shown_timeout = shown_failed = False
     dodge = {}  # timeouts of several solvers at one size: spread the triangles a little
     for name in names:
-        g = table[table[by] == name]
-        c = colours.get(name, "k")
-        ok = g[g["status"].isin(OK_STATUSES) & np.isfinite(g[y].astype(float))]
-        timeout_sizes = sorted(set(g.loc[g["status"] == "timeout", x]))
-        if len(ok):
-            stats = ok.groupby(x)[y].agg(["median", "min", "max"]).sort_index()
-            s = slope_of.get(name, float("nan"))
-            label = f"{name} (slope {s:.2f})" if np.isfinite(s) else f"{name}"
-            ax.plot(stats.index, stats["median"], "o-", color=c, ms=4, lw=1.4, label=label)
-            ax.fill_between(stats.index, stats["min"], stats["max"], color=c, alpha=0.15, lw=0)
-        if timeout_sizes and np.isfinite(limit):
-            xs = []
-            for size in timeout_sizes:
-                if isinstance(timeout_y, Mapping) and size not in timeout_y:
-                    continue
-                k = dodge.get(size, 0)
-                dodge[size] = k + 1
-                xs.append(size * 1.03 ** ((k + 1) // 2 * (1 if k % 2 else -1)))
-            ys = [timeout_y[s] if isinstance(timeout_y, Mapping) else (limit if timeout_y is None else timeout_y)
-                  for s in timeout_sizes if not isinstance(timeout_y, Mapping) or s in timeout_y]
-            ax.plot(xs, ys, "^", mfc="none", mec=c, ms=8, mew=1.5, label=None if len(ok) else f"{name}")
-            shown_timeout = True
-        failed = g[g["status"].isin(_FAILED)]
-        only_failed = [s for s in sorted(set(failed[x])) if s not in set(ok[x]) and s not in timeout_sizes]
-        if only_failed:
-            med = failed[failed[x].isin(only_failed)].groupby(x)[y].median()
-            med = med[np.isfinite(med.astype(float))]
-            if len(med):
-                ax.plot(med.index, med.to_numpy(), "x", color=c, ms=8, mew=2)
-                shown_failed = True
-    if shown_timeout:
-        where = f"limit {limit:g} s" if timeout_y is None else "a lower bound"
-        ax.plot([], [], "^", mfc="none", mec="0.4", ms=8, label=f"timed out (at {where})")
-    if shown_failed:
-        ax.plot([], [], "x", color="0.4", ms=8, mew=2, label="every call failed")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.grid(True, which="both", alpha=0.25)
-    ax.set_xlabel(xlabel or x)
-    ax.set_ylabel(ylabel)
-    if title:
-        ax.set_title(title, fontsize=10)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7, loc="upper left", ncol=1 if len(names) <= 6 else 2)
+        timed_out, failed = _bench_line(ax, table[table[by] == name], name, colours.get(name, "k"), x=x, y=y,
+                                        slope=slope_of.get(name, float("nan")), limit=limit, timeout_y=timeout_y,
+                                        dodge=dodge)
+        shown_timeout, shown_failed = shown_timeout or timed_out, shown_failed or failed
+    _bench_axes(ax, x=x, xlabel=xlabel, ylabel=ylabel, title=title, n_lines=len(names), limit=limit,
+                timeout_y=timeout_y, shown_timeout=shown_timeout, shown_failed=shown_failed)
     fig.tight_layout()
     return fig
 
