@@ -849,20 +849,39 @@ def _prepare(path: Path, out: Path, spec: SweepSpec) -> list[Task]:
     return expand(spec)
 
 
-def run_sweep(
-    path: str | os.PathLike,
-    out: str | os.PathLike,
-    *,
-    scheduler: str | None = None,
-    workers: int | None = None,
-    task_timeout: float | None = None,
-    retry: bool = False,
-    progress: bool | None = None,
-    dashboard_address: str | None = ":8787",
-    log: Callable[[str], None] = print,
-    max_tasks: int | None = None,
-    warn: Callable[[str], None] | None = None,
-) -> dict[str, int]:
+def _check_run_options(workers, scheduler, task_timeout, max_tasks) -> tuple[int | None, float | None, int | None]:
+    """``workers``, ``task_timeout`` and ``max_tasks`` checked (None where not given), before anything is read."""
+    from ._checks import check_float, check_int
+
+    if workers is not None:
+        workers = check_int("--workers", workers, low=1)
+        if scheduler is not None:
+            raise ValueError("--workers applies to the local cluster only, not with --scheduler")
+    if task_timeout is not None:
+        task_timeout = check_float("--task-timeout", task_timeout, low=0.0, low_open=True)
+    if max_tasks is not None:
+        max_tasks = check_int("--max-tasks", max_tasks, low=1)
+    return workers, task_timeout, max_tasks
+
+
+def _run_pending(path: Path, out: Path, spec: SweepSpec, task_timeout, retry: bool, log, cluster: dict) -> bool:
+    """Copy the sweep into ``out``, run its unrecorded tasks (``retry``: failed, timed-out ones too); whether any."""
+    tasks = _prepare(path, out, spec)
+    timeout = task_timeout if task_timeout is not None else spec.task_timeout
+    done = {r["id"]: r["status"] for r in read_records(out, tasks)}
+    pending = [t for t in tasks if t.id not in done or (retry and done[t.id] in ("failed", "timeout"))]
+    if not pending:
+        log(f"all {len(tasks)} tasks already recorded in {out / 'tasks'}")
+        return False
+    log(f"{len(pending)} of {len(tasks)} tasks to run ({len(tasks) - len(pending)} already recorded)")
+    _run_on_cluster(out, pending, len(tasks), timeout, log=log, **cluster)
+    return True
+
+
+def run_sweep(path: str | os.PathLike, out: str | os.PathLike, *, scheduler: str | None = None,
+              workers: int | None = None, task_timeout: float | None = None, retry: bool = False,
+              progress: bool | None = None, dashboard_address: str | None = ":8787", log: Callable[[str], None] = print,
+              max_tasks: int | None = None, warn: Callable[[str], None] | None = None) -> dict[str, int]:
     """Run (or resume) the sweep in ``path``, writing one file per task into ``out/tasks``.
 
     Parameters
@@ -904,32 +923,19 @@ def run_sweep(
         On a bad option or file, a grid over the task limit, an output folder
         that cannot be written, or a folder in use by another sweep.
     """
-    from ._checks import check_float, check_int
     from .outdir import check_out_dir, sweep_lock
 
     out = Path(out)
-    if workers is not None:
-        workers = check_int("--workers", workers, low=1)
-        if scheduler is not None:
-            raise ValueError("--workers applies to the local cluster only, not with --scheduler")
-    if task_timeout is not None:
-        task_timeout = check_float("--task-timeout", task_timeout, low=0.0, low_open=True)
-    if max_tasks is not None:
-        max_tasks = check_int("--max-tasks", max_tasks, low=1)
+    workers, task_timeout, max_tasks = _check_run_options(workers, scheduler, task_timeout, max_tasks)
     spec = load_sweep(path)
     check_task_limit(spec, max_tasks)
     check_out_dir(out)
     warn = warn or (lambda m: print(m, file=sys.stderr, flush=True))
+    cluster = dict(progress=progress, scheduler=scheduler, workers=workers, dashboard_address=dashboard_address,
+                   warn=warn)
     with sweep_lock(out, log=log):
-        tasks = _prepare(Path(path), out, spec)
-        timeout = task_timeout if task_timeout is not None else spec.task_timeout
-        done = {r["id"]: r["status"] for r in read_records(out, tasks)}
-        pending = [t for t in tasks if t.id not in done or (retry and done[t.id] in ("failed", "timeout"))]
-        if not pending:
-            log(f"all {len(tasks)} tasks already recorded in {out / 'tasks'}")
-            return sweep_status(out)
-        log(f"{len(pending)} of {len(tasks)} tasks to run ({len(tasks) - len(pending)} already recorded)")
-        _run_on_cluster(out, pending, len(tasks), timeout, progress, scheduler, workers, dashboard_address, log, warn)
+        if not _run_pending(Path(path), out, spec, task_timeout, retry, log, cluster):
+            return sweep_status(out)  # (nothing to run: counted while the folder is still locked)
     return sweep_status(out)
 
 
