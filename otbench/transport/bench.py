@@ -486,25 +486,61 @@ def _cell_for(info, cls, family: str, size: int, insts: list, gen_seconds: float
     return cell, refused
 
 
-def bench_transport(
-    families: Sequence[str] | None = None,
-    *,
-    sizes: Mapping[str, Sequence[int]] | None = None,
-    solvers: Sequence[str] | None = None,
-    repeats: int | None = None,
-    warmup: int = 1,
-    time_limit: float | None = None,
-    cell_budget: float | None = None,
-    run_cap: float | None = None,
-    total_budget: float | None = None,
-    memory_bytes: float = DEFAULT_MEMORY_BYTES,
-    seed: int = 0,
-    scenario=None,
-    quick: bool = False,
-    progress: bool | None = None,
-    checkpoint: Callable[[Any], None] | None = None,
-    command: str = "",
-):
+def _checked_options(d: dict, families, sizes, repeats, warmup: int, time_limit, cell_budget, run_cap,
+                     total_budget, memory_bytes: float, seed: int) -> dict[str, Any]:
+    """The bench's options checked one after another (``d``'s defaults where None), by name."""
+    families = _check_families(families)
+    sizes = _check_sizes(sizes, d["sizes"])
+    repeats = d["repeats"] if repeats is None else repeats
+    time_limit = d["time_limit"] if time_limit is None else time_limit
+    cell_budget = d["cell_budget"] if cell_budget is None else cell_budget
+    run_cap = d["run_cap"] if run_cap is None else check_float("run_cap", run_cap, low=0.0, low_open=True)
+    total_budget = d["total_budget"] if total_budget is None else check_float("total_budget", total_budget, low=0.0,
+                                                                              low_open=True)
+    _check_common(repeats, warmup, time_limit, cell_budget)
+    check_float("memory_bytes", memory_bytes, low=0.0, low_open=True)
+    seed = check_int("seed", seed, low=0)
+    return dict(families=families, sizes=sizes, repeats=repeats, warmup=warmup, time_limit=time_limit,
+                cell_budget=cell_budget, run_cap=run_cap, total_budget=total_budget, memory_bytes=memory_bytes,
+                seed=seed)
+
+
+def _bench_scenario(scenario, quick: bool):
+    """The in-loop families' scenario: ``scenario``, else (quick) the paper's map with :data:`_QUICK_SCENARIO`."""
+    if scenario is None and quick:
+        from ..scenario import paper_scenario
+
+        scenario = paper_scenario().replace(**_QUICK_SCENARIO)
+    return scenario
+
+
+def _transport_cells(run: _TransportRun, infos: list, scenario, o: dict[str, Any]) -> None:
+    """Run every solver (exact ones first: W* early) on every instance group, then the W* reference cells."""
+    from ..registry import solver_class
+
+    classes = {i.name: _class_or_none(solver_class, i.name) for i in infos}
+    order = sorted(infos, key=lambda i: (not i.exact, i.name))
+    run.started = time.monotonic()
+    run.progress.cell("generating instances")
+    groups = _instances(o["families"], o["sizes"], o["seed"], scenario)
+    opts = {k: o[k] for k in ("repeats", "warmup", "run_cap", "memory_bytes", "time_limit")}
+    for family, size, insts, secs, gen_size, klass in groups:
+        for info in order:
+            cell, refused = _cell_for(info, classes[info.name], family, size, insts, secs, gen_size, klass, **opts)
+            _add_refused(run, cell, refused)
+            run.progress.bar.total = (run.progress.bar.total or 0) + len(cell.keys)
+            if cell.keys or not info.available:
+                run.cell(cell, info)
+    _reference_cells(run, groups, opts)
+    _attach_reference(run.rows)
+
+
+def bench_transport(families: Sequence[str] | None = None, *, sizes: Mapping[str, Sequence[int]] | None = None,
+                    solvers: Sequence[str] | None = None, repeats: int | None = None, warmup: int = 1,
+                    time_limit: float | None = None, cell_budget: float | None = None, run_cap: float | None = None,
+                    total_budget: float | None = None, memory_bytes: float = DEFAULT_MEMORY_BYTES, seed: int = 0,
+                    scenario=None, quick: bool = False, progress: bool | None = None,
+                    checkpoint: Callable[[Any], None] | None = None, command: str = ""):
     """Accuracy against time of every transport solver on every problem family (module docstring).
 
     Parameters
@@ -550,48 +586,14 @@ def bench_transport(
         schedule point (exact: x repeat), plus ``role == "reference"`` rows
         for the W* solves that no exact solver of the bench provided.
     """
-    d = default_settings(quick)
-    families = _check_families(families)
-    sizes = _check_sizes(sizes, d["sizes"])
-    repeats = d["repeats"] if repeats is None else repeats
-    time_limit = d["time_limit"] if time_limit is None else time_limit
-    cell_budget = d["cell_budget"] if cell_budget is None else cell_budget
-    run_cap = d["run_cap"] if run_cap is None else check_float("run_cap", run_cap, low=0.0, low_open=True)
-    total_budget = d["total_budget"] if total_budget is None else check_float("total_budget", total_budget, low=0.0,
-                                                                              low_open=True)
-    _check_common(repeats, warmup, time_limit, cell_budget)
-    check_float("memory_bytes", memory_bytes, low=0.0, low_open=True)
-    seed = check_int("seed", seed, low=0)
+    o = _checked_options(default_settings(quick), families, sizes, repeats, warmup, time_limit, cell_budget, run_cap,
+                         total_budget, memory_bytes, seed)
     infos = _solver_infos(solvers)
-    if scenario is None and quick:
-        from ..scenario import paper_scenario
-
-        scenario = paper_scenario().replace(**_QUICK_SCENARIO)
-    run = _TransportRun("transport", time_limit=time_limit, cell_budget=cell_budget, warmup=warmup,
+    scenario = _bench_scenario(scenario, quick)
+    run = _TransportRun("transport", time_limit=o["time_limit"], cell_budget=o["cell_budget"], warmup=warmup,
                         command=command, checkpoint=checkpoint, progress=progress, total=0)
-    from ..registry import solver_class
-
-    classes = {i.name: _class_or_none(solver_class, i.name) for i in infos}
-    order = sorted(infos, key=lambda i: (not i.exact, i.name))  # exact solvers first: W* early
-
-    run.total_budget = total_budget
-
-    def body() -> None:
-        run.started = time.monotonic()
-        run.progress.cell("generating instances")
-        groups = _instances(families, sizes, seed, scenario)
-        opts = dict(repeats=repeats, warmup=warmup, run_cap=run_cap, memory_bytes=memory_bytes, time_limit=time_limit)
-        for family, size, insts, secs, gen_size, klass in groups:
-            for info in order:
-                cell, refused = _cell_for(info, classes[info.name], family, size, insts, secs, gen_size, klass, **opts)
-                _add_refused(run, cell, refused)
-                run.progress.bar.total = (run.progress.bar.total or 0) + len(cell.keys)
-                if cell.keys or not info.available:
-                    run.cell(cell, info)
-        _reference_cells(run, groups, opts)
-        _attach_reference(run.rows)
-
-    return _guard(run, body)
+    run.total_budget = o["total_budget"]
+    return _guard(run, lambda: _transport_cells(run, infos, scenario, o))
 
 
 def _class_or_none(solver_class, name: str):
