@@ -140,13 +140,61 @@ def _reading_measures(obs, state, definition: str):
     return np.array(x[keep], dtype=np.float64), np.array(a[keep]), np.array(b)
 
 
-def inloop_instances(
-    steps: Sequence[int] = (250, 500, 1000),
-    *,
-    readings: Sequence[str] = INLOOP_READINGS,
-    scenario=None,
-    agent: int = 0,
-) -> list[FamilyInstance]:
+def _check_inloop(steps, readings, agent, sc) -> tuple[list[int], tuple[str, ...], int]:
+    """``steps`` (sorted, distinct), ``readings`` and ``agent`` checked against the scenario ``sc``."""
+    steps = sorted({check_int("steps (each)", t, low=1) for t in steps})
+    if not steps:
+        raise ValueError("steps must hold at least one step t >= 1")
+    readings = tuple(readings)
+    for r in readings:
+        check_choice("readings (each)", r, INLOOP_READINGS)
+    if not readings or len(set(readings)) != len(readings):
+        raise ValueError(f"readings must be distinct names among {', '.join(INLOOP_READINGS)}; got {list(readings)}")
+    agent = check_int("agent", agent, low=0, high=sc.n_agents - 1)
+    return steps, readings, agent
+
+
+def _capture_inloop(sc, steps: list[int], readings: tuple[str, ...], agent: int) -> list[FamilyInstance]:
+    """Run the exploration, keeping each reading's LP after agent ``agent``'s steps ``steps``, then stopping."""
+    from .bound import BoundObserver
+    from ..engine import explore
+    from ..scenario import draw_samples
+
+    samples = draw_samples(sc)
+    obs = BoundObserver.for_scenario(sc, samples, every=10**12)  # bookkeeping only: never solves
+    unit = 1.0 / (sc.M * sc.N)
+    tag = f"N{sc.N}-M{sc.M}-seed{sc.seed}"
+    out: list[FamilyInstance] = []
+    pending = list(steps)
+
+    def observe(state) -> None:
+        obs(state)
+        if state.agent != agent:
+            return
+        t = len(obs.paths[agent]) - 1
+        if t != pending[0]:
+            return
+        pending.pop(0)
+        for r in readings:
+            x, a, b = _reading_measures(obs, state, r)
+            out.append(_instance(f"inloop-{r}/{tag}/a{agent}/t{t}", f"inloop-{r}", x, a * unit, samples, b * unit,
+                                 reading=r, t=t, step=int(state.step), agent=agent, group=len(state.group),
+                                 N=sc.N, M=sc.M, seed=sc.seed))
+        if not pending:
+            raise _Done
+
+    try:
+        explore(sc, samples, observers=[observe])
+    except _Done:
+        pass
+    if pending:
+        taken = len(obs.paths[agent]) - 1
+        raise ValueError(f"steps: agent {agent} took only {taken} steps in this run; got steps up to {max(steps)}")
+    return out
+
+
+def inloop_instances(steps: Sequence[int] = (250, 500, 1000), *, readings: Sequence[str] = INLOOP_READINGS,
+                     scenario=None, agent: int = 0) -> list[FamilyInstance]:
     """``W^k(t)`` problems captured from one real exploration of the paper's map.
 
     One run of :func:`otbench.explore` (greedy solver) is watched by a
@@ -190,51 +238,11 @@ def inloop_instances(
         Bad ``steps``, ``readings`` or ``agent``, or the agent finished before
         the largest step (the message gives how many steps it took).
     """
-    from .bound import BoundObserver
-    from ..engine import explore
-    from ..scenario import draw_samples, paper_scenario
+    from ..scenario import paper_scenario
 
     sc = paper_scenario() if scenario is None else scenario
-    steps = sorted({check_int("steps (each)", t, low=1) for t in steps})
-    if not steps:
-        raise ValueError("steps must hold at least one step t >= 1")
-    readings = tuple(readings)
-    for r in readings:
-        check_choice("readings (each)", r, INLOOP_READINGS)
-    if not readings or len(set(readings)) != len(readings):
-        raise ValueError(f"readings must be distinct names among {', '.join(INLOOP_READINGS)}; got {list(readings)}")
-    agent = check_int("agent", agent, low=0, high=sc.n_agents - 1)
-    samples = draw_samples(sc)
-    obs = BoundObserver.for_scenario(sc, samples, every=10**12)  # bookkeeping only: never solves
-    unit = 1.0 / (sc.M * sc.N)
-    tag = f"N{sc.N}-M{sc.M}-seed{sc.seed}"
-    out: list[FamilyInstance] = []
-    pending = list(steps)
-
-    def observe(state) -> None:
-        obs(state)
-        if state.agent != agent:
-            return
-        t = len(obs.paths[agent]) - 1
-        if t != pending[0]:
-            return
-        pending.pop(0)
-        for r in readings:
-            x, a, b = _reading_measures(obs, state, r)
-            out.append(_instance(f"inloop-{r}/{tag}/a{agent}/t{t}", f"inloop-{r}", x, a * unit, samples, b * unit,
-                                 reading=r, t=t, step=int(state.step), agent=agent, group=len(state.group),
-                                 N=sc.N, M=sc.M, seed=sc.seed))
-        if not pending:
-            raise _Done
-
-    try:
-        explore(sc, samples, observers=[observe])
-    except _Done:
-        pass
-    if pending:
-        taken = len(obs.paths[agent]) - 1
-        raise ValueError(f"steps: agent {agent} took only {taken} steps in this run; got steps up to {max(steps)}")
-    return out
+    steps, readings, agent = _check_inloop(steps, readings, agent, sc)
+    return _capture_inloop(sc, steps, readings, agent)
 
 
 # ---------------------------------------------------------------------------
