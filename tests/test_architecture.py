@@ -42,6 +42,37 @@ def test_no_function_is_longer_than_80_lines_of_code():
     assert not long, "functions over 80 lines of code:\n" + "\n".join(long)
 
 
+#: the longest function allowed, in physical lines from ``def`` to its last line (signature, docstring, comments and
+#: blank lines included): issue 14's "no function longer than ~80 lines", read on the screen
+MAX_PHYSICAL_LINES = 80
+
+#: functions allowed more physical lines, with their own limit: engine.loop.explore (94 lines, most of them its
+#: numpydoc docstring of the run's options) may grow to 100 and no further
+PHYSICAL_ALLOWANCE = {("otbench/engine/loop.py", "explore"): 100}
+
+
+def test_no_function_is_longer_than_80_physical_lines():
+    """Every function of the package, the solvers and the strategies is at most 80 physical lines, docstring
+    included, and none over 100 (explore alone may use 81-100). Before issue 14's splits it failed on bench_steplp
+    (86), bench_exact (85), plot_bench_times (107), run_sweep (82), bench_transport (106) and inloop_instances (95);
+    afterwards the longest but explore is 76. (One limit for all could not do both: explore is 94, run_sweep was 82.)"""
+    long, allowed = [], set()
+    for path in SOURCES:
+        text = path.read_text()
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                key = (path.relative_to(ROOT).as_posix(), node.name)
+                limit = PHYSICAL_ALLOWANCE.get(key, MAX_PHYSICAL_LINES)
+                if key in PHYSICAL_ALLOWANCE:
+                    allowed.add(key)
+                n = node.end_lineno - node.lineno + 1
+                if n > limit:
+                    long.append(f"{key[0]}:{node.lineno} {node.name} ({n} lines, limit {limit})")
+    assert not long, "functions over their limit of physical lines:\n" + "\n".join(long)
+    gone = set(PHYSICAL_ALLOWANCE) - allowed
+    assert not gone, f"allowance for a function that is gone: {gone}"
+
+
 def test_import_otbench_loads_numpy_only():
     """`import otbench` imports none of the heavy libraries (numba, scipy, pandas, matplotlib, POT, cvxpy, dask)."""
     heavy = ["numba", "scipy", "pandas", "matplotlib", "ot", "cvxpy", "dask", "pyarrow", "plotly", "highspy"]
