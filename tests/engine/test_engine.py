@@ -820,13 +820,14 @@ def test_paper_preset_table_hash_is_pinned():
 @pytest.mark.parametrize("path", ["indexed", "compiled", "reference"])
 def test_each_path_named_gives_the_same_run(path):
     """Asking for a path by name runs that path and gives the run of the default choice."""
-    pytest.importorskip("numba")
+    _need_kernels()  # (importorskip("numba") alone would not skip with OTBENCH_DISABLE_NUMBA set)
     sc = small_scenario(3, 40, 200, 4, r_comm=30.0)
     assert runs_equal(explore(sc, path=path), explore(sc))
 
 
 def test_a_path_that_cannot_run_says_why():
     """The indexed path with an observer or another solver is refused with its reason, before any work."""
+    _need_kernels()  # (without them every named compiled path is refused for the missing kernels instead)
     sc = small_scenario(2, 5, 20, 0)
     with pytest.raises(ValueError, match="observers read every distance"):
         explore(sc, path="indexed", observers=[lambda s: None])
@@ -845,6 +846,7 @@ def test_compile_time_is_reported_apart_from_the_loop():
 
 def test_the_warm_up_never_calls_the_callers_solver():
     """The engine's kernel warm-up runs the registry's greedy: a solver instance sees exactly the run's calls."""
+    _need_kernels()  # (the warm-up and path="compiled" need them)
     from otbench.engine import loop
 
     class Counting(type(get_solver("greedy"))):
