@@ -29,6 +29,13 @@ print(json.dumps({"path": r.path, "reason": r.path_reason, "hash": h.hexdigest()
 """
 
 
+def _need_kernels():
+    """Skip where the engine's numba kernels cannot run in this process (numba absent, or OTBENCH_DISABLE_NUMBA)."""
+    kernels = pytest.importorskip("otbench.engine._kernels")
+    if kernels.load() is None:
+        pytest.skip("numba kernels not available here")
+
+
 def _run(code: str, **env) -> dict:
     e = {**os.environ, **env}
     e.pop("OTBENCH_DISABLE_NUMBA", None)
@@ -96,7 +103,7 @@ def test_a_first_run_with_an_empty_cache_compiles_nothing_and_is_the_same_run(tm
 
 def test_a_run_after_the_kernels_were_cached_takes_the_indexed_path(tmp_path):
     """Once a process compiled the indexed kernels (this session's warm-up did), a new process loads them: same run."""
-    pytest.importorskip("numba")
+    _need_kernels()
     from otbench import explore
     from otbench.engine import kernel_cache
 
@@ -137,7 +144,7 @@ def test_a_tiny_run_takes_numpy_unless_the_kernels_are_loaded_or_the_rent_is_pai
 
 def test_a_tiny_run_never_imports_numba_and_is_the_same_run():
     """A run below LOAD_SECONDS runs without importing numba, and equals the same run on the indexed path."""
-    pytest.importorskip("numba")
+    _need_kernels()
     import numpy as np
 
     from otbench import explore
