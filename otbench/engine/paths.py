@@ -607,8 +607,9 @@ def choose_path(name: str, *, kernels: bool, greedy: bool, observers: bool) -> t
 REFERENCE_COST = (150e-6, 0.06e-6)
 #: Beyond this horizon the numpy planner (``h!`` orderings, or Held-Karp in numpy) dominates: auto compiles.
 REFERENCE_MAX_H = 7
-#: Seconds to compile each path's kernels for a run (numba's cache empty).
-COMPILE_SECONDS = {"indexed": 8.0, "compiled": 12.0}
+#: Seconds to compile each path's kernels for a run (numba's cache empty): the medians of
+#: benchmarks/bench_compile.py for the paper preset (results/bench_compile.txt; they drift by a quarter on this host).
+COMPILE_SECONDS = {"indexed": 19.0, "compiled": 22.0}
 #: Seconds that using cached kernels costs before the first step: importing numba (0.16 s) and loading the
 #: kernels, with numba's own start-up (0.31 s), on a quiet core (results/bench_startup.txt of commit 160db57).
 #: A run estimated below this takes the numpy path without even importing numba.
