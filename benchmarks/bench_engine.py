@@ -136,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
     for s in stages(res):
         v = statistics.median(r.timings[f"{s}_seconds"] for r in results)
         print(f"  {s:10s} {v / n_steps * 1e6:8.2f} us  {100 * v / inner:5.1f} %")
+    if res.timings.get("contact_seconds") == 0.0 and res.timings.get("bound_seconds") == 0.0:
+        print("  (the one-call agent turn: contact, turn and bound are one kernel call, all timed as turn)")
     rest = inner - sum(statistics.median(r.timings[f"{s}_seconds"] for r in results) for s in stages(res))
     print(f"  {'(loop)':10s} {rest / n_steps * 1e6:8.2f} us  {100 * rest / inner:5.1f} %   bookkeeping between stages")
     if "compile_seconds" in res.timings:
