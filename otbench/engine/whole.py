@@ -48,9 +48,10 @@ class WholeTurns:
         lay = self.lay = ak.state_layout(n)
         S = self.S = views._section(views.I, tk.STATE, lay["size"])
         SF = self.SF = views._section(views.F, tk.STATEF, lay["size_f"])
+        # (w_ub_every may exceed int64; any value above the run's M steps logs the same rows)
         S[[ak.COMM, ak.RELAY, ak.OWN, ak.EVERY, ak.FIN_COMM, ak.NEAR, ak.LOGGING]] = (
-            views.comm_on, views.relay, run.own_bound, views.every, run.finished_communicate, views.n_near,
-            views.logging)
+            views.comm_on, views.relay, run.own_bound, min(views.every, run.M + 1), run.finished_communicate,
+            views.n_near, views.logging)
         SF[[ak.R_COMM, ak.UNIT, ak.STEP_BOUND, ak.R_MARGIN]] = views.r_comm, run.unit, views.step_bound, views.r_margin
         # the merge's arrays live in S from now on: the Python stages and the kernel share them
         for name in ("sync_id", "sync_pos"):

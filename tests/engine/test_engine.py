@@ -981,7 +981,7 @@ def test_head_on_agents_meet_at_the_counted_turn(offset, r_comm):
 # -- the indexed path's agent turn in one kernel call (otbench.engine.whole) ----------------------------------
 
 
-def _whole_and_staged(monkeypatch, sc, Y=None):
+def _whole_and_staged(monkeypatch, sc, Y=None, **kw):
     """The run with the one-call agent turn (the default), and the same run with the staged turn."""
     from otbench.engine.paths import IndexedViews
     from otbench.engine.whole import WholeTurns
@@ -989,10 +989,10 @@ def _whole_and_staged(monkeypatch, sc, Y=None):
     made = []
     init = WholeTurns.__init__
     monkeypatch.setattr(WholeTurns, "__init__", lambda self, *a: (made.append(self), init(self, *a))[1])
-    whole = explore(sc, Y, path="indexed")
+    whole = explore(sc, Y, path="indexed", **kw)
     assert made, "the run did not take the one-call agent turn"
     monkeypatch.setattr(IndexedViews, "whole_turns", lambda self, turn, stages: stages)
-    return whole, explore(sc, Y, path="indexed")
+    return whole, explore(sc, Y, path="indexed", **kw)
 
 
 def _same_to_the_bit(a, b) -> bool:
@@ -1042,3 +1042,14 @@ def test_the_one_call_agent_turn_hands_over_full_tables_on_the_paper_preset(monk
 
     assert len(whole.steps["step"]) > tk.ROW_CAP and len(whole.contacts) > tk.CONT_CAP
     assert tk.ROW_LEN == len(STEP_COLUMNS)
+
+
+@pytest.mark.parametrize("every", [2, 2**62, 2**63, 10**30])
+def test_the_one_call_agent_turn_takes_any_w_ub_every(monkeypatch, every):
+    """A w_ub_every past int64 (the kernel's state is int64) gives the staged run and the reference's, not an
+    OverflowError."""
+    _need_kernels()
+    sc = small_scenario(3, 5, 20, 0, r_comm=30.0)
+    whole, staged = _whole_and_staged(monkeypatch, sc, w_ub_every=every)
+    assert _same_to_the_bit(whole, staged)
+    assert runs_equal(whole, explore(sc, path="reference", w_ub_every=every))
