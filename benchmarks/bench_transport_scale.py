@@ -37,6 +37,11 @@ Cells:
    ``init="multiscale"`` (row solver ``emd-shortlist:ms``), and cell 2's uniform
    reading with ``init="multiscale"`` is ``large-ms-uniform``.
 
+6. ``large-ml-uniform`` (``--multilevel``): cell 2's uniform reading solved by
+   emd-shortlist with ``init="multilevel"`` (``--ml-k`` smallest reduced costs
+   per row and column, default 8) under the same ``time_budget``; also cell
+   5's ``large-uniform-sub4`` with it (row solver ``emd-shortlist:ml``).
+
 ``--only A B ...`` runs only the cells whose names start with one of these.
 """
 
@@ -134,7 +139,8 @@ def explore_positions(name: str):
     return sc, Y, res.positions(0)
 
 
-def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float, multiscale: bool = False) -> list[dict]:
+def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float, multiscale: bool = False,
+          multilevel: bool = False, ml_k: int = 8) -> list[dict]:
     rows = []
     sc, Y, pos = explore_positions("paper")
     bN = np.full(len(Y), 1.0 / len(Y))
@@ -172,6 +178,10 @@ def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float, multiscal
     rows.append(run_cell("large-assumption1", _save(tmp / "la.npz", x1, a1, Y, bN), "emd-shortlist"))
     rows.append(run_cell("large-uniform", _save(tmp / "lu.npz", xu, au, Y, bN), "emd-shortlist",
                          params={"time_budget": uniform_budget}))
+    if multilevel:
+        r = run_cell("large-ml-uniform", tmp / "lu.npz", "emd-shortlist",
+                     params={"time_budget": uniform_budget, "init": "multilevel", "k": ml_k})
+        rows.append({**r, "solver": r["solver"] + ":ml"})
     if multiscale:
         r = run_cell("large-ms-uniform", tmp / "lu.npz", "emd-shortlist",
                      params={"time_budget": uniform_budget, "init": "multiscale"})
@@ -181,6 +191,12 @@ def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float, multiscal
         for init in ("knn", "multiscale"):
             r = run_cell("large-uniform-sub4", f, "emd-shortlist", params={"time_budget": uniform_budget, "init": init})
             rows.append({**r, "solver": r["solver"] + (":ms" if init == "multiscale" else "")})
+    if multilevel:
+        xs, ys = xu[::4], Y[: len(Y) // 4]
+        f = _save(tmp / "lu4.npz", xs, np.full(len(xs), 1 / len(xs)), ys, np.full(len(ys), 1 / len(ys)))
+        r = run_cell("large-uniform-sub4", f, "emd-shortlist",
+                     params={"time_budget": uniform_budget, "init": "multilevel", "k": ml_k})
+        rows.append({**r, "solver": r["solver"] + ":ml"})
     return rows
 
 
@@ -192,7 +208,7 @@ def report(rows: list[dict]) -> None:
         if "error" in r:
             print(f"{r['cell']:<24} {r['solver']:<16} ERROR {r['error']}")
             continue
-        info = {k: r["info"][k] for k in ("rounds", "arcs", "added") if k in r["info"]}
+        info = {k: r["info"][k] for k in ("rounds", "arcs", "added", "levels") if k in r["info"]}
         print(f"{r['cell']:<24} {r['solver']:<16} {str(r['n']) + 'x' + str(r['m']):>14} {r['status']:<9} "
               f"{r['value']:>14.10g} {r['relative_gap']:>9.1e} {r['seconds_median']:>9.3f} "
               f"{r.get('cpu_seconds_median', float('nan')):>9.3f} "
@@ -223,6 +239,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--uniform-budget", type=float, default=300.0,
                     help="time_budget (s) of the large-uniform cells (default 300)")
     ap.add_argument("--multiscale", action="store_true", help="also emd-shortlist init='multiscale' (cell 4)")
+    ap.add_argument("--multilevel", action="store_true", help="also emd-shortlist init='multilevel' (cell 6)")
+    ap.add_argument("--ml-k", type=int, default=8, help="k of the multilevel cell (default 8)")
     ap.add_argument("--only", nargs="+", default=[], help="run only cells whose names start with these")
     args = ap.parse_args(argv)
     ONLY[:] = args.only
@@ -238,7 +256,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"versions: POT {info.get('pot', '?')}, numpy {info.get('numpy', '?')}, scipy {info.get('scipy', '?')}")
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        rows = cells(Path(tmp), args.quick, args.repeats, args.uniform_budget, args.multiscale)
+        rows = cells(Path(tmp), args.quick, args.repeats, args.uniform_budget, args.multiscale, args.multilevel,
+                     args.ml_k)
     report(rows)
     print(f"total wall {time.perf_counter() - t0:.1f} s")
     return 0

@@ -53,13 +53,20 @@ def initial_arcs(p: TransportProblem, k: int, max_full: int, plan_init=None, cel
         keys.append(i * m + np.arange(m, dtype=np.int64))
     for j in _heavy(p.b, nn_col, max(0, max_full // max(n, 1))):
         keys.append(np.arange(n, dtype=np.int64) * m + j)
+    return _sorted_unique(np.concatenate(keys + _base_arcs(p, plan_init)))
+
+
+def _base_arcs(p: TransportProblem, plan_init=None) -> list[np.ndarray]:
+    """Arcs every first shortlist holds: a north-west-corner plan along ``x`` (feasibility) and ``plan_init``'s
+    support."""
+    m = p.m
     oi = np.argsort(p.x[:, 0], kind="stable")
     oj = np.argsort(p.y[:, 0], kind="stable")
     wi, wj, _ = northwest_corner(p.a[oi], p.b[oj])
-    keys.append(oi[wi] * m + oj[wj])
+    keys = [oi[wi] * m + oj[wj]]
     if plan_init is not None:
         keys.append(np.asarray(plan_init[0], np.int64) * m + np.asarray(plan_init[1], np.int64))
-    return _sorted_unique(np.concatenate(keys))
+    return keys
 
 
 def _absent(keys: np.ndarray, candidates: np.ndarray) -> np.ndarray:
@@ -71,31 +78,59 @@ def _absent(keys: np.ndarray, candidates: np.ndarray) -> np.ndarray:
     return _sorted_unique(candidates[keys[at] != candidates])
 
 
-def _sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int):
-    import ot
+def _sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int, warm=None):
+    """``ot.emd`` on the arcs ``keys`` (a ``scipy.sparse`` cost); with ``warm = (u, v)`` POT's sparse network
+    simplex starts from a spanning tree of the arcs of smallest reduced cost under ``(u, v)`` (POT's
+    ``alpha_init``/``beta_init``, which ``ot.emd`` does not pass on for a sparse cost in POT 0.9.7)."""
     import scipy.sparse as sp
 
     i, j = np.divmod(keys, p.m)
     cost = np.hypot(p.x[i, 0] - p.y[j, 0], p.x[i, 1] - p.y[j, 1])
     cost = np.maximum(cost, np.finfo(float).tiny)  # an explicit zero would drop the arc
-    C = sp.coo_array((cost, (i, j)), shape=(p.n, p.m))
-    G, log = ot.emd(p.a, p.b, C, numItermax=max_iter, log=True, check_marginals=False, center_dual=False)
-    return G, np.asarray(log["u"], float), np.asarray(log["v"], float), log
+    emd_c_sparse, check_result = _warm_entry() if warm is not None else (None, None)
+    if emd_c_sparse is None:
+        import ot
+
+        C = sp.coo_array((cost, (i, j)), shape=(p.n, p.m))
+        G, log = ot.emd(p.a, p.b, C, numItermax=max_iter, log=True, check_marginals=False, center_dual=False)
+        return G, np.asarray(log["u"], float), np.asarray(log["v"], float), log
+    b = p.b * (p.a.sum() / p.b.sum())  # as ot.emd rescales
+    fs, ft, fv, c, u, v, code = emd_c_sparse(p.a, b, i.astype(np.uint64), j.astype(np.uint64), cost, max_iter,
+                                             *(np.ascontiguousarray(w, dtype=np.float64) for w in warm))
+    G = sp.coo_array((np.asarray(fv, float), (np.asarray(fs, np.int64), np.asarray(ft, np.int64))), shape=(p.n, p.m))
+    log = {"cost": c, "u": u, "v": v, "warning": check_result(code), "result_code": code}
+    return G, np.asarray(u, float), np.asarray(v, float), log
+
+
+def _warm_entry():
+    """POT's sparse network simplex with a dual warm start, ``(emd_c_sparse, check_result)``, or
+    ``(None, None)`` where this POT's ``emd_c_sparse`` takes no ``alpha_init``/``beta_init``."""
+    try:
+        from ot.lp.emd_wrap import check_result, emd_c_sparse
+    except ImportError:
+        return None, None
+    return (emd_c_sparse, check_result) if "alpha_init" in (emd_c_sparse.__doc__ or "") else (None, None)
 
 
 #: Largest automatic coarse grid (``cells = None``): its dense coarse solve stays around a second.
 AUTO_CELLS = 2000
 
 
+INITS = ("knn", "multiscale", "multilevel")
+
+
 def _init_cells(par) -> int:
-    """The coarse grid size of ``init = "multiscale"`` (0 for ``"knn"``); ``ValueError`` naming a bad value."""
-    if par["init"] not in ("knn", "multiscale"):
-        raise ValueError(f"init must be 'knn' or 'multiscale', got {par['init']!r}")
+    """The coarse grid size of ``init = "multiscale"`` (0 for ``"knn"`` and ``"multilevel"``); ``ValueError``
+    naming a bad ``init``, ``cells`` or ``warm_start``."""
+    if par["init"] not in INITS:
+        raise ValueError(f"init must be one of {', '.join(map(repr, INITS))}, got {par['init']!r}")
+    if not isinstance(par["warm_start"], (bool, np.bool_)):
+        raise ValueError(f"warm_start must be True or False, got {par['warm_start']!r}")
     cells = par["cells"]
     if cells is not None and (isinstance(cells, bool) or not isinstance(cells, (int, np.integer))
                               or not 1 <= cells <= 10_000):
         raise ValueError(f"cells must be None (automatic) or an integer in [1, 10000], got {cells!r}")
-    if par["init"] != "multiscale":
+    if par["init"] == "knn":
         return 0
     return int(cells) if cells is not None else -1
 
@@ -103,6 +138,125 @@ def _init_cells(par) -> int:
 def _auto_cells(cells: int, p: TransportProblem) -> int:
     """``cells``, or for -1 (automatic) a third of the smaller side, at most :data:`AUTO_CELLS`."""
     return cells if cells >= 0 else max(1, min(AUTO_CELLS, min(p.n, p.m) // 3))
+
+
+#: Entries of the dense exact solve at the coarsest level of ``init = "multilevel"`` (``cells = None``).
+DENSE_ENTRIES = 4_000_000
+#: Certified relative gap at which an intermediate level of ``init = "multilevel"`` stops (it only guides).
+LEVEL_GAP = 1e-7
+
+
+def level_targets(big: int, coarsest: int, factor: int = 4) -> list[int]:
+    """Grid sizes of the larger side at the levels of ``init = "multilevel"``, coarse to fine (the fine level
+    itself not included): ``big // factor``, ``big // factor**2``, ... down to the first at most ``coarsest``."""
+    out, t = [], big
+    while t > coarsest and t // factor >= 1:
+        t //= factor
+        out.append(t)
+    return out[::-1]
+
+
+def _coarsen_big(p: TransportProblem, target: int, big_y: bool) -> TransportProblem:
+    """``p`` with ``y`` (``big_y``, else ``x``) binned onto about ``target`` grid cells (masses summed)."""
+    if big_y:
+        cy, cb, _ = grid_cells(p.y, p.b, min(target, p.m))
+        return TransportProblem(p.x, p.a, cy, cb * (p.a.sum() / cb.sum()))
+    cx, ca, _ = grid_cells(p.x, p.a, min(target, p.n))
+    return TransportProblem(cx, ca * (p.b.sum() / ca.sum()), p.y, p.b)
+
+
+def _transfer(q: TransportProblem, small_pot: np.ndarray, big_y: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Feasible ``(u, v)`` of ``q`` from the previous level's potential on the side that is never coarsened
+    (``x`` when ``big_y``)."""
+    from otbench.transport.certificate import feasible_potentials
+
+    return feasible_potentials(q, u=small_pot) if big_y else feasible_potentials(q, v=small_pot)
+
+
+def _reduced_cost_arcs(q: TransportProblem, u, v, k: int) -> np.ndarray:
+    """Keys of the ``k`` arcs of smallest reduced cost ``C_ij - u_i - v_j`` of every row and every column."""
+    r, c, _ = reduced_cost_violations(q, u, v, -1e300, per_row=k)  # (a tolerance of -1e300: every pair qualifies)
+    return r * q.m + c
+
+
+def _multilevel_start(sub: TransportProblem, par, clock, cells: int):
+    """First shortlist and warm-start potentials of ``init = "multilevel"``, and each level's figures.
+
+    The larger side is binned onto grids of :func:`level_targets` sizes (the
+    smaller side never is), from about ``cells`` cells (-1: automatic,
+    :data:`DENSE_ENTRIES` over the smaller side) up by factors of 4; the coarsest level is solved by dense ``ot.emd``,
+    every finer one on a shortlist of the ``k`` smallest reduced costs of each
+    row and column under the potentials carried from the level below (made
+    feasible by c-transforms), by the same rounds as the fine problem until its
+    certified gap is below :data:`LEVEL_GAP`. The fine problem starts the same
+    way. Returns ``(keys, (u, v), levels)``; ``None`` for the potentials when
+    the problem is small enough for one dense level.
+    """
+    import ot
+
+    small = min(sub.n, sub.m)
+    coarsest = cells if cells > 0 else max(1, DENSE_ENTRIES // small)
+    targets = level_targets(max(sub.n, sub.m), coarsest)
+    if not targets:
+        return None, None, []
+    big_y = sub.m >= sub.n
+    q = _coarsen_big(sub, targets[0], big_y)
+    C = np.sqrt(np.maximum(ot.dist(q.x, q.y), 0.0))
+    _, lg = ot.emd(q.a, q.b, C, numItermax=int(par["max_iter"]), log=True, check_marginals=False)
+    pot = np.asarray(lg["u"] if big_y else lg["v"], float)
+    levels = [{"n": q.n, "m": q.m, "rounds": 0, "arcs": q.n * q.m, "seconds": round(clock.seconds(), 3)}]
+    k = int(par["k"])
+    for t in targets[1:]:
+        q = _coarsen_big(sub, t, big_y)
+        tol = float(par["tol"]) * q.cost_scale
+        u, v = _transfer(q, pot, big_y)
+        keys = _sorted_unique(np.concatenate([_reduced_cost_arcs(q, u, v, k)] + _base_arcs(q)))
+        out = _rounds(q, keys, (u, v), par, clock, tol, gap_stop=LEVEL_GAP)
+        u, v = _transfer(q, out["u"] if big_y else out["v"], big_y)
+        pot = u if big_y else v
+        levels.append({"n": q.n, "m": q.m, "rounds": out["rounds"], "arcs": len(out["keys"]),
+                       "seconds": round(clock.seconds(), 3)})
+    u, v = _transfer(sub, pot, big_y)
+    return _sorted_unique(np.concatenate([_reduced_cost_arcs(sub, u, v, k)])), (u, v), levels
+
+
+def _level_gap(q: TransportProblem, G, v) -> float:
+    """Certified relative gap of plan ``G`` and potentials ``v`` on ``q`` (an intermediate level)."""
+    cert = certify(q, G, (None, v))
+    return (cert.upper - cert.lower) / max(abs(cert.upper), np.finfo(float).tiny)
+
+
+def _rounds(q: TransportProblem, keys: np.ndarray, warm, par, clock, tol: float, gap_stop: float | None = None):
+    """Steps 2-3 of :class:`Solver` on ``q``: sparse solves, all-pairs checks, violated arcs added.
+
+    ``warm``: potentials to start the first solve from (``None``: cold);
+    later solves start from the previous one's when ``par["warm_start"]``.
+    Stops when no new arc is violated, after ``max_rounds`` or
+    ``time_budget``, or (``gap_stop``) when the certified relative gap is
+    below it. Returns a dict: ``G, u, v, log, rounds, added, times, keys``.
+    """
+    rounds, added, times = 0, [], []
+    while True:
+        rounds += 1
+        t0 = time.perf_counter()
+        G, u, v, log = _sparse_emd(q, keys, int(par["max_iter"]), warm)
+        t1 = time.perf_counter()
+        if log.get("warning") is not None:
+            break
+        vr, vc, _worst = reduced_cost_violations(q, u, v, tol, per_row=int(par["add_per_row"]))
+        times.append((round(t1 - t0, 4), round(time.perf_counter() - t1, 4)))
+        new = _absent(keys, vr * q.m + vc)
+        added.append(len(new))
+        # none new: the violations (if any) are on shortlisted arcs, at the simplex's own tolerance;
+        # the certificate decides whether the value is optimal
+        over = par["time_budget"] is not None and clock.seconds() > float(par["time_budget"])
+        if len(new) == 0 or rounds >= int(par["max_rounds"]) or over:
+            break
+        if gap_stop is not None and _level_gap(q, G, v) <= gap_stop:
+            break
+        keys = np.insert(keys, np.searchsorted(keys, new), new)
+        warm = (u, v) if par["warm_start"] else None
+    return {"G": G, "u": u, "v": v, "log": log, "rounds": rounds, "added": added, "times": times, "keys": keys}
 
 
 class Solver(TransportSolver):
@@ -132,6 +286,19 @@ class Solver(TransportSolver):
     millions of arcs; measured in benchmarks/bench_transport_scale.py
     (results/transport/). The answer is exact either way: only the first
     shortlist differs.
+
+    ``init = "multilevel"`` (:func:`_multilevel_start`) builds the first
+    shortlist from potentials instead of geometry: the larger side is binned
+    onto grids 4x finer at each level (the smaller side never is), the coarsest
+    level (about ``cells`` cells; ``None``: :data:`DENSE_ENTRIES` entries in
+    all) solved densely, every finer level (and the fine problem) on the ``k``
+    arcs of smallest reduced cost of each row and each column under the
+    potentials of the level below, made feasible on it by c-transforms. For
+    far transport these potentials are close to optimal, and the kNN or
+    coarse-support arcs are not. ``warm_start`` (default True) starts every
+    sparse solve but the cold first one of ``"knn"``/``"multiscale"`` from the
+    previous potentials (POT's ``alpha_init``/``beta_init``: a spanning tree of
+    the arcs of smallest reduced cost), which cuts the later rounds' solves.
     """
 
     name = "emd-shortlist"
@@ -139,7 +306,7 @@ class Solver(TransportSolver):
     exact = True
     parameters = {"k": 20, "add_per_row": 20, "max_rounds": 100, "tol": 1e-12, "max_full_arcs": 20_000_000,
                   "max_iter": 1_000_000_000, "plan_init": None, "keep_plan": True, "time_budget": None,
-                  "init": "knn", "cells": None}
+                  "init": "knn", "cells": None, "warm_start": True}
     description = "POT ot.emd on a sparse kNN shortlist of arcs + all-pairs dual check (no dense matrix)"
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
@@ -151,33 +318,24 @@ class Solver(TransportSolver):
     def solve(self, problem, **params):
         check_problem(problem)
         par = self._merge(params)
-        cells = _init_cells(par)  # (a bad init/cells: ValueError before any work)
+        cells = _init_cells(par)  # (a bad init/cells/warm_start: ValueError before any work)
         clock = Clock()
         I, J = np.flatnonzero(problem.a > 0), np.flatnonzero(problem.b > 0)
         # POT's simplex has absolute tolerances: solve at cost scale 1 and total 1
         sub = TransportProblem(problem.x[I], problem.a[I], problem.y[J], problem.b[J]).normalized()
         plan_init = self._plan_init(par["plan_init"], I, J, problem)
-        keys = initial_arcs(sub, int(par["k"]), int(par["max_full_arcs"]), plan_init, _auto_cells(cells, sub))
-        tol = float(par["tol"]) * sub.cost_scale
-        rounds, added, log, times = 0, [], {}, []
-        while True:
-            rounds += 1
-            t0 = time.perf_counter()
-            G, u, v, log = _sparse_emd(sub, keys, int(par["max_iter"]))
-            t1 = time.perf_counter()
-            if log.get("warning") is not None:
-                break
-            vr, vc, _worst = reduced_cost_violations(sub, u, v, tol, per_row=int(par["add_per_row"]))
-            times.append((round(t1 - t0, 4), round(time.perf_counter() - t1, 4)))
-            new = _absent(keys, vr * sub.m + vc)
-            added.append(len(new))
-            # none new: the violations (if any) are on shortlisted arcs, at the simplex's own tolerance;
-            # the certificate below decides whether the value is optimal
-            over = par["time_budget"] is not None and clock.seconds() > float(par["time_budget"])
-            if len(new) == 0 or rounds >= int(par["max_rounds"]) or over:
-                break
-            keys = np.insert(keys, np.searchsorted(keys, new), new)
-        return self._finish(problem, I, J, G, v, log, clock, par, rounds, added, len(keys), times)
+        k, max_full = int(par["k"]), int(par["max_full_arcs"])
+        keys, warm, levels = None, None, []
+        if par["init"] == "multilevel":
+            keys, warm, levels = _multilevel_start(sub, par, clock, cells)
+            if keys is not None:
+                keys = _sorted_unique(np.concatenate([keys] + _base_arcs(sub, plan_init)))
+        if keys is None:
+            keys = initial_arcs(sub, k, max_full, plan_init, _auto_cells(cells, sub) if par["init"] == "multiscale" else 0)
+        out = _rounds(sub, keys, warm, par, clock, float(par["tol"]) * sub.cost_scale)
+        info_extra = {"levels": levels} if par["init"] == "multilevel" else {}
+        return self._finish(problem, I, J, out["G"], out["v"], out["log"], clock, par, out["rounds"], out["added"],
+                            len(out["keys"]), out["times"], info_extra)
 
     @staticmethod
     def _plan_init(plan, I, J, problem):
@@ -193,7 +351,7 @@ class Solver(TransportSolver):
         ok = (r >= 0) & (c >= 0)
         return r[ok], c[ok]
 
-    def _finish(self, problem, I, J, G, v, log, clock, par, rounds, added, arcs, times):
+    def _finish(self, problem, I, J, G, v, log, clock, par, rounds, added, arcs, times, extra):
         import scipy.sparse as sp
 
         coo = G.tocoo()
@@ -211,6 +369,7 @@ class Solver(TransportSolver):
                    and clock.seconds() > float(par["time_budget"]) else f"max_rounds = {rounds}")
             status = "timeout" if why.startswith("time") else "approximate"
             msg = f"stopped by {why} after {rounds} round(s) with {added[-1]} new violated arcs left"
-        info = {"rounds": rounds, "arcs": int(arcs), "added": added, "round_seconds": times, "init": par["init"]}
+        info = {"rounds": rounds, "arcs": int(arcs), "added": added, "round_seconds": times, "init": par["init"],
+                **extra}
         return finish(problem, self.name, clock, cert, iterations=rounds, status=status, message=msg,
                       keep_plan=bool(par["keep_plan"]), info=info)

@@ -240,3 +240,83 @@ def test_shortlist_bad_init_or_cells_is_a_value_error():
     for bad in (0, 10_001, 2.5, True):
         with pytest.raises(ValueError, match="cells must be"):
             solve(p, "emd-shortlist", init="multiscale", cells=bad)
+
+
+def _shortlist_module():
+    import sys
+
+    from otbench.registry import get_solver
+
+    return sys.modules[type(get_solver("emd-shortlist")).__module__]
+
+
+def _degenerate_grid(rng, n: int, m: int) -> TransportProblem:
+    """Exact ties for W1: sources on a short segment of integer points, targets on a far integer grid (collinear
+    triples, equal distances, duplicated targets), uniform masses."""
+    x = np.stack([np.arange(n, dtype=float), np.zeros(n)], axis=1)
+    g = int(np.ceil(np.sqrt(m)))
+    y = np.stack(np.divmod(np.arange(m), g), axis=1).astype(float) * 3.0 + [0.0, 20.0]
+    y[m // 2:m // 2 + 5] = y[0]
+    return TransportProblem(x, np.full(n, 1.0 / n), y, np.full(m, 1.0 / m))
+
+
+def test_multilevel_shortlist_equals_dense_on_far_and_degenerate_instances():
+    """init="multilevel" (several levels forced by a small ``cells``, either side the larger, warm starts on or
+    off) certifies the dense emd value to 1e-9 relative on far-apart clouds with a heavy point and duplicates and
+    on collinear integer grids full of exact ties."""
+    rng = np.random.default_rng(29)
+    probs = [_far_heavy_duplicates(rng, 40, 300), _degenerate_grid(rng, 12, 400)]
+    for p in probs + [q.swapped() for q in probs]:
+        d = solve(p, "emd")
+        assert d.status == "optimal"
+        for kw in ({"cells": 1}, {"cells": 5, "warm_start": False}, {"cells": 20, "k": 2}, {}):
+            s = solve(p, "emd-shortlist", init="multilevel", **kw)
+            assert s.status == "optimal", (kw, s.message)
+            assert abs(s.value - d.value) <= 1e-9 * d.value, kw
+            assert s.info["init"] == "multilevel"
+            assert (len(s.info["levels"]) >= 2) == ("cells" in kw), kw
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(transport_problems(max_points=10), st.integers(1, 4))
+def test_multilevel_shortlist_equals_the_reference(p, cells):
+    """emd-shortlist with init="multilevel" (any coarsest grid) certifies the linprog value to 1e-9 relative."""
+    w = reference_w(p)
+    r = solve(p, "emd-shortlist", init="multilevel", cells=cells, k=2)
+    assert r.status == "optimal", r.message
+    assert abs(r.value - w) <= max(1e-9 * abs(w), slack(p, w))
+
+
+def test_multilevel_level_targets_shrink_by_four_to_the_coarsest():
+    """level_targets: sizes ascending, each about 4x the one before, the first at most ``coarsest``, none when the
+    larger side is already at most ``coarsest``."""
+    module = _shortlist_module()
+    t = module.level_targets(100_000, 390)
+    assert t == [390, 1562, 6250, 25000]
+    assert module.level_targets(300, 300) == [] and module.level_targets(300, 1000) == []
+    assert module.level_targets(5, 1) == [1]
+
+
+def test_shortlist_warm_start_reaches_the_cold_optimum():
+    """POT's sparse simplex here takes warm-start potentials (else warm_start would silently run cold), and a solve
+    warm-started from rough potentials reaches the cold solve's optimal cost on the same arcs."""
+    module = _shortlist_module()
+    assert module._warm_entry()[0] is not None
+    p = _far_heavy_duplicates(np.random.default_rng(5), 30, 200).normalized()
+    keys = module.initial_arcs(p, 4, 10_000)
+    G0, u, v, log0 = module._sparse_emd(p, keys, 10**9)
+    rng = np.random.default_rng(6)
+    G1, _, _, log1 = module._sparse_emd(p, keys, 10**9, warm=(u + rng.normal(0, 0.1, p.n), v))
+    assert log0["warning"] is None and log1["warning"] is None
+    assert abs(log1["cost"] - log0["cost"]) <= 1e-12 * log0["cost"]
+    np.testing.assert_allclose(G1.sum(axis=1), p.a, atol=1e-12)
+
+
+def test_shortlist_bad_warm_start_is_a_value_error():
+    """warm_start other than True/False is a ValueError naming it, and the init message lists multilevel."""
+    p = TransportProblem.from_arrays([[0.0, 0.0], [1.0, 0.0]], None, [[0.0, 1.0]], None)
+    for bad in (1, "yes", None):
+        with pytest.raises(ValueError, match="warm_start must be"):
+            solve(p, "emd-shortlist", warm_start=bad)
+    with pytest.raises(ValueError, match="multilevel"):
+        solve(p, "emd-shortlist", init="grid")
