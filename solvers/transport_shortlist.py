@@ -10,6 +10,7 @@ from otbench.transport.certificate import certify, northwest_corner, reduced_cos
 from otbench.transport.coarse import grid_cells, multiscale_arcs  # noqa: F401  (grid_cells: used by the tests)
 from otbench.transport.problem import TransportProblem
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Clock, TransportSolver, check_problem, finish
+from otbench.transport.result import OPTIMAL_RTOL, gap_tolerance
 
 
 def _sorted_unique(keys: np.ndarray) -> np.ndarray:
@@ -144,6 +145,9 @@ def _auto_cells(cells: int, p: TransportProblem) -> int:
 DENSE_ENTRIES = 4_000_000
 #: Certified relative gap at which an intermediate level of ``init = "multilevel"`` stops (it only guides).
 LEVEL_GAP = 1e-7
+#: The rounds certify (and stop if the gap is closed) once the most violated reduced cost is within this
+#: factor of the gap sought (half of OPTIMAL_RTOL on the fine problem, :data:`LEVEL_GAP` on a level).
+CERTIFY_RATIO = 1e5
 
 
 def level_targets(big: int, coarsest: int, factor: int = 4) -> list[int]:
@@ -243,7 +247,7 @@ def _rounds(q: TransportProblem, keys: np.ndarray, warm, par, clock, tol: float,
         t1 = time.perf_counter()
         if log.get("warning") is not None:
             break
-        vr, vc, _worst = reduced_cost_violations(q, u, v, tol, per_row=int(par["add_per_row"]))
+        vr, vc, worst = reduced_cost_violations(q, u, v, tol, per_row=int(par["add_per_row"]))
         times.append((round(t1 - t0, 4), round(time.perf_counter() - t1, 4)))
         new = _absent(keys, vr * q.m + vc)
         added.append(len(new))
@@ -252,7 +256,10 @@ def _rounds(q: TransportProblem, keys: np.ndarray, warm, par, clock, tol: float,
         over = par["time_budget"] is not None and clock.seconds() > float(par["time_budget"])
         if len(new) == 0 or rounds >= int(par["max_rounds"]) or over:
             break
-        if gap_stop is not None and _level_gap(q, G, v) <= gap_stop:
+        # the certified gap is at most -worst (u made feasible by a c-transform drops by at most -worst, total 1),
+        # and in practice ~1e-3 of it: certify only when it may close
+        stop = gap_stop if gap_stop is not None else OPTIMAL_RTOL / 2
+        if -worst <= CERTIFY_RATIO * stop and _level_gap(q, G, v) <= stop:
             break
         keys = np.insert(keys, np.searchsorted(keys, new), new)
         warm = (u, v) if par["warm_start"] else None
@@ -270,7 +277,10 @@ class Solver(TransportSolver):
     3. Every reduced cost ``C_ij - u_i - v_j`` over all pairs is checked in row
        chunks; violated arcs (the ``add_per_row`` worst per row) join the
        shortlist and 2-3 repeat until no new arc is below ``-tol`` (in units
-       of the cost scale), or ``max_rounds`` / ``time_budget`` (seconds) runs
+       of the cost scale), or the certificate of step 4 closes the gap (tried
+       once the worst violation is within :data:`CERTIFY_RATIO` of the
+       tolerance: with p = 1 costs many violations are ties that change
+       nothing), or ``max_rounds`` / ``time_budget`` (seconds) runs
        out: then the interval is still certified, the status "timeout" or
        "approximate" unless the certificate closes the gap.
     4. The certificate: potentials made feasible by c-transforms over all
@@ -364,6 +374,10 @@ class Solver(TransportSolver):
         status, msg = None, f"certified by an all-pairs dual check after {rounds} round(s)"
         if warning is not None:
             status, msg = ("timeout" if "iteration" in str(warning).lower() else "failed"), str(warning)
+        elif added and added[-1] > 0 and cert.upper - cert.lower <= gap_tolerance(cert.upper, problem.total,
+                                                                                  problem.cost_scale):
+            msg = (f"certified after {rounds} round(s): the gap closed with {added[-1]} violated arcs left "
+                   "(their reduced costs too small to matter)")
         elif added and added[-1] > 0:
             why = (f"time_budget = {par['time_budget']} s" if par["time_budget"] is not None
                    and clock.seconds() > float(par["time_budget"]) else f"max_rounds = {rounds}")
