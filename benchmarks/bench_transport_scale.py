@@ -39,7 +39,7 @@ Cells:
 
 6. ``large-ml-uniform`` (``--multilevel``): cell 2's uniform reading solved by
    emd-shortlist with ``init="multilevel"`` (``--ml-k`` smallest reduced costs
-   per row and column, default 8) under the same ``time_budget``; also cell
+   per row and column, default 12) under the same ``time_budget``; also cell
    5's ``large-uniform-sub4`` with it (row solver ``emd-shortlist:ml``).
 
 ``--only A B ...`` runs only the cells whose names start with one of these.
@@ -140,7 +140,7 @@ def explore_positions(name: str):
 
 
 def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float, multiscale: bool = False,
-          multilevel: bool = False, ml_k: int = 8) -> list[dict]:
+          multilevel: bool = False, ml_k: int = 12) -> list[dict]:
     rows = []
     sc, Y, pos = explore_positions("paper")
     bN = np.full(len(Y), 1.0 / len(Y))
@@ -240,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="time_budget (s) of the large-uniform cells (default 300)")
     ap.add_argument("--multiscale", action="store_true", help="also emd-shortlist init='multiscale' (cell 4)")
     ap.add_argument("--multilevel", action="store_true", help="also emd-shortlist init='multilevel' (cell 6)")
-    ap.add_argument("--ml-k", type=int, default=8, help="k of the multilevel cell (default 8)")
+    ap.add_argument("--ml-k", type=int, default=12, help="k of the multilevel cell (default 12)")
     ap.add_argument("--only", nargs="+", default=[], help="run only cells whose names start with these")
     args = ap.parse_args(argv)
     ONLY[:] = args.only
