@@ -76,7 +76,7 @@ from ._dot_kernels import MAX_N, short_dot
 from ._motion_kernels import move_xy
 from ._plan_kernels import best_goal_dp
 
-__all__ = ["AVAILABLE", "layout", "nearest_other", "search", "candidates", "plan_brute", "plan_dp", "hand_out",
+__all__ = ["AVAILABLE", "layout", "nearest_other", "apart_for", "search", "candidates", "plan_brute", "plan_dp", "hand_out",
            "remaining", "paper_turn_brute", "paper_turn_dp"]
 
 #: sizes at the head of L
@@ -96,8 +96,9 @@ COMPACT_EVERY = 16
 #: (int64, float64), its tables of contact events and of rows (ROW_CAP and CONT_CAP long; Python empties them
 #: when full) and the agents' positions (the run's ``P``)
 STATE, CONT, STATEF, ROWS, PXY = range(39, 44)
-#: the per-agent rows of the agent turn's state start here in STATE and STATEF (scalars before)
-STATE_HEAD = 24
+#: the per-agent rows of the agent turn's state start here in STATE and STATEF (scalars before), and how many
+#: rows of n_agents each holds (:mod:`otbench.engine._agent_kernels` names them)
+STATE_HEAD, STATE_ROWS, STATEF_ROWS = 24, 7, 2
 ROW_CAP, CONT_CAP, ROW_LEN = 1024, 256, 11
 
 
@@ -105,9 +106,9 @@ def layout(n_agents: int, N: int, K: int, n_cells: int, n_select: int, gx: int, 
     """``(L, size of I, size of F)``: the offsets of every section (see the module's table)."""
     n = n_agents
     i_sizes = [n * N, n * N, n * n_cells, n_cells + 1, n * K, n, n, n * N, n, n_select, K, K, N, n,
-               STATE_HEAD + 7 * n, CONT_CAP * (3 + n)]
+               STATE_HEAD + STATE_ROWS * n, CONT_CAP * (3 + n)]
     f_sizes = [n * N, n * K, 3 * n, 4, n_select, K, K, n * N, n * N, N, 2 * N, N, N, 2,
-               STATE_HEAD + 2 * n, ROW_CAP * ROW_LEN, 2 * n]
+               STATE_HEAD + STATEF_ROWS * n, ROW_CAP * ROW_LEN, 2 * n]
     L = np.zeros(44, np.int64)
     L[:7] = (N, n, K, n_cells, n_select, gx, gy)
     i_at, f_at = np.concatenate([[0], np.cumsum(i_sizes)[:-1]]), np.concatenate([[0], np.cumsum(f_sizes)[:-1]])
@@ -130,6 +131,19 @@ def nearest_other(P, present, k):
             if d == d and (not found or d < best):
                 best, found = d, True
     return best if found else math.nan
+
+
+@_jit
+def apart_for(d, r_comm, step_bound, r_margin):
+    """How many turns from a contact test that found the nearest agent at ``d > r_comm`` none can be within
+    ``r_comm``: ``d - m * step_bound > r_comm`` with margins that cover every rounding (0: test again next turn,
+    as where moves are unbounded, ``step_bound = inf``; inf: nobody moves, or no one to meet)."""
+    if step_bound == math.inf:
+        return 0.0
+    if d != d or step_bound == 0.0:
+        return math.inf
+    gap = d - r_comm - r_margin - 1e-9 * d
+    return gap / step_bound if gap > 0.0 else 0.0
 
 
 @_jit

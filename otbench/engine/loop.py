@@ -151,7 +151,7 @@ def _loop(run, views, turn, hand, every, compile_seconds, observers, progress) -
     """The loop of Algorithm 1 (steps 1-5 of the module docstring), from the prepared run."""
     clock = time.perf_counter
     stages = StagedTurn(run, views, turn, every, observers)
-    turns = views.whole_turns(turn, stages) if hasattr(views, "whole_turns") and not observers else stages
+    turns = views.whole_turns(turn, stages)  # (stages, or the path's own whole turn)
     play = turns.play
     agents = range(run.n_agents)
     t_start = clock()

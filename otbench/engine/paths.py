@@ -86,6 +86,11 @@ class _Views:
         """Whether this path can run with these choices, and if not why."""
         return True, ""
 
+    def whole_turns(self, turn, stages):
+        """The loop's agent turn (stages 1-5): here ``stages`` (the :class:`~otbench.engine.loop.StagedTurn`); a
+        path that can take the whole turn in one call returns its own."""
+        return stages
+
     def _record(self, step: int, k: int, group: list[int]) -> None:
         run = self.run
         for q in group:
@@ -261,13 +266,8 @@ class _LoggedMerges:
 
     def _apart_for(self, d: float) -> float:
         """How many turns from a test that found the nearest agent at ``d > r_comm`` none can be within ``r_comm``
-        (``d - m * step_bound > r_comm`` with margins that cover every rounding; inf: nobody moves, or no one to meet)."""
-        if self.step_bound == math.inf:
-            return 0.0
-        if d != d or self.step_bound == 0.0:
-            return math.inf
-        gap = d - self.r_comm - self.r_margin - 1e-9 * d
-        return gap / self.step_bound if gap > 0.0 else 0.0
+        (:func:`~otbench.engine._turn_kernels.apart_for`, the one-call agent turn's too)."""
+        return self.tk.apart_for(d, self.r_comm, self.step_bound, self.r_margin)
 
     def _log_room(self, n: int) -> None:
         if self.logging and self.log_len + n > len(self.log_j):
@@ -504,7 +504,7 @@ class IndexedViews(_LoggedMerges, _Views):
         whole = (perms, staged)
         perms = perms if perms is not None else np.zeros((0, 0), np.int64)  # (the Held-Karp kernel reads none)
         positions, totals, cap, every, n_near = self.positions, self.totals, self.cap, self.every, self.n_near
-        complete, new_turn, nan, logging = self._complete, tuple.__new__, math.nan, self.logging
+        completed, new_turn, nan, logging = self.completed_turn, tuple.__new__, math.nan, self.logging
 
         def turn(k: int, step: int) -> Turn:
             if self.log_len + n_near > len(self.log_j):
@@ -516,23 +516,22 @@ class IndexedViews(_LoggedMerges, _Views):
                 k, prev[0], prev[1], perms, mass, step, self.log_j, self.log_len, logging, want)
             if code == 1:
                 return staged(k, step)
-            new = (x, y)
             if code == 2 or objective != objective:  # (moved, but more points must be listed; or NaN: not added)
-                objective, want = complete(k, step, new, mass, nsel, want)
+                return completed(k, step, (m, goal, x, y, nsel, objective, rest, mass, want))
             self._rest_k, self._rest_v = (k, rest) if want else (-1, nan)
             # (Turn's fields in order, without the named tuple's Python-level constructor)
-            return new_turn(Turn, (prev, new, goal, m, mass, objective, False, None, None, None, None))
+            return new_turn(Turn, (prev, (x, y), goal, m, mass, objective, False, None, None, None, None))
 
         turn.one_call = whole  # (for :meth:`whole_turns`: this turn's kernel can take the agent's whole turn)
         return turn
 
     def whole_turns(self, turn, stages):
-        """The loop's agent turn (stages 1-5): :class:`WholeTurns` where ``turn`` is this path's one-call paper
-        turn (:meth:`paper_turn`), else ``stages`` (the :class:`~otbench.engine.loop.StagedTurn`)."""
+        """The loop's agent turn (stages 1-5): :class:`~otbench.engine.whole.WholeTurns` where ``turn`` is this
+        path's one-call paper turn (:meth:`paper_turn`) and no observer watches, else ``stages``."""
         from .whole import WholeTurns
 
         one_call = getattr(turn, "one_call", None)
-        return stages if one_call is None else WholeTurns(self, *one_call, stages)
+        return stages if one_call is None or stages.observers else WholeTurns(self, *one_call, stages)
 
     def completed_turn(self, k: int, step: int, code: tuple) -> Turn:
         """The turn a kernel left to Python after the move (``code`` as :func:`~otbench.engine._turn_kernels.
