@@ -205,12 +205,14 @@ def test_multiscale_shortlist_equals_dense_on_far_apart_heavy_duplicate_clouds()
             assert s.info["init"] == kw["init"]
 
 
+@pytest.mark.parametrize("init,max_cells", [("multiscale", 12), ("multilevel", 4)])
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(transport_problems(max_points=10), st.integers(1, 12))
-def test_multiscale_shortlist_equals_the_reference(p, cells):
-    """emd-shortlist with init="multiscale" (any coarse grid) certifies the linprog value to 1e-9 relative."""
+@given(p=transport_problems(max_points=10), cells=st.data())
+def test_coarse_shortlists_equal_the_reference(init, max_cells, p, cells):
+    """emd-shortlist with init="multiscale" or "multilevel" (any coarse or coarsest grid) certifies the linprog
+    value to 1e-9 relative."""
     w = reference_w(p)
-    r = solve(p, "emd-shortlist", init="multiscale", cells=cells, k=2)
+    r = solve(p, "emd-shortlist", init=init, cells=cells.draw(st.integers(1, max_cells)), k=2)
     assert r.status == "optimal", r.message
     assert abs(r.value - w) <= max(1e-9 * abs(w), slack(p, w))
 
@@ -275,16 +277,6 @@ def test_multilevel_shortlist_equals_dense_on_far_and_degenerate_instances():
             assert abs(s.value - d.value) <= 1e-9 * d.value, kw
             assert s.info["init"] == "multilevel"
             assert (len(s.info["levels"]) >= 2) == ("cells" in kw), kw
-
-
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(transport_problems(max_points=10), st.integers(1, 4))
-def test_multilevel_shortlist_equals_the_reference(p, cells):
-    """emd-shortlist with init="multilevel" (any coarsest grid) certifies the linprog value to 1e-9 relative."""
-    w = reference_w(p)
-    r = solve(p, "emd-shortlist", init="multilevel", cells=cells, k=2)
-    assert r.status == "optimal", r.message
-    assert abs(r.value - w) <= max(1e-9 * abs(w), slack(p, w))
 
 
 def test_multilevel_level_targets_shrink_by_four_to_the_coarsest():
