@@ -3,7 +3,7 @@
 Every run is ``python -m otbench explore --out DIR --no-progress`` in a fresh process (figure included
 unless said), timed from outside (wall time, and the child's CPU time: user + sys). Prints
 
-* where numba's kernel cache of this tree lives by default (``kernel_cache.cache_folder()``);
+* where numba's kernel cache of this tree lives by default (``kernel_cache.cache_folders()[0]``);
 * warm: after one run with ``--path indexed`` (which compiles the indexed path's kernels, or loads them,
   into numba's default cache and marks them in ``otbench-kernels.json`` there), the median (min, max)
   of ``--repeats`` runs with the default ``--path auto``, with and without the figure, and of
@@ -187,7 +187,7 @@ def main() -> None:
     print(f"python {sys.version.split()[0]}, {os.cpu_count()} cores, affinity {sorted(os.sched_getaffinity(0))}")
     print(f"this tree: {_py('import otbench; print(otbench.__file__)', env)}")
     print("numba's default kernel cache of this tree: "
-          f"{_py('from otbench.engine import kernel_cache; print(kernel_cache.cache_folder())', env)}")
+          f"{_py('from otbench.engine import kernel_cache; print(kernel_cache.cache_folders()[0])', env)}")
     base_env = None if a.baseline is None else {**env, "PYTHONPATH": str(a.baseline.resolve())}
     if base_env is not None:
         print(f"baseline:  {_py('import otbench; print(otbench.__file__)', base_env)}")

@@ -19,7 +19,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("family", choices=["uniform", "gmm"])
     ap.add_argument("--n", type=int, default=100_000)
-    ap.add_argument("--budget", type=float, default=1500.0, help="time_budget of emd-shortlist (s)")
+    ap.add_argument("--budget", type=float, default=1500.0, help="time_limit of emd-shortlist (s)")
     ap.add_argument("--init", default="knn", choices=["knn", "multiscale", "multilevel"])
     args = ap.parse_args(argv)
     from otbench.registry import get_solver
@@ -28,7 +28,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     inst = cloud_instance(args.family, args.n, seed=0)
     t1 = time.perf_counter()
-    r = get_solver("emd-shortlist").solve(inst.problem, time_budget=args.budget, init=args.init, keep_plan=False)
+    r = get_solver("emd-shortlist").solve(inst.problem, time_limit=args.budget, init=args.init, keep_plan=False)
     t2 = time.perf_counter()
     gap = (r.upper - r.lower) / max(abs(r.upper), 1e-300)
     info = {k: r.info[k] for k in ("rounds", "arcs", "added") if k in r.info}

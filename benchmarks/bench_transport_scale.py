@@ -20,7 +20,7 @@ Cells:
    x_0 ... x_T it visited with uniform masses 1/(T+1) ("uniform"), or the
    Assumption-1 reading (mass 1/M at each of x_1 ... x_T and the unspent
    1 - T/M at x_T: one heavy point). Target: certified in < 10 min and < 4 GB.
-   The uniform reading runs under a ``time_budget`` (``--uniform-budget``,
+   The uniform reading runs under a ``time_limit`` (``--uniform-budget``,
    default 300 s) and reports the certified interval it reached.
 3. ``paper-*``: shortlist vs dense POT at the paper's size (the paper preset,
    N = 1600, agent 0's Assumption-1 measure at t = 250 and 1000, and 3000 x
@@ -32,14 +32,14 @@ Cells:
 5. ``large-uniform-sub4`` (``--multiscale``): the uniform reading of cell 2
    thinned (every 4th trajectory point, the first 25 000 samples, masses
    renormalised: 2518 x 25000), solved by emd-shortlist with ``init="knn"``
-   and ``init="multiscale"``, each under the same ``time_budget``; with
+   and ``init="multiscale"``, each under the same ``time_limit``; with
    ``--multiscale`` the paper-size and 10^4 shortlist cells are also solved with
    ``init="multiscale"`` (row solver ``emd-shortlist:ms``), and cell 2's uniform
    reading with ``init="multiscale"`` is ``large-ms-uniform``.
 
 6. ``large-ml-uniform`` (``--multilevel``): cell 2's uniform reading solved by
    emd-shortlist with ``init="multilevel"`` (``--ml-k`` smallest reduced costs
-   per row and column, default 12) under the same ``time_budget``; also cell
+   per row and column, default 12) under the same ``time_limit``; also cell
    5's ``large-uniform-sub4`` with it (row solver ``emd-shortlist:ml``).
 
 ``--only A B ...`` runs only the cells whose names start with one of these.
@@ -177,25 +177,25 @@ def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float, multiscal
     bN = np.full(len(Y), 1.0 / len(Y))
     rows.append(run_cell("large-assumption1", _save(tmp / "la.npz", x1, a1, Y, bN), "emd-shortlist"))
     rows.append(run_cell("large-uniform", _save(tmp / "lu.npz", xu, au, Y, bN), "emd-shortlist",
-                         params={"time_budget": uniform_budget}))
+                         params={"time_limit": uniform_budget}))
     if multilevel:
         r = run_cell("large-ml-uniform", tmp / "lu.npz", "emd-shortlist",
-                     params={"time_budget": uniform_budget, "init": "multilevel", "k": ml_k})
+                     params={"time_limit": uniform_budget, "init": "multilevel", "k": ml_k})
         rows.append({**r, "solver": r["solver"] + ":ml"})
     if multiscale:
         r = run_cell("large-ms-uniform", tmp / "lu.npz", "emd-shortlist",
-                     params={"time_budget": uniform_budget, "init": "multiscale"})
+                     params={"time_limit": uniform_budget, "init": "multiscale"})
         rows.append({**r, "solver": r["solver"] + ":ms"})
         xs, ys = xu[::4], Y[: len(Y) // 4]
         f = _save(tmp / "lu4.npz", xs, np.full(len(xs), 1 / len(xs)), ys, np.full(len(ys), 1 / len(ys)))
         for init in ("knn", "multiscale"):
-            r = run_cell("large-uniform-sub4", f, "emd-shortlist", params={"time_budget": uniform_budget, "init": init})
+            r = run_cell("large-uniform-sub4", f, "emd-shortlist", params={"time_limit": uniform_budget, "init": init})
             rows.append({**r, "solver": r["solver"] + (":ms" if init == "multiscale" else "")})
     if multilevel:
         xs, ys = xu[::4], Y[: len(Y) // 4]
         f = _save(tmp / "lu4.npz", xs, np.full(len(xs), 1 / len(xs)), ys, np.full(len(ys), 1 / len(ys)))
         r = run_cell("large-uniform-sub4", f, "emd-shortlist",
-                     params={"time_budget": uniform_budget, "init": "multilevel", "k": ml_k})
+                     params={"time_limit": uniform_budget, "init": "multilevel", "k": ml_k})
         rows.append({**r, "solver": r["solver"] + ":ml"})
     return rows
 
@@ -237,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--solver", default="exact", help=argparse.SUPPRESS)
     ap.add_argument("--params", default="{}", help=argparse.SUPPRESS)
     ap.add_argument("--uniform-budget", type=float, default=300.0,
-                    help="time_budget (s) of the large-uniform cells (default 300)")
+                    help="time_limit (s) of the large-uniform cells (default 300)")
     ap.add_argument("--multiscale", action="store_true", help="also emd-shortlist init='multiscale' (cell 4)")
     ap.add_argument("--multilevel", action="store_true", help="also emd-shortlist init='multilevel' (cell 6)")
     ap.add_argument("--ml-k", type=int, default=12, help="k of the multilevel cell (default 12)")

@@ -7,8 +7,7 @@ Not a test: a script. For the (strategy, seed) runs the folders share it compare
 It prints the count of values compared per column and the largest relative difference, names every
 disagreement and exits 1 if there is one::
 
-    python benchmarks/compare_check_runs.py results/compare/paper_full_20_all results/compare/paper_full_20 \\
-        results/compare/paper_full_2seeds_all_metrics
+    python benchmarks/compare_check_runs.py out/paper_full_20_all results/compare/paper_full_20_all
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ gives the run's final measure: its value is checked against the table's ``w`` (i
 relative; the script stops if not). Rows are written after every seed to ``DIR/curves_early.parquet``
 (``strategy, seed, step, w``), so an interrupted run keeps its seeds; a re-run skips the seeds already there::
 
-    nice -n 10 taskset -c 0 python benchmarks/compare_extend_curve.py results/compare/paper_full_20 --steps 500,1000,1500
+    nice -n 10 taskset -c 0 python benchmarks/compare_extend_curve.py results/compare/paper_full_20_all --steps 500,1000,1500
 """
 
 from __future__ import annotations

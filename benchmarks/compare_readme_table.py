@@ -7,7 +7,6 @@ seeds where the paper's method is better, and (3) W1 along the run (mean [CI]) a
 the early steps of ``curves_early.parquet`` when there is one (``benchmarks/compare_extend_curve.py``; it then
 also draws ``w_curves_with_early.png``)::
 
-    python benchmarks/compare_readme_table.py results/compare/paper_full_20 > results/compare/paper_full_20/readme_tables.md
     python benchmarks/compare_readme_table.py results/compare/paper_full_20_all --steps 250,500,1000,1500,2000,3000
 """
 

@@ -6,6 +6,7 @@ with pluggable per-step LP solvers and checks of its performance bound.
 """
 
 from .engine import ON_FAILURE, StepState, explore
+from .engine.warmup import warmup
 from .registry import get_solver, list_solvers
 from .result import ContactEvent, ExplorationResult
 from .scenario import Readings, Scenario, draw_samples, paper_scenario, preset
@@ -29,4 +30,5 @@ __all__ = [
     "list_solvers",
     "paper_scenario",
     "preset",
+    "warmup",
 ]

@@ -14,6 +14,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from .errors import InputError, InputTypeError
+
 __all__ = [
     "check_int",
     "check_float",
@@ -43,11 +45,11 @@ def check_int(name: str, value: object, *, low: int = 1, high: int | None = None
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         else:
-            raise TypeError(f"{name} must be an integer, got {value!r}")
+            raise InputTypeError(f"{name} must be an integer, got {value!r}")
     value = int(value)
     if value < low or (high is not None and value > high):
         allowed = f">= {low}" if high is None else f"in [{low}, {high}]"
-        raise ValueError(f"{name} must be an integer {allowed}, got {value}")
+        raise InputError(f"{name} must be an integer {allowed}, got {value}")
     return value
 
 
@@ -65,16 +67,16 @@ def check_float(
     NaN is always refused; ``inf`` only with ``allow_inf``.
     """
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {value!r}")
+        raise InputTypeError(f"{name} must be a real number, got {value!r}")
     value = float(value)
     if math.isnan(value):
-        raise ValueError(f"{name} must be a number, got NaN")
+        raise InputError(f"{name} must be a number, got NaN")
     if math.isinf(value) and not allow_inf:
-        raise ValueError(f"{name} must be finite, got {value}")
+        raise InputError(f"{name} must be finite, got {value}")
     too_low = value <= low if low_open else value < low
     if too_low or value > high:
         lo = "(" if low_open else "["
-        raise ValueError(f"{name} must be in {lo}{low}, {high}], got {value}")
+        raise InputError(f"{name} must be in {lo}{low}, {high}], got {value}")
     return value
 
 
@@ -82,7 +84,7 @@ def check_choice(name: str, value: object, choices: Iterable[str]) -> str:
     """Return ``value`` after checking it is one of ``choices``."""
     choices = tuple(choices)
     if value not in choices:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}; got {value!r}")
+        raise InputError(f"{name} must be one of {', '.join(map(repr, choices))}; got {value!r}")
     return str(value)
 
 
@@ -91,14 +93,14 @@ def check_points(name: str, value: object, *, n: int | None = None) -> np.ndarra
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be an array of numbers of shape (n, 2): {exc}") from None
+        raise InputTypeError(f"{name} must be an array of numbers of shape (n, 2): {exc}") from None
     if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] == 0:
-        raise ValueError(f"{name} must have shape (n, 2) with n >= 1, got shape {arr.shape}")
+        raise InputError(f"{name} must have shape (n, 2) with n >= 1, got shape {arr.shape}")
     if n is not None and arr.shape[0] != n:
-        raise ValueError(f"{name} must have {n} rows, got {arr.shape[0]}")
+        raise InputError(f"{name} must have {n} rows, got {arr.shape[0]}")
     if not np.all(np.isfinite(arr)):
         bad = int(np.argwhere(~np.isfinite(arr))[0, 0])
-        raise ValueError(f"{name} must be finite; row {bad} is {arr[bad].tolist()}")
+        raise InputError(f"{name} must be finite; row {bad} is {arr[bad].tolist()}")
     arr.setflags(write=False)
     return arr
 
@@ -124,7 +126,7 @@ def check_run_size(M: int, N: int, n_agents: int, *, names: dict[str, str] | Non
     for field, value, what in (("agent_steps", M * n_agents, f"{names['M']} x {names['n_agents']}"),
                                ("view_entries", N * n_agents, f"{names['N']} x {names['n_agents']}")):
         if value > RUN_LIMITS[field]:
-            raise ValueError(f"{what} must be at most {RUN_LIMITS[field]:,} (the size limit of one run), "
+            raise InputError(f"{what} must be at most {RUN_LIMITS[field]:,} (the size limit of one run), "
                              f"got {value:,}")
 
 
@@ -139,7 +141,7 @@ def progress_seconds() -> float:
     try:
         value = float(text) if text else PROGRESS_SECONDS
     except ValueError:
-        raise ValueError(f"OTBENCH_PROGRESS_SECONDS must be a number of seconds >= 0, got {text!r}") from None
+        raise InputError(f"OTBENCH_PROGRESS_SECONDS must be a number of seconds >= 0, got {text!r}") from None
     if not value >= 0:
-        raise ValueError(f"OTBENCH_PROGRESS_SECONDS must be a number of seconds >= 0, got {text!r}")
+        raise InputError(f"OTBENCH_PROGRESS_SECONDS must be a number of seconds >= 0, got {text!r}")
     return value

@@ -14,6 +14,8 @@ import os
 import sys
 from pathlib import Path
 
+from .errors import InputTypeError
+
 __all__ = ["folders", "load_classes", "scan"]
 
 
@@ -68,7 +70,7 @@ def load_classes(path: Path, prefix: str, base: type | tuple[type, ...], attr: s
     for cls in classes:
         if not (isinstance(cls, type) and issubclass(cls, base)) or not cls.name:
             names = " or ".join(f"{b.__module__}.{b.__name__}" for b in (base if isinstance(base, tuple) else (base,)))
-            raise TypeError(f"{path}: {attr} must subclass {names} and set a name")
+            raise InputTypeError(f"{path}: {attr} must subclass {names} and set a name")
     return list(classes)
 
 

@@ -30,8 +30,12 @@ def run_seeds(scenario: Scenario, seeds: Iterable[int], *, solver: str = "greedy
     import pandas as pd
     from tqdm.auto import tqdm
 
+    from .engine.warmup import warm_up_batch
+
     rows = []
     seeds = list(seeds)
+    # (many runs in one process: compile the kernels first where the batch repays it, path="auto"'s rule)
+    warm_up_batch([scenario.replace(seed=int(s)) for s in seeds], solver=solver)
     for seed in tqdm(seeds, desc="seeds", disable=not progress):
         r = explore(scenario.replace(seed=int(seed)), solver=solver)
         pairs = r.first_contact_pairs()

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from ._checks import check_points
+from .errors import InputError, InputTypeError
 from .result import STEP_COLUMNS, ContactEvent, ExplorationResult
 from .scenario import Scenario
 
@@ -63,18 +64,18 @@ def _csv_rows(path: Path, text: str) -> np.ndarray:
             if first:
                 first = False
                 continue  # a header line
-            raise ValueError(f"samples file {str(path)!r}, line {lineno}: expected two numbers x,y, "
+            raise InputError(f"samples file {str(path)!r}, line {lineno}: expected two numbers x,y, "
                              f"got {line.strip()[:60]!r}") from None
         first = False
         if len(vals) != 2:
-            raise ValueError(f"samples file {str(path)!r}, line {lineno}: expected two numbers x,y "
+            raise InputError(f"samples file {str(path)!r}, line {lineno}: expected two numbers x,y "
                              f"(shape (n, 2)), got {len(vals)} values")
         if not all(math.isfinite(v) for v in vals):
-            raise ValueError(f"samples file {str(path)!r}, line {lineno}: coordinates must be finite, "
+            raise InputError(f"samples file {str(path)!r}, line {lineno}: coordinates must be finite, "
                              f"got {line.strip()[:60]!r}")
         rows.append(vals)
     if not rows:
-        raise ValueError(f"samples file {str(path)!r} holds no sample points (it is empty or only a header)")
+        raise InputError(f"samples file {str(path)!r} holds no sample points (it is empty or only a header)")
     return np.array(rows, dtype=np.float64)
 
 
@@ -82,18 +83,18 @@ def _read_npy(path: Path) -> np.ndarray:
     try:
         arr = np.load(path, allow_pickle=False)
     except (OSError, ValueError, EOFError) as exc:
-        raise ValueError(f"samples file {str(path)!r} could not be read as a .npy array: {exc}") from None
+        raise InputError(f"samples file {str(path)!r} could not be read as a .npy array: {exc}") from None
     if not isinstance(arr, np.ndarray) or arr.dtype.kind not in "iuf":
         kind = {"c": "complex numbers", "b": "booleans"}.get(getattr(arr, "dtype", np.dtype(object)).kind,
                                                              f"dtype {getattr(arr, 'dtype', type(arr).__name__)}")
-        raise ValueError(f"samples file {str(path)!r} holds {kind}; sample points must be real numbers")
+        raise InputError(f"samples file {str(path)!r} holds {kind}; sample points must be real numbers")
     if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] == 0:
-        raise ValueError(f"samples file {str(path)!r} must hold an array of shape (n, 2) with n >= 1, "
+        raise InputError(f"samples file {str(path)!r} must hold an array of shape (n, 2) with n >= 1, "
                          f"got shape {arr.shape}")
     bad = ~np.isfinite(arr.astype(np.float64))
     if bad.any():
         j = int(np.argwhere(bad)[0, 0])
-        raise ValueError(f"samples file {str(path)!r}: coordinates must be finite; row {j} (0-based) is "
+        raise InputError(f"samples file {str(path)!r}: coordinates must be finite; row {j} (0-based) is "
                          f"{arr[j].tolist()}")
     return arr.astype(np.float64)
 
@@ -125,9 +126,9 @@ def load_samples(path: str | os.PathLike, *, domain: tuple[float, float] | None 
     """
     path = Path(path)
     if path.is_dir():
-        raise ValueError(f"samples file {str(path)!r} is a folder, not a file")
+        raise InputError(f"samples file {str(path)!r} is a folder, not a file")
     if not path.is_file():
-        raise ValueError(f"samples file {str(path)!r} does not exist")
+        raise InputError(f"samples file {str(path)!r} does not exist")
     lines = None
     if path.suffix.lower() == ".npy":
         arr = _read_npy(path)
@@ -135,7 +136,7 @@ def load_samples(path: str | os.PathLike, *, domain: tuple[float, float] | None 
         try:
             text = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
-            raise ValueError(f"samples file {str(path)!r} could not be read as text: {exc}") from None
+            raise InputError(f"samples file {str(path)!r} could not be read as text: {exc}") from None
         arr = _csv_rows(path, text)
         lines = [i for i, ln in enumerate(text.splitlines(), start=1) if ln.strip()]
         lines = lines[len(lines) - len(arr):]  # drop the header's line
@@ -145,23 +146,23 @@ def load_samples(path: str | os.PathLike, *, domain: tuple[float, float] | None 
         if outside.any():
             j = int(np.argmax(outside))
             where = f"line {lines[j]}" if lines is not None else f"row {j} (0-based)"
-            raise ValueError(f"samples file {str(path)!r}, {where}: point {arr[j].tolist()} is outside the "
+            raise InputError(f"samples file {str(path)!r}, {where}: point {arr[j].tolist()} is outside the "
                              f"domain [0, {w:g}] x [0, {h:g}]")
     try:
         return check_points(f"samples file {str(path)!r}", arr)
     except TypeError as exc:
-        raise ValueError(str(exc)) from None
+        raise InputError(str(exc)) from None
 
 
 def read_toml(path: str | os.PathLike, what: str = "config file") -> dict[str, Any]:
     """Parse a TOML file; a missing file or bad TOML is one ValueError naming ``what`` and the path."""
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"{what} {str(path)!r} does not exist")
+        raise InputError(f"{what} {str(path)!r} does not exist")
     try:
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
+        raise InputError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
 
 
 def load_scenario(path: str | os.PathLike) -> Scenario:
@@ -185,7 +186,7 @@ def _json_default(o: Any) -> Any:
         return int(o)
     if isinstance(o, np.floating):
         return float(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+    raise InputTypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
 def _clean(o: Any) -> Any:
@@ -312,7 +313,7 @@ def load_result(out_dir: str | os.PathLike) -> ExplorationResult:
     out = Path(out_dir)
     summary_path = out / "summary.json"
     if not summary_path.is_file():
-        raise ValueError(f"{str(out)!r} holds no summary.json: not a saved result")
+        raise InputError(f"{str(out)!r} holds no summary.json: not a saved result")
     summary = json.loads(summary_path.read_text(encoding="utf-8"))
     scenario = Scenario.from_dict(summary["scenario"])
     parquet = out / "steps.parquet"

@@ -27,6 +27,8 @@ import time
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 
+from .errors import InputError
+
 __all__ = [
     "MANIFEST", "LOCK", "OutputError", "file_mode", "check_out_dir", "write_run", "sweep_lock",
     "EARLIER_RUN_FILES",
@@ -97,18 +99,18 @@ def check_out_dir(path: str | os.PathLike, what: str = "--out") -> Path:
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
-        raise ValueError(f"{what} {str(path)!r} is an existing file, not a folder")
+        raise InputError(f"{what} {str(path)!r} is an existing file, not a folder")
     base = _nearest_existing(path.absolute())
     if not base.is_dir():
-        raise ValueError(f"{what} {str(path)!r} cannot be created: {str(base)!r} is not a folder")
+        raise InputError(f"{what} {str(path)!r} cannot be created: {str(base)!r} is not a folder")
     if not os.access(base, os.W_OK | os.X_OK):
-        raise ValueError(f"{what} {str(path)!r} cannot be written: no permission to write in {str(base)!r}")
+        raise InputError(f"{what} {str(path)!r} cannot be written: no permission to write in {str(base)!r}")
     try:  # os.access says yes to root and knows nothing of read-only file systems or immutable folders
         fd, probe = tempfile.mkstemp(prefix=".otbench-probe-", dir=base)
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        raise ValueError(f"{what} {str(path)!r} cannot be written: {exc.strerror or exc} in {str(base)!r}") from None
+        raise InputError(f"{what} {str(path)!r} cannot be written: {exc.strerror or exc} in {str(base)!r}") from None
     return path
 
 
@@ -156,8 +158,10 @@ def _commit(out: Path, stage: Path, names: list[str], command: str) -> None:
     for name in old:
         if name not in names and name != MANIFEST and "/" not in name and (out / name).is_file():
             (out / name).unlink()
+    from .provenance import provenance
+
     manifest = {"otbench_command": command, "written_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-                "files": sorted(names)}
+                **provenance().as_dict(), "files": sorted(names)}
     tmp = stage / MANIFEST
     tmp.write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
     os.chmod(tmp, file_mode())
@@ -255,17 +259,17 @@ def sweep_lock(out: str | os.PathLike, log: Callable[[str], None] = print) -> It
         except FileNotFoundError:
             continue  # released between our two calls
         except (OSError, ValueError, KeyError, TypeError):
-            raise ValueError(f"sweep folder {str(out)!r} has an unreadable lock {str(lock)!r}; "
+            raise InputError(f"sweep folder {str(out)!r} has an unreadable lock {str(lock)!r}; "
                              "remove it if no sweep runs there") from None
         if other_host == host and not _pid_alive(pid):
             log(f"removed a stale lock of pid {pid} on {host} (no longer running)")
             with contextlib.suppress(FileNotFoundError):
                 lock.unlink()
             continue
-        raise ValueError(f"sweep folder {str(out)!r} is in use by pid {pid} on host {other_host} "
+        raise InputError(f"sweep folder {str(out)!r} is in use by pid {pid} on host {other_host} "
                          f"(since {other.get('started', '?')}); wait for it, or remove {str(lock)!r} if it is dead")
     else:
-        raise ValueError(f"could not take the lock {str(lock)!r}")
+        raise InputError(f"could not take the lock {str(lock)!r}")
     try:
         yield lock
     finally:

@@ -12,6 +12,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from .errors import InputError
 from .result import ExplorationResult
 
 __all__ = [
@@ -196,7 +197,7 @@ def figure_paper(
     """
     sc = result.scenario
     if not 0 <= agent < sc.n_agents:
-        raise ValueError(f"agent must be in [0, {sc.n_agents - 1}], got {agent}")
+        raise InputError(f"agent must be in [0, {sc.n_agents - 1}], got {agent}")
     asked = default_snapshots(result.T) if snapshots is None else tuple(int(s) for s in snapshots)
     pairs = list(dict.fromkeys((min(max(s, 0), result.T), s) for s in asked))
     pairs = [p for i, p in enumerate(pairs) if p[0] not in {q[0] for q in pairs[:i]}]

@@ -24,11 +24,12 @@ Where the folder is found:
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ._folders import folders, scan
+from .errors import InputError
 from .steplp import BaseSolver
 from .transport.base import TransportSolver
 
@@ -52,6 +53,8 @@ class SolverInfo:
     path: str
     parameters: dict[str, Any]
     problem: str = "step"
+    #: ``{name: {"kind", "allowed", "doc"}}`` from the solver's :class:`~otbench._plugin.Param` schema.
+    schema: dict[str, dict[str, str]] = field(default_factory=dict)
 
 
 #: the checkout's solver folder (searched where the package ``otbench.solvers`` is not installed)
@@ -87,7 +90,7 @@ def list_solvers(problem: str | None = "step") -> list[SolverInfo]:
         to load are listed with every kind.
     """
     if problem is not None and problem not in PROBLEMS:
-        raise ValueError(f"problem must be one of {', '.join(PROBLEMS)} or None, got {problem!r}")
+        raise InputError(f"problem must be one of {', '.join(PROBLEMS)} or None, got {problem!r}")
     found, broken = _current()
     infos = []
     for name, (cls, path) in sorted(found.items()):
@@ -106,6 +109,7 @@ def list_solvers(problem: str | None = "step") -> list[SolverInfo]:
                 path=str(path),
                 parameters=dict(cls.parameters),
                 problem=_kind(cls),
+                schema={k: {"kind": p.kind, "allowed": p.allowed(), "doc": p.doc} for k, p in cls.schema.items()},
             )
         )
     for name, reason in sorted(broken.items()):
@@ -118,12 +122,12 @@ def solver_class(name: str) -> type:
     found, broken = _current()
     if name not in found:
         if name in broken:
-            raise ValueError(f"solver {name!r} is unavailable: {broken[name]}")
-        raise ValueError(f"unknown solver {name!r}; known solvers: {', '.join(sorted(found)) or 'none'}")
+            raise InputError(f"solver {name!r} is unavailable: {broken[name]}")
+        raise InputError(f"unknown solver {name!r}; known solvers: {', '.join(sorted(found)) or 'none'}")
     cls = found[name][0]
     missing = cls.missing()
     if missing:
-        raise ValueError(f"solver {name!r} is unavailable: missing module(s) {', '.join(missing)}")
+        raise InputError(f"solver {name!r} is unavailable: missing module(s) {', '.join(missing)}")
     return cls
 
 

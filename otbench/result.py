@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import InputError
 from .scenario import Scenario
 
 __all__ = ["ExplorationResult", "ContactEvent", "STEP_COLUMNS"]
@@ -95,7 +96,7 @@ class ExplorationResult:
     # -- views of the table ---------------------------------------------
     def _agent_rows(self, agent: int) -> np.ndarray:
         if not 0 <= agent < self.scenario.n_agents:
-            raise ValueError(f"agent must be in [0, {self.scenario.n_agents - 1}], got {agent}")
+            raise InputError(f"agent must be in [0, {self.scenario.n_agents - 1}], got {agent}")
         return np.flatnonzero(self.steps["agent"] == agent)
 
     def positions(self, agent: int) -> np.ndarray:

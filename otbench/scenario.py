@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ._checks import check_choice, check_float, check_int, check_points
+from .errors import InputError, InputTypeError
 
 __all__ = [
     "Readings",
@@ -105,7 +106,7 @@ class Readings:
             check_int("readings.max_candidates", self.max_candidates, low=1, high=MAX_H),
         )
         if not isinstance(self.finished_agents_communicate, bool):
-            raise TypeError(
+            raise InputTypeError(
                 "readings.finished_agents_communicate must be true or false, "
                 f"got {self.finished_agents_communicate!r}"
             )
@@ -188,36 +189,36 @@ class Scenario:
         try:
             covs = np.array(self.covariances, dtype=np.float64)
         except (TypeError, ValueError) as exc:
-            raise TypeError(f"covariances must be a list of 2x2 matrices: {exc}") from None
+            raise InputTypeError(f"covariances must be a list of 2x2 matrices: {exc}") from None
         if covs.shape != (k, 2, 2):
-            raise ValueError(f"covariances must have shape ({k}, 2, 2) (one per mean), got {covs.shape}")
+            raise InputError(f"covariances must have shape ({k}, 2, 2) (one per mean), got {covs.shape}")
         for i, c in enumerate(covs):
             if not np.all(np.isfinite(c)):
-                raise ValueError(f"covariances[{i}] must be finite, got {c.tolist()}")
+                raise InputError(f"covariances[{i}] must be finite, got {c.tolist()}")
             if abs(c[0, 1] - c[1, 0]) > 1e-12 * max(1.0, abs(c).max()):
-                raise ValueError(f"covariances[{i}] must be symmetric, got {c.tolist()}")
+                raise InputError(f"covariances[{i}] must be symmetric, got {c.tolist()}")
             if np.linalg.eigvalsh(c).min() <= 0:
-                raise ValueError(f"covariances[{i}] must be positive definite, got {c.tolist()}")
+                raise InputError(f"covariances[{i}] must be positive definite, got {c.tolist()}")
         s(self, "covariances", tuple(tuple(tuple(float(v) for v in row) for row in c) for c in covs))
 
         try:
             w = np.array(self.mixture_weights, dtype=np.float64).reshape(-1)
         except (TypeError, ValueError) as exc:
-            raise TypeError(f"mixture_weights must be a list of numbers: {exc}") from None
+            raise InputTypeError(f"mixture_weights must be a list of numbers: {exc}") from None
         if w.shape != (k,):
-            raise ValueError(f"mixture_weights must have {k} entries (one per mean), got {w.size}")
+            raise InputError(f"mixture_weights must have {k} entries (one per mean), got {w.size}")
         if not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
-            raise ValueError(f"mixture_weights must be finite, >= 0 and not all zero, got {w.tolist()}")
+            raise InputError(f"mixture_weights must be finite, >= 0 and not all zero, got {w.tolist()}")
         s(self, "mixture_weights", tuple(float(v) for v in w / w.sum()))
 
         s(self, "N", check_int("N", self.N, low=1))
         s(self, "M", check_int("M", self.M, low=1))
         if self.M * self.N > 2**62:
-            raise ValueError(f"M*N must be at most 2**62 (integer mass units), got {self.M * self.N}")
+            raise InputError(f"M*N must be at most 2**62 (integer mass units), got {self.M * self.N}")
         starts = check_points("starts", self.starts)
         for i, (x, y) in enumerate(starts):
             if not (0.0 <= x <= dom[0] and 0.0 <= y <= dom[1]):
-                raise ValueError(
+                raise InputError(
                     f"starts[{i}] = ({x}, {y}) is outside the domain [0, {dom[0]}] x [0, {dom[1]}]"
                 )
         s(self, "starts", tuple((float(a), float(b)) for a, b in starts))
@@ -229,14 +230,14 @@ class Scenario:
         s(self, "r_comm", check_float("r_comm", self.r_comm, low=0.0, allow_inf=True))
         s(self, "seed", check_int("seed", self.seed, low=0, high=2**63 - 1))
         if not isinstance(self.readings, Readings):
-            raise TypeError(f"readings must be a Readings, got {type(self.readings).__name__}")
+            raise InputTypeError(f"readings must be a Readings, got {type(self.readings).__name__}")
         if self.readings.neighbours == "radius" and self.readings.max_candidates < self.h:
-            raise ValueError(
+            raise InputError(
                 f"readings.max_candidates must be >= h = {self.h} under neighbours = 'radius', "
                 f"got {self.readings.max_candidates}"
             )
         if self.samples_file is not None and not isinstance(self.samples_file, str):
-            raise TypeError(f"samples_file must be a string or None, got {self.samples_file!r}")
+            raise InputTypeError(f"samples_file must be a string or None, got {self.samples_file!r}")
 
     # -- derived values -------------------------------------------------
     @property
@@ -260,7 +261,7 @@ class Scenario:
             changes["readings"] = dataclasses.replace(changes.get("readings", self.readings), **rchanges)
         unknown = set(changes) - {f.name for f in dataclasses.fields(Scenario)}
         if unknown:
-            raise ValueError(f"unknown scenario field(s): {', '.join(sorted(unknown))}")
+            raise InputError(f"unknown scenario field(s): {', '.join(sorted(unknown))}")
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
@@ -301,22 +302,22 @@ class Scenario:
         readings = data.pop("readings", None)
         if readings is not None:
             if not isinstance(readings, Mapping):
-                raise TypeError(f"readings must be a table of options, got {readings!r}")
+                raise InputTypeError(f"readings must be a table of options, got {readings!r}")
             unknown = set(readings) - {f.name for f in dataclasses.fields(Readings)}
             if unknown:
-                raise ValueError(
+                raise InputError(
                     f"unknown readings option(s): {', '.join(sorted(unknown))}; allowed: "
                     + ", ".join(f.name for f in dataclasses.fields(Readings))
                 )
             data["readings"] = dataclasses.replace(base.readings, **readings)
         if isinstance(data.get("r_comm"), str):
             if data["r_comm"].strip().lower() not in ("inf", "infinity"):
-                raise ValueError(f"r_comm must be a number >= 0 or 'inf', got {data['r_comm']!r}")
+                raise InputError(f"r_comm must be a number >= 0 or 'inf', got {data['r_comm']!r}")
             data["r_comm"] = math.inf
         allowed = {f.name for f in dataclasses.fields(cls)}
         unknown = set(data) - allowed
         if unknown:
-            raise ValueError(
+            raise InputError(
                 f"unknown scenario field(s): {', '.join(sorted(unknown))}; allowed: {', '.join(sorted(allowed))}"
             )
         return dataclasses.replace(base, **data)
@@ -432,7 +433,7 @@ def draw_samples(scenario: Scenario) -> np.ndarray:
         out[filled : filled + len(pts)] = pts
         filled += len(pts)
     if filled < scenario.N:
-        raise ValueError(
+        raise InputError(
             "the mixture puts almost no mass inside the domain; check means, covariances and domain"
         )
     out.setflags(write=False)
@@ -443,12 +444,12 @@ def validate_samples(scenario: Scenario, samples: object) -> np.ndarray:
     """Check user samples against the scenario: shape ``(N, 2)``, finite, inside the domain."""
     arr = check_points("samples", samples)
     if arr.shape[0] != scenario.N:
-        raise ValueError(f"samples must have N = {scenario.N} rows, got {arr.shape[0]}")
+        raise InputError(f"samples must have N = {scenario.N} rows, got {arr.shape[0]}")
     width, height = scenario.domain
     outside = (arr[:, 0] < 0) | (arr[:, 0] > width) | (arr[:, 1] < 0) | (arr[:, 1] > height)
     if outside.any():
         j = int(np.argmax(outside))
-        raise ValueError(
+        raise InputError(
             f"samples row {j} = {arr[j].tolist()} is outside the domain [0, {width}] x [0, {height}]"
         )
     return arr

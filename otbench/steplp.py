@@ -17,7 +17,6 @@ back with a mass-preserving rounding.
 
 from __future__ import annotations
 
-from contextvars import ContextVar
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -25,7 +24,7 @@ import numpy as np
 
 from ._plugin import Plugin
 
-__all__ = ["StepProblem", "StepLPResult", "BaseSolver", "check_plan", "STATUSES", "NUMPY_ONLY", "step_kernels"]
+__all__ = ["StepProblem", "StepLPResult", "BaseSolver", "check_plan", "STATUSES", "step_kernels"]
 
 #: Status values a solver may report. Only ``"optimal"`` plans are used as they are.
 STATUSES = ("optimal", "infeasible", "failed", "timeout", "unavailable")
@@ -52,6 +51,13 @@ class StepProblem:
         order in which Proposition 1 fills them (``None`` when not known). It
         may be too short to take the whole mass. The engine passes a view of
         its own buffer, valid while the solver runs: copy what you keep.
+    kernels : bool
+        Whether a solver and :func:`check_plan` may call the engine's compiled
+        (numba) kernels for this problem (keyword only, default True). The
+        engine passes False on a run without compiled kernels (``path="auto"``
+        on the numpy reference, or numba unavailable), where calling them would
+        compile them; the built-in greedy then runs its numpy code, with the
+        same answer bit for bit.
     """
 
     distances: np.ndarray
@@ -59,6 +65,7 @@ class StepProblem:
     cap: int
     mass: int
     nearest: np.ndarray | None = None
+    kernels: bool = field(default=True, kw_only=True)
 
     @property
     def capacities(self) -> np.ndarray:
@@ -118,13 +125,6 @@ _NDARRAY = np.ndarray
 _KERNELS: list = []
 
 
-#: True while a run takes the numpy reference path so as not to compile the kernels (``path="auto"``, see
-#: :func:`otbench.engine.paths.auto_path`): :func:`step_kernels` is then ``None``, so that the greedy solver
-#: and :func:`check_plan` use their numpy code (the same answers bit for bit) and nothing is compiled.
-#: A context variable: a run in one thread leaves the others' as they are.
-NUMPY_ONLY: ContextVar[bool] = ContextVar("otbench_numpy_only", default=False)
-
-
 def _kernels():
     """The compiled kernels, or ``None`` without numba (imported on first use)."""
     if not _KERNELS:
@@ -134,9 +134,10 @@ def _kernels():
     return _KERNELS[0]
 
 
-def step_kernels():
-    """The compiled kernels for the step LP: ``None`` without numba or inside a numpy-only run (:data:`NUMPY_ONLY`)."""
-    if NUMPY_ONLY.get():
+def step_kernels(problem: StepProblem | None = None):
+    """The compiled kernels for the step LP: ``None`` without numba, or for a ``problem`` whose
+    :attr:`StepProblem.kernels` is False (a run without compiled kernels)."""
+    if problem is not None and not problem.kernels:
         return None
     return _KERNELS[0] if _KERNELS else _kernels()
 
@@ -149,9 +150,10 @@ def check_plan(problem: StepProblem, result: StepLPResult) -> str | None:
     With numba installed, int64 plans are first checked by a compiled kernel
     (:func:`otbench.engine._kernels.plan_is_feasible`, the same checks in integers);
     a plan it does not pass is checked again here to say what is wrong.
+    Where ``problem.kernels`` is False, only the numpy checks run.
     """
     idx, units = result.indices, result.units
-    kern = step_kernels()
+    kern = step_kernels(problem)
     w = problem.weights
     if (
         kern is not None
@@ -207,6 +209,9 @@ class BaseSolver(Plugin):
         Importable module names it needs (checked without importing them).
     ``exact``
         Whether it returns the LP optimum (up to rounding), not an approximation.
+    ``schema``
+        Each parameter's :class:`~otbench._plugin.Param` (default, kind, range, one
+        line of doc), checked at construction; ``parameters = defaults(schema)``.
     ``parameters``
         Default keyword parameters, overridable at construction.
     ``tolerance``
@@ -225,6 +230,7 @@ class BaseSolver(Plugin):
 
     def __init__(self, **params: Any) -> None:
         self.params = self._merge(params, dict(self.parameters))
+        self.check_schema(self.params)
 
     def solve(self, problem: StepProblem) -> StepLPResult:  # pragma: no cover - abstract
         raise NotImplementedError

@@ -128,6 +128,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .errors import InputError, InputTypeError
+
 __all__ = [
     "TASK_KINDS", "GRID_KEYS", "EXPLORE_COLUMNS", "COMPARE_COLUMNS", "TRANSPORT_ROW_COLUMNS", "TIMING_FIELDS", "SweepSpec", "Task",
     "parse_sweep", "load_sweep", "expand", "iter_tasks", "task_id", "run_task", "check_task_limit",
@@ -249,33 +251,33 @@ def _norm_value(key: str, i: int, v: Any) -> Any:
         if isinstance(v, bool) or not isinstance(v, int):
             if isinstance(v, float) and v.is_integer():
                 return int(v)
-            raise TypeError(f"{name} must be an integer, got {v!r}")
+            raise InputTypeError(f"{name} must be an integer, got {v!r}")
         return int(v)
     if key in _FLOAT_KEYS:
         if isinstance(v, str) and v.strip().lower() in ("inf", "infinity"):
             return "inf"
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise TypeError(f"{name} must be a number" + (" or 'inf'" if key == "r_comm" else "") + f", got {v!r}")
+            raise InputTypeError(f"{name} must be a number" + (" or 'inf'" if key == "r_comm" else "") + f", got {v!r}")
         if math.isnan(v):
-            raise ValueError(f"{name} must be a number, got NaN")
+            raise InputError(f"{name} must be a number, got NaN")
         return "inf" if math.isinf(v) and v > 0 else float(v)
     if key in _STR_KEYS:
         if not isinstance(v, str):
-            raise TypeError(f"{name} must be a string, got {v!r}")
+            raise InputTypeError(f"{name} must be a string, got {v!r}")
         if key == "series":
             _check_series(name, v)
         return v
     if key in _BOOL_KEYS:
         if not isinstance(v, bool):
-            raise TypeError(f"{name} must be true or false, got {v!r}")
+            raise InputTypeError(f"{name} must be true or false, got {v!r}")
         return v
     # starts: a list of (x, y) pairs
     try:
         pts = [[float(a), float(b)] for a, b in v]
     except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a list of [x, y] starts, got {v!r}") from None
+        raise InputTypeError(f"{name} must be a list of [x, y] starts, got {v!r}") from None
     if not pts:
-        raise ValueError(f"{name} must hold at least one start")
+        raise InputError(f"{name} must hold at least one start")
     return pts
 
 
@@ -284,40 +286,40 @@ def _check_series(name: str, value: str) -> None:
 
     names = [x.strip() for x in value.split(",")]
     if not names or any(x not in SERIES for x in names) or len(set(names)) < len(names):
-        raise ValueError(f"{name} must be distinct comma-separated names among {', '.join(SERIES)}, got {value!r}")
+        raise InputError(f"{name} must be distinct comma-separated names among {', '.join(SERIES)}, got {value!r}")
 
 
 def _axis(key: str, spec: Any) -> tuple | range:
     if isinstance(spec, Mapping):
         unknown = set(spec) - {"start", "stop", "step"}
         if unknown or "stop" not in spec:
-            raise ValueError(f"grid.{key} as a table must be a range {{start, stop[, step]}}, got {dict(spec)!r}")
+            raise InputError(f"grid.{key} as a table must be a range {{start, stop[, step]}}, got {dict(spec)!r}")
         if key not in _INT_KEYS:
-            raise TypeError(f"grid.{key} is not an integer key; give a list of values")
+            raise InputTypeError(f"grid.{key} is not an integer key; give a list of values")
         parts = {}
         for part in ("start", "stop", "step"):
             v = spec.get(part, {"start": 0, "step": 1}.get(part))
             if isinstance(v, bool) or not isinstance(v, int):
-                raise TypeError(f"grid.{key}.{part} must be an integer, got {v!r}")
+                raise InputTypeError(f"grid.{key}.{part} must be an integer, got {v!r}")
             parts[part] = v
         if parts["step"] == 0:
-            raise ValueError(f"grid.{key}.step must not be 0")
+            raise InputError(f"grid.{key}.step must not be 0")
         values = range(parts["start"], parts["stop"], parts["step"])
         if not values:
-            raise ValueError(f"grid.{key} is empty")
+            raise InputError(f"grid.{key} is empty")
         return values  # integers without repeats: kept lazy, never listed before the task limit is checked
     elif isinstance(spec, list):  # for starts: a list of start lists, one per grid value
         values = spec
     else:
         values = [spec]
     if not values:
-        raise ValueError(f"grid.{key} is empty")
+        raise InputError(f"grid.{key} is empty")
     out = tuple(_norm_value(key, i, v) for i, v in enumerate(values))
     seen = set()
     for v in out:
         c = _canonical(v)
         if c in seen:
-            raise ValueError(f"grid.{key} repeats the value {v!r}")
+            raise InputError(f"grid.{key} repeats the value {v!r}")
         seen.add(c)
     return out
 
@@ -344,42 +346,42 @@ def parse_sweep(data: Mapping[str, Any]) -> SweepSpec:
 
     unknown = set(data) - {"task", "base", "grid", "task_timeout", "max_tasks"}
     if unknown:
-        raise ValueError(f"unknown sweep key(s): {', '.join(sorted(unknown))}; "
+        raise InputError(f"unknown sweep key(s): {', '.join(sorted(unknown))}; "
                          "allowed: task, base, grid, task_timeout, max_tasks")
     kind = data.get("task")
     if kind not in TASK_KINDS:
-        raise ValueError(f"task must be one of {', '.join(TASK_KINDS)}, got {kind!r}")
+        raise InputError(f"task must be one of {', '.join(TASK_KINDS)}, got {kind!r}")
     base = data.get("base", {"preset": "paper"})
     if not isinstance(base, Mapping):
-        raise TypeError(f"base must be a table of scenario fields, got {base!r}")
+        raise InputTypeError(f"base must be a table of scenario fields, got {base!r}")
     try:
         base_sc = Scenario.from_dict(base)
     except (TypeError, ValueError) as exc:
         raise type(exc)(f"base: {exc}") from None
     grid_in = data.get("grid", {})
     if not isinstance(grid_in, Mapping):
-        raise TypeError(f"grid must be a table, got {grid_in!r}")
+        raise InputTypeError(f"grid must be a table, got {grid_in!r}")
     grid_in = dict(grid_in)
     if "seeds" in grid_in:
         if "seed" in grid_in:
-            raise ValueError("grid has both seed and seeds; give one")
+            raise InputError("grid has both seed and seeds; give one")
         grid_in = {("seed" if k == "seeds" else k): v for k, v in grid_in.items()}  # keeps the key's place
     unknown = set(grid_in) - set(GRID_KEYS)
     if unknown:
-        raise ValueError(f"unknown grid key(s): {', '.join(sorted(unknown))}; allowed: seeds, {', '.join(GRID_KEYS)}")
+        raise InputError(f"unknown grid key(s): {', '.join(sorted(unknown))}; allowed: seeds, {', '.join(GRID_KEYS)}")
     for key in grid_in:
         if key in _ONLY and kind not in _ONLY[key]:
             allowed = " or ".join(map(repr, _ONLY[key]))
-            raise ValueError(f"grid.{key} applies only to task = {allowed}, not {kind!r}")
+            raise InputError(f"grid.{key} applies only to task = {allowed}, not {kind!r}")
     grid = {key: _axis(key, spec) for key, spec in grid_in.items()}
     timeout = data.get("task_timeout")
     if timeout is not None:
         if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not timeout > 0:
-            raise ValueError(f"task_timeout must be a number of seconds > 0, got {timeout!r}")
+            raise InputError(f"task_timeout must be a number of seconds > 0, got {timeout!r}")
         timeout = float(timeout)
     max_tasks = data.get("max_tasks")
     if max_tasks is not None and (isinstance(max_tasks, bool) or not isinstance(max_tasks, int) or max_tasks < 1):
-        raise ValueError(f"max_tasks must be an integer >= 1, got {max_tasks!r}")
+        raise InputError(f"max_tasks must be an integer >= 1, got {max_tasks!r}")
     return SweepSpec(kind=kind, base=base_sc.to_dict(), grid=grid, task_timeout=timeout, max_tasks=max_tasks)
 
 
@@ -402,7 +404,7 @@ def check_task_limit(spec: SweepSpec, max_tasks: int | None = None) -> int:
     n = spec.n_tasks
     if n > limit:
         axes = " x ".join(f"{k} {len(v):,}" for k, v in spec.grid.items())
-        raise ValueError(f"the sweep has {n:,} tasks ({axes}), over the task limit of {limit:,}; "
+        raise InputError(f"the sweep has {n:,} tasks ({axes}), over the task limit of {limit:,}; "
                          "narrow the grid, or raise the limit with --max-tasks N (or max_tasks = N in the file)")
     return n
 
@@ -471,7 +473,7 @@ def _scenario(base: Mapping[str, Any], params: Mapping[str, Any]):
         n = params["n_agents"]
         starts = changes.get("starts", sc.starts)
         if not 1 <= n <= len(starts):
-            raise ValueError(f"n_agents must be in [1, {len(starts)}] (the base scenario's starts), got {n}")
+            raise InputError(f"n_agents must be in [1, {len(starts)}] (the base scenario's starts), got {n}")
         changes["starts"] = tuple(starts[:n])
     return sc.replace(**changes)
 
@@ -619,14 +621,20 @@ def run_task(task: Mapping[str, Any]) -> dict:
 
 
 def _record(task: Mapping[str, Any], status: str, row, error, seconds: float) -> dict:
+    from .provenance import provenance
+
     return {
         "id": task["id"], "index": task["index"], "kind": task["kind"], "params": task["params"],
         "config": task["config"], "status": status, "row": row, "error": error, "seconds": float(seconds),
+        **provenance().as_dict(),  # of the process that ran the task (or, for a failure it saw, the coordinator)
     }
 
 
+_PROVENANCE_KEYS = ("git_commit", "git_dirty", "git_source")
+
+
 def records_frame(records: Sequence[Mapping[str, Any]]):
-    """The results table: one row per record (parameters, status, row fields).
+    """The results table: one row per record (parameters, status, row fields, the code's commit and tree state).
 
     ``steps_per_agent`` is written as comma-separated text.
     """
@@ -652,8 +660,11 @@ def records_frame(records: Sequence[Mapping[str, Any]]):
             d[k] = ",".join(map(str, v)) if isinstance(v, list) else v
         d["error"] = rec["error"]
         d["seconds"] = rec["seconds"]
+        for k in _PROVENANCE_KEYS:  # records written before they were recorded: "unknown"
+            d[k] = rec.get(k) or "unknown"
         rows.append(d)
-    cols = ["id", "index", "config", "status"] + [f"param_{k}" for k in param_keys] + row_keys + ["error", "seconds"]
+    cols = (["id", "index", "config", "status"] + [f"param_{k}" for k in param_keys] + row_keys
+            + ["error", "seconds", *_PROVENANCE_KEYS])
     return pd.DataFrame(rows, columns=cols)
 
 
@@ -784,7 +795,7 @@ def _write_record(out: Path, rec: Mapping[str, Any]) -> None:
 def _sweep_of(out: Path) -> tuple[SweepSpec, list[Task]]:
     path = Path(out) / "sweep.toml"
     if not path.is_file():
-        raise ValueError(
+        raise InputError(
             f"{str(out)!r} holds no sweep (no sweep.toml); start one with `otbench sweep FILE.toml --out DIR`"
         )
     spec = load_sweep(path)
@@ -841,7 +852,7 @@ def _prepare(path: Path, out: Path, spec: SweepSpec) -> list[Task]:
         except (TypeError, ValueError):
             old = None
         if old != spec.canonical():
-            raise ValueError(f"{str(out)!r} already holds a different sweep ({copy}); use another --out")
+            raise InputError(f"{str(out)!r} already holds a different sweep ({copy}); use another --out")
     else:
         text = path.read_text(encoding="utf-8")
         write_atomic(copy, lambda p: p.write_text(text, encoding="utf-8"))
@@ -856,7 +867,7 @@ def _check_run_options(workers, scheduler, task_timeout, max_tasks) -> tuple[int
     if workers is not None:
         workers = check_int("--workers", workers, low=1)
         if scheduler is not None:
-            raise ValueError("--workers applies to the local cluster only, not with --scheduler")
+            raise InputError("--workers applies to the local cluster only, not with --scheduler")
     if task_timeout is not None:
         task_timeout = check_float("--task-timeout", task_timeout, low=0.0, low_open=True)
     if max_tasks is not None:
@@ -959,7 +970,7 @@ def _run_on_cluster(out, pending, total, timeout, progress, scheduler, workers, 
             try:
                 client = stack.enter_context(Client(scheduler, timeout=10))
             except (OSError, TimeoutError) as exc:
-                raise ValueError(f"could not connect to the scheduler {scheduler!r}: {exc}") from None
+                raise InputError(f"could not connect to the scheduler {scheduler!r}: {exc}") from None
         try:
             import bokeh  # noqa: F401
 

@@ -9,6 +9,7 @@ missing.
 
 from __future__ import annotations
 
+from otbench._plugin import Param, defaults  # noqa: F401  (Param: for the schema)
 from otbench.steplp import BaseSolver, StepLPResult, StepProblem
 
 
@@ -16,7 +17,8 @@ class Solver(BaseSolver):
     name = "my-solver"  # what --solver takes
     requirements = ()  # importable module names, e.g. ("highspy",)
     exact = True  # does it return the LP optimum?
-    parameters = {}  # default keyword parameters
+    schema = {}  # {name: Param(default, kind, doc, low=..., high=...)}: checked at construction
+    parameters = defaults(schema)  # the defaults, overridable at construction
     tolerance = 1e-9  # relative objective gap it promises
     description = "one line shown by `otbench solvers`"
 

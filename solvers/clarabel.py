@@ -7,6 +7,7 @@ import time
 import numpy as np
 
 from otbench.certify import finish, scale_problem
+from otbench._plugin import Param, defaults
 from otbench.steplp import BaseSolver, StepLPResult, StepProblem
 
 
@@ -20,7 +21,13 @@ class Solver(BaseSolver):
     name = "clarabel"
     requirements = ("clarabel", "scipy")
     exact = True
-    parameters = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10, "time_limit": 60.0}
+    schema = {
+        "tol_gap_abs": Param(1e-10, "float", "Clarabel's absolute gap tolerance", low=0, high=1, open_low=True, open_high=True),
+        "tol_gap_rel": Param(1e-10, "float", "Clarabel's relative gap tolerance", low=0, high=1, open_low=True, open_high=True),
+        "tol_feas": Param(1e-10, "float", "Clarabel's feasibility tolerance", low=0, high=1, open_low=True, open_high=True),
+        "time_limit": Param(60.0, "float", "seconds per step", low=0, open_low=True),
+    }
+    parameters = defaults(schema)
     tolerance = 1e-7
     description = "clarabel.DefaultSolver (interior point), scaled LP"
 

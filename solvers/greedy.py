@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 
+from otbench._plugin import Param, defaults
 from otbench.steplp import BaseSolver, StepLPResult, StepProblem, step_kernels
 
 _INT64 = np.dtype(np.int64)
@@ -22,8 +23,9 @@ class Solver(BaseSolver):
     O(N) rather than O(N log N). :meth:`solve` runs the same algorithm as a
     compiled kernel (:func:`otbench.engine._kernels.greedy_fill`) when numba is
     installed, with the same answer bit for bit, and falls back to
-    :meth:`solve_numpy` otherwise (or for inputs the kernel does not take:
-    other dtypes, non-finite distances). Given ``problem.nearest`` (the
+    :meth:`solve_numpy` otherwise, where ``problem.kernels`` is False (a run
+    without compiled kernels), or for inputs the kernel does not take
+    (other dtypes, non-finite distances). Given ``problem.nearest`` (the
     engine's list of the nearest positive points, in order) it fills from that
     list and searches all points only when the list cannot take the mass.
     """
@@ -31,12 +33,13 @@ class Solver(BaseSolver):
     name = "greedy"
     requirements = ()
     exact = True
-    parameters = {"window": 4}
+    schema = {"window": Param(4, "int", "nearest points searched first, before all points", low=1, high=10**6)}
+    parameters = defaults(schema)
     tolerance = 0.0
     description = "Proposition 1, vectorised (numpy argpartition; numba kernel when installed)"
 
     def solve(self, problem: StepProblem) -> StepLPResult:
-        kern = step_kernels()  # (None without numba, or in a run on the numpy reference path)
+        kern = step_kernels(problem)  # (None without numba, or where problem.kernels is False)
         d, w = problem.distances, problem.weights
         if kern is None or d.dtype != _FLOAT64 or w.dtype != _INT64 or d.ndim != 1 or w.shape != d.shape:
             return self.solve_numpy(problem)

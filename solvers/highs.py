@@ -7,6 +7,7 @@ import time
 import numpy as np
 
 from otbench.certify import finish, scale_problem
+from otbench._plugin import Param, defaults
 from otbench.steplp import BaseSolver, StepLPResult, StepProblem
 
 
@@ -16,7 +17,11 @@ class Solver(BaseSolver):
     name = "highs"
     requirements = ("scipy",)
     exact = True
-    parameters = {"method": "highs", "time_limit": 60.0}
+    schema = {
+        "method": Param("highs", "choice", "linprog's method", choices=("highs", "highs-ds", "highs-ipm")),
+        "time_limit": Param(60.0, "float", "seconds per step", low=0, open_low=True),
+    }
+    parameters = defaults(schema)
     tolerance = 1e-9
     description = "scipy.optimize.linprog(method='highs'), rebuilt each step"
 

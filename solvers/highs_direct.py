@@ -7,6 +7,7 @@ import time
 import numpy as np
 
 from otbench.certify import finish, scale_problem
+from otbench._plugin import Param, defaults
 from otbench.steplp import BaseSolver, StepLPResult, StepProblem
 
 
@@ -20,7 +21,11 @@ class Solver(BaseSolver):
     name = "highs-direct"
     requirements = ("highspy",)
     exact = True
-    parameters = {"time_limit": 60.0, "presolve": "off"}
+    schema = {
+        "time_limit": Param(60.0, "float", "seconds per step", low=0, open_low=True),
+        "presolve": Param("off", "choice", "HiGHS's presolve option", choices=("off", "on", "choose")),
+    }
+    parameters = defaults(schema)
     tolerance = 1e-9
     description = "highspy.Highs, model kept across steps, costs/bounds updated in place"
 

@@ -7,6 +7,7 @@ import time
 import numpy as np
 
 from otbench.certify import finish, scale_problem
+from otbench._plugin import Param, defaults
 from otbench.steplp import BaseSolver, StepLPResult, StepProblem
 
 
@@ -24,7 +25,14 @@ class Solver(BaseSolver):
     name = "osqp"
     requirements = ("osqp", "scipy")
     exact = False
-    parameters = {"eps_abs": 1e-3, "eps_rel": 1e-3, "max_iter": 200_000, "polish": True, "time_limit": 60.0}
+    schema = {
+        "eps_abs": Param(1e-3, "float", "OSQP's absolute tolerance", low=0, high=1, open_high=True),
+        "eps_rel": Param(1e-3, "float", "OSQP's relative tolerance", low=0, high=1, open_high=True),
+        "max_iter": Param(200_000, "int", "ADMM iterations at most", low=1, high=2**31 - 1),
+        "polish": Param(True, "bool", "OSQP's solution polishing"),
+        "time_limit": Param(60.0, "float", "seconds per step", low=0, open_low=True),
+    }
+    parameters = defaults(schema)
     tolerance = 1e-3
     description = "OSQP (ADMM), LP as a QP with P = 0, polished, warm-started"
 

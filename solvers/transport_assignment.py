@@ -6,8 +6,9 @@ import time
 
 import numpy as np
 
-from otbench.transport.certificate import certify
-from otbench.transport.base import DEFAULT_MEMORY_BYTES, Clock, TransportSolver, check_problem, finish
+from otbench._plugin import Param, defaults
+from otbench.errors import InputError
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
 
 #: Masses count as uniform when they differ by at most this, relative to the largest.
 UNIFORM_RTOL = 1e-12
@@ -48,13 +49,19 @@ class Solver(TransportSolver):
     name = "assignment"
     requirements = ("scipy",)
     exact = True
-    parameters = {"max_dual_rounds": 100_000, "dual_time_budget": 600.0, "keep_plan": True}
+    schema = {
+        "max_dual_rounds": Param(100_000, "int", "Bellman-Ford rounds for the duals", low=1, high=2**62),
+        "time_limit": Param(600.0, "float", "seconds for the duals", low=0, open_low=True),
+        "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
+    }
+    parameters = defaults(schema)
     description = "scipy linear_sum_assignment (n == m, uniform masses); duals by Bellman-Ford rounds"
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
-        if problem.n != problem.m:
-            return False, f"assignment needs n == m, got {problem.n} x {problem.m}"
-        for name, w in (("a", problem.a), ("b", problem.b)):
+        a, b = problem.a[problem.a > 0], problem.b[problem.b > 0]  # (points of zero mass are dropped)
+        if len(a) != len(b):
+            return False, f"assignment needs as many points of positive mass a side, got {len(a)} x {len(b)} (n == m)"
+        for name, w in (("a", a), ("b", b)):
             if w.max() - w.min() > UNIFORM_RTOL * w.max():
                 return False, f"assignment needs uniform masses; {name} ranges over [{w.min():.6g}, {w.max():.6g}]"
         need = 24 * problem.n * problem.m
@@ -62,22 +69,17 @@ class Solver(TransportSolver):
             return False, f"dense cost matrix needs {need / 2**30:.2f} GiB > budget {memory_bytes / 2**30:.2f} GiB"
         return True, ""
 
-    def solve(self, problem, **params):
+    def _solve(self, problem, p, clock):
         import scipy.sparse as sp
         from scipy.optimize import linear_sum_assignment
 
-        check_problem(problem)
-        p = self._merge(params)
         ok, why = self.fits(problem, float("inf"))
         if not ok:
-            raise ValueError(f"solver 'assignment' cannot solve this problem: {why}")
-        clock = Clock()
+            raise InputError(f"solver 'assignment' cannot solve this problem: {why}")
         C = problem.normalized().cost_matrix()
         rows, col = linear_sum_assignment(C)
-        v = _assignment_duals(C, col, int(p["max_dual_rounds"]), float(p["dual_time_budget"]))
+        v = _assignment_duals(C, col, int(p["max_dual_rounds"]), float(p["time_limit"]))
         del C
-        w = problem.total / problem.n
-        plan = sp.coo_array((np.full(problem.n, w), (rows, col)), shape=(problem.n, problem.m))
-        cert = certify(problem, plan, (None, v * problem.cost_scale))
-        return finish(problem, self.name, clock, cert, message="linear_sum_assignment optimal",
-                      keep_plan=bool(p["keep_plan"]))
+        # (each row's own mass: exactly on the row marginals, so the certificate adds no residual for them)
+        plan = sp.coo_array((problem.a[rows], (rows, col)), shape=(problem.n, problem.m))
+        return Answer(plan=plan, potentials=(None, v * problem.cost_scale), message="linear_sum_assignment optimal")

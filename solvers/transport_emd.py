@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from otbench.transport.certificate import certify
-from otbench.transport.base import DEFAULT_MEMORY_BYTES, Clock, TransportSolver, check_problem, finish
+from otbench._plugin import Param, defaults
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
 
 
 #: Peak resident bytes per pair of a dense solve, measured: 40.2, 40.8 and 41.0 B at 1500^2, 3000^2, 5000^2 pairs
@@ -26,7 +26,12 @@ class Solver(TransportSolver):
     name = "emd"
     requirements = ("ot",)
     exact = True
-    parameters = {"max_iter": 100_000_000, "potentials_init": None, "keep_plan": True}
+    schema = {
+        "max_iter": Param(100_000_000, "int", "network simplex iterations (POT's numItermax)", low=1, high=2**62),
+        "potentials_init": Param(None, "value", "(u, v) to start the simplex from, in the problem's units"),
+        "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
+    }
+    parameters = defaults(schema)
     description = "POT ot.emd (network simplex), dense cost matrix; certified by c-transformed duals"
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
@@ -36,12 +41,9 @@ class Solver(TransportSolver):
                            f"> budget {memory_bytes / 2**30:.2f} GiB")
         return True, ""
 
-    def solve(self, problem, **params):
+    def _solve(self, problem, p, clock):
         import ot
 
-        check_problem(problem)
-        p = self._merge(params)
-        clock = Clock()
         unit = problem.normalized()  # POT's simplex has absolute tolerances: solve at cost scale 1, total 1
         s = problem.cost_scale
         C = unit.cost_matrix()
@@ -51,11 +53,9 @@ class Solver(TransportSolver):
         del C
         G *= problem.total
         warning = log.get("warning")
-        raw_u, raw_v = np.asarray(log["u"], float) * s, np.asarray(log["v"], float) * s
-        cert = certify(problem, G, (raw_u, raw_v), round_plan=True)
-        del G
         status = "failed" if warning is not None and int(log.get("result_code", 1)) != 1 else None
         if warning is not None and "iteration" in str(warning).lower():
             status = "timeout"
-        return finish(problem, self.name, clock, cert, status=status, message=str(warning or "network simplex optimal"),
-                      keep_plan=bool(p["keep_plan"]), info={"pot_cost": float(log["cost"]) * s * problem.total})
+        return Answer(plan=G, potentials=(np.asarray(log["u"], float) * s, np.asarray(log["v"], float) * s),
+                      status=status, message=str(warning or "network simplex optimal"),
+                      info={"pot_cost": float(log["cost"]) * s * problem.total})

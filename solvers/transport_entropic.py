@@ -15,8 +15,8 @@ import warnings
 
 import numpy as np
 
-from otbench.transport.certificate import certify
-from otbench.transport.base import DEFAULT_MEMORY_BYTES, Clock, TransportSolver, check_problem, finish
+from otbench._plugin import Param, defaults
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
 
 SAMPLING = {"epsilon": (1e-1, 3e-2, 1e-2, 3e-3, 1e-3), "max_iter": (10, 100, 1000, 10000)}
 
@@ -32,7 +32,13 @@ class _Entropic(TransportSolver):
     exact = False
     requirements = ("ot",)
     sampling = SAMPLING
-    parameters = {"epsilon": 1e-2, "max_iter": 1000, "stop_threshold": 1e-9, "keep_plan": True}
+    schema = {
+        "epsilon": Param(1e-2, "float", "entropic regularisation, relative to the cost scale", low=0, open_low=True),
+        "max_iter": Param(1000, "int", "iterations at most", low=1, high=2**31 - 1),
+        "stop_threshold": Param(1e-9, "float", "POT's stopThr on the marginal error", low=0),
+        "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
+    }
+    parameters = defaults(schema)
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
         need = 40 * problem.n * problem.m
@@ -40,26 +46,12 @@ class _Entropic(TransportSolver):
             return False, f"dense kernel and plan need about {need / 2**30:.2f} GiB > budget {memory_bytes / 2**30:.2f} GiB"
         return True, ""
 
-    def _check(self, p):
-        eps = p["epsilon"]
-        if not isinstance(eps, (int, float)) or not eps > 0 or not np.isfinite(eps):
-            raise ValueError(f"epsilon must be a number > 0 (relative to the cost scale), got {eps!r}")
-        if not isinstance(p["max_iter"], (int, np.integer)) or p["max_iter"] < 1:
-            raise ValueError(f"max_iter must be an integer >= 1, got {p['max_iter']!r}")
-        frac = p.get("keep_fraction", 1.0)
-        if not isinstance(frac, (int, float)) or not 0 < frac <= 1:
-            raise ValueError(f"keep_fraction must be in (0, 1], got {frac!r}")
-
-    def solve(self, problem, **params):
-        check_problem(problem)
-        p = self._merge(params)
-        self._check(p)
-        clock = Clock()
+    def _solve(self, problem, p, clock):
         unit = problem.normalized()
+        s = problem.cost_scale
         if p.get("potentials_init") is not None:  # given in the problem's units
-            u0, v0 = p["potentials_init"]
-            p = {**p, "potentials_init": (np.asarray(u0, float) / problem.cost_scale,
-                                          np.asarray(v0, float) / problem.cost_scale)}
+            p = {**p, "potentials_init": tuple(None if q is None else np.asarray(q, float) / s
+                                               for q in p["potentials_init"])}
         C = unit.cost_matrix()
         try:
             with warnings.catch_warnings():
@@ -67,20 +59,17 @@ class _Entropic(TransportSolver):
                 with np.errstate(all="ignore"):
                     P, f, g, iters, note = self._run(unit, C, p)
         except Exception as exc:  # noqa: BLE001 - raised inside POT / scipy (parameters were checked above)
-            return finish(problem, self.name, clock, certify(problem), status="failed",
-                          message=f"{type(exc).__name__} inside the solver: {exc}")
+            return Answer(status="failed", message=f"{type(exc).__name__} inside the solver: {exc}")
         del C
+        pots = tuple(None if q is None or not np.all(np.isfinite(q)) else np.asarray(q, float) * s for q in (f, g))
+        pots = None if pots[0] is None and pots[1] is None else pots
         P = np.asarray(P, float)
-        s = problem.cost_scale
-        if not np.all(np.isfinite(P)) or P.sum() <= 0:
-            pots = None if f is None else (None, g * s)
-            cert = certify(problem, None, pots)
-            return finish(problem, self.name, clock, cert, iterations=iters, status="failed",
-                          message=f"{note}: the plan has NaN/inf entries or no mass (epsilon {p['epsilon']:g} too small?)")
-        P *= problem.total
-        cert = certify(problem, P, (f * s if f is not None else None, g * s if g is not None else None))
-        return finish(problem, self.name, clock, cert, iterations=iters, message=note,
-                      keep_plan=bool(p["keep_plan"]), info={"epsilon": p["epsilon"]})
+        info = {"epsilon": p["epsilon"]}
+        if not np.all(np.isfinite(P)) or P.sum() <= 0 or np.any(P < 0):
+            return Answer(potentials=pots, status="failed", iterations=iters, info=info,
+                          message=f"{note}: the plan has NaN/inf entries or no mass (epsilon {p['epsilon']:g} "
+                                  "too small for this solver's arithmetic?)")
+        return Answer(plan=P * problem.total, potentials=pots, iterations=iters, message=note, info=info)
 
     def _run(self, unit, C, p):  # pragma: no cover - abstract
         raise NotImplementedError
@@ -90,17 +79,22 @@ class SinkhornLog(_Entropic):
     """``ot.bregman.sinkhorn_log``, optionally under a wall-time budget (chunks of iterations, warm-started)."""
 
     name = "sinkhorn-log"
-    parameters = {**_Entropic.parameters, "time_budget": None, "chunk": 100, "potentials_init": None}
+    schema = {**_Entropic.schema,
+              "time_limit": Param(None, "float", "seconds (checked between chunks)", low=0, open_low=True, none=True),
+              "chunk": Param(100, "int", "iterations per chunk under a time budget", low=1, high=2**31 - 1),
+              "potentials_init": Param(None, "value", "(u, v) to warm-start from, in the problem's units")}
+    parameters = defaults(schema)
     description = "POT sinkhorn_log (log-domain Sinkhorn), epsilon relative to the cost scale"
 
     def _run(self, unit, C, p):
         import ot
 
         eps, left = float(p["epsilon"]), int(p["max_iter"])
-        budget = p["time_budget"]
+        budget = p["time_limit"]
         warm = None
         if p["potentials_init"] is not None:  # potentials in units of the cost scale -> log scalings
-            warm = tuple(np.asarray(q, float) / eps for q in p["potentials_init"])
+            warm = tuple(np.zeros(k) if q is None else np.asarray(q, float) / eps
+                         for q, k in zip(p["potentials_init"], (unit.n, unit.m)))
         t0, done = time.perf_counter(), 0
         while True:
             step = left if budget is None else min(left, int(p["chunk"]))
@@ -120,7 +114,11 @@ class SinkhornEpsScaling(_Entropic):
     """``ot.bregman.sinkhorn_epsilon_scaling``: epsilon decreased from ``epsilon0`` (relative) to ``epsilon``."""
 
     name = "sinkhorn-eps-scaling"
-    parameters = {**_Entropic.parameters, "epsilon0": 1.0, "inner_iter": 100, "max_iter": 100}
+    schema = {**_Entropic.schema,
+              "epsilon0": Param(1.0, "float", "first epsilon of the schedule, relative", low=0, open_low=True),
+              "inner_iter": Param(100, "int", "Sinkhorn iterations per epsilon", low=1, high=2**31 - 1),
+              "max_iter": Param(100, "int", "epsilon stages at most", low=1, high=2**31 - 1)}
+    parameters = defaults(schema)
     sampling = {"epsilon": SAMPLING["epsilon"], "max_iter": (2, 10, 30, 100)}
     description = "POT sinkhorn_epsilon_scaling (stabilized, epsilon annealed), epsilon relative to the cost scale"
 
@@ -141,7 +139,8 @@ class Greenkhorn(_Entropic):
     """``ot.bregman.greenkhorn`` (greedy coordinate Sinkhorn; not log-domain: small epsilon underflows)."""
 
     name = "greenkhorn"
-    parameters = {**_Entropic.parameters, "max_iter": 10000}
+    schema = {**_Entropic.schema, "max_iter": Param(10000, "int", "greedy updates at most", low=1, high=2**31 - 1)}
+    parameters = defaults(schema)
     description = "POT greenkhorn (greedy row/column updates), epsilon relative to the cost scale"
 
     def _run(self, unit, C, p):
@@ -157,7 +156,11 @@ class Screenkhorn(_Entropic):
     """``ot.bregman.screenkhorn``: Sinkhorn restricted to a screened fraction of the points (L-BFGS-B)."""
 
     name = "screenkhorn"
-    parameters = {**_Entropic.parameters, "keep_fraction": 0.5, "max_iter": 1000}
+    schema = {**_Entropic.schema,
+              "keep_fraction": Param(0.5, "float", "fraction of the points kept by the screening", low=0, high=1,
+                                     open_low=True),
+              "max_iter": Param(1000, "int", "L-BFGS-B iterations at most", low=1, high=2**31 - 1)}
+    parameters = defaults(schema)
     sampling = {"epsilon": SAMPLING["epsilon"], "max_iter": (10, 100, 1000)}
     description = "POT screenkhorn (screened Sinkhorn on a fraction of the points), epsilon relative to the cost scale"
 

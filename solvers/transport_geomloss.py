@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from otbench.transport.certificate import certify
-from otbench.transport.base import DEFAULT_MEMORY_BYTES, Clock, TransportSolver, check_problem, finish
+from otbench._plugin import Param, defaults
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
 
 
 class Solver(TransportSolver):
@@ -22,7 +22,15 @@ class Solver(TransportSolver):
     name = "geomloss"
     requirements = ("geomloss", "torch")
     exact = False
-    parameters = {"epsilon": 1e-2, "scaling": 0.9, "backend": "tensorized", "keep_plan": True}
+    schema = {
+        "epsilon": Param(1e-2, "float", "blur (temperature), relative to the cost scale", low=0, open_low=True),
+        "scaling": Param(0.9, "float", "GeomLoss's epsilon-scaling ratio", low=0, high=1, open_low=True,
+                         open_high=True),
+        "backend": Param("tensorized", "choice", "GeomLoss's backend",
+                         choices=("tensorized", "online", "multiscale", "auto")),
+        "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
+    }
+    parameters = defaults(schema)
     sampling = {"epsilon": (1e-1, 3e-2, 1e-2, 3e-3, 1e-3), "scaling": (0.5, 0.7, 0.9, 0.95, 0.99)}
     description = "GeomLoss SamplesLoss sinkhorn (p=1, debias=False) potentials; optional extra (torch)"
 
@@ -32,16 +40,11 @@ class Solver(TransportSolver):
             return False, f"dense plan needs about {need / 2**30:.2f} GiB > budget {memory_bytes / 2**30:.2f} GiB"
         return True, ""
 
-    def solve(self, problem, **params):
+    def _solve(self, problem, p, clock):
         import torch
         from geomloss import SamplesLoss
 
-        check_problem(problem)
-        p = self._merge(params)
         eps = float(p["epsilon"])
-        if not eps > 0:
-            raise ValueError(f"epsilon must be > 0 (relative to the cost scale), got {p['epsilon']!r}")
-        clock = Clock()
         unit = problem.normalized()
         t = {k: torch.as_tensor(np.asarray(v), dtype=torch.float64) for k, v in
              (("a", unit.a), ("x", unit.x), ("b", unit.b), ("y", unit.y))}
@@ -51,10 +54,11 @@ class Solver(TransportSolver):
         f = F.detach().cpu().numpy().astype(float).reshape(-1)
         g = G.detach().cpu().numpy().astype(float).reshape(-1)
         logP = (f[:, None] + g[None, :] - unit.cost_matrix()) / eps
-        with np.errstate(divide="ignore"):
-            logP += np.log(unit.a)[:, None] + np.log(unit.b)[None, :]
+        logP += np.log(unit.a)[:, None] + np.log(unit.b)[None, :]
         P = np.exp(logP) * problem.total
         s = problem.cost_scale
-        cert = certify(problem, P, (f * s, g * s))
-        return finish(problem, self.name, clock, cert, message=f"geomloss sinkhorn, blur {eps:g}",
-                      keep_plan=bool(p["keep_plan"]), info={"epsilon": eps})
+        info = {"epsilon": eps}
+        if not np.all(np.isfinite(P)):
+            return Answer(potentials=(f * s, g * s), status="failed", info=info,
+                          message=f"geomloss sinkhorn, blur {eps:g}: the plan has NaN/inf entries")
+        return Answer(plan=P, potentials=(f * s, g * s), message=f"geomloss sinkhorn, blur {eps:g}", info=info)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from otbench.transport.certificate import certify
-from otbench.transport.base import DEFAULT_MEMORY_BYTES, Clock, TransportSolver, check_problem, finish
+from otbench._plugin import Param, defaults
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
 
 
 def _lp_fits(problem, memory_bytes, per_var: int):
@@ -22,15 +22,13 @@ def _unit(problem):
     return unit, unit.cost_matrix().ravel(), np.concatenate([unit.a, unit.b])
 
 
-def _answer(problem, name, clock, x, row_dual, status, message, iterations, keep_plan):
-    """Certificate of an LP answer given in the normalized problem's units."""
+def _answer(problem, x, row_dual, status, message, iterations):
+    """An LP answer given in the normalized problem's units, in the problem's."""
     n, m = problem.n, problem.m
     plan = np.maximum(np.asarray(x, float).reshape(n, m), 0.0) * problem.total
     s = problem.cost_scale
     pots = (row_dual[:n] * s, row_dual[n:] * s) if row_dual is not None else None
-    cert = certify(problem, plan, pots)
-    return finish(problem, name, clock, cert, iterations=iterations, status=status, message=message,
-                  keep_plan=keep_plan, raw_error=cert.marginal_error)
+    return Answer(plan=plan, potentials=pots, status=status, message=message, iterations=iterations)
 
 
 class HighsOT(TransportSolver):
@@ -39,18 +37,20 @@ class HighsOT(TransportSolver):
     name = "highs-ot"
     requirements = ("highspy",)
     exact = True
-    parameters = {"time_limit": 600.0, "solver": "simplex", "keep_plan": True}
+    schema = {
+        "time_limit": Param(600.0, "float", "seconds (HiGHS's time_limit)", low=0, open_low=True),
+        "solver": Param("simplex", "choice", "HiGHS's solver option", choices=("simplex", "ipm", "pdlp", "choose")),
+        "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
+    }
+    parameters = defaults(schema)
     description = "HiGHS through highspy on the sparse transport LP (all n*m pairs); certified by its row duals"
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
         return _lp_fits(problem, memory_bytes, 120)
 
-    def solve(self, problem, **params):
+    def _solve(self, problem, p, clock):
         import highspy
 
-        check_problem(problem)
-        p = self._merge(params)
-        clock = Clock()
         unit, c, rhs = _unit(problem)
         n, m = problem.n, problem.m
         nm = n * m
@@ -81,11 +81,11 @@ class HighsOT(TransportSolver):
         if st != highspy.HighsModelStatus.kOptimal:
             status = "timeout" if st == highspy.HighsModelStatus.kTimeLimit else "failed"
             if not sol.value_valid:
-                return finish(problem, self.name, clock, certify(problem), status=status, message=msg)
+                return Answer(status=status, message=msg, iterations=iters)
         else:
             status = None
         duals = np.asarray(sol.row_dual, float) if sol.dual_valid else None
-        return _answer(problem, self.name, clock, sol.col_value, duals, status, msg, iters, bool(p["keep_plan"]))
+        return _answer(problem, sol.col_value, duals, status, msg, iters)
 
 
 class ClarabelOT(TransportSolver):
@@ -94,19 +94,23 @@ class ClarabelOT(TransportSolver):
     name = "clarabel-ot"
     requirements = ("clarabel",)
     exact = True
-    parameters = {"time_limit": 600.0, "tol": 1e-12, "max_iter": 500, "keep_plan": True}
+    schema = {
+        "time_limit": Param(600.0, "float", "seconds (Clarabel's time_limit)", low=0, open_low=True),
+        "tol": Param(1e-12, "float", "Clarabel's gap and feasibility tolerances", low=0, high=1, open_low=True,
+                     open_high=True),
+        "max_iter": Param(500, "int", "interior-point iterations", low=1, high=2**31 - 1),
+        "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
+    }
+    parameters = defaults(schema)
     description = "Clarabel interior point on the sparse transport LP; plan rounded (AWR), duals c-transformed"
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
         return _lp_fits(problem, memory_bytes, 400)
 
-    def solve(self, problem, **params):
+    def _solve(self, problem, p, clock):
         import clarabel
         import scipy.sparse as sp
 
-        check_problem(problem)
-        p = self._merge(params)
-        clock = Clock()
         unit, c, rhs = _unit(problem)
         n, m = problem.n, problem.m
         nm = n * m
@@ -128,9 +132,9 @@ class ClarabelOT(TransportSolver):
         status = None if st in ("Solved", "AlmostSolved") else ("timeout" if "Time" in st else "failed")
         x = np.asarray(sol.x, float)
         if not np.all(np.isfinite(x)):
-            return finish(problem, self.name, clock, certify(problem), status=status or "failed", message=st)
+            return Answer(status=status or "failed", message=st, iterations=int(sol.iterations))
         z = -np.asarray(sol.z, float)[: n + m]  # Clarabel: c + A^T z = 0, so -z_eq are the potentials
-        return _answer(problem, self.name, clock, x, z, status, st, int(sol.iterations), bool(p["keep_plan"]))
+        return _answer(problem, x, z if np.all(np.isfinite(z)) else None, status, st, int(sol.iterations))
 
 
 SOLVERS = [HighsOT, ClarabelOT]

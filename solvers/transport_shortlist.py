@@ -8,9 +8,10 @@ import numpy as np
 
 from otbench.transport.certificate import certify, northwest_corner, reduced_cost_violations
 from otbench.transport.coarse import grid_cells, multiscale_arcs  # noqa: F401  (grid_cells: used by the tests)
-from otbench.transport.problem import TransportProblem
-from otbench.transport.base import DEFAULT_MEMORY_BYTES, Clock, TransportSolver, check_problem, finish
-from otbench.transport.result import OPTIMAL_RTOL, gap_tolerance
+from otbench.transport.problem import TransportProblem, pair_costs
+from otbench._plugin import Param, defaults
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, TransportSolver
+from otbench.transport.result import OPTIMAL_RTOL
 
 
 def _sorted_unique(keys: np.ndarray) -> np.ndarray:
@@ -86,7 +87,7 @@ def _sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int, warm=None)
     import scipy.sparse as sp
 
     i, j = np.divmod(keys, p.m)
-    cost = np.hypot(p.x[i, 0] - p.y[j, 0], p.x[i, 1] - p.y[j, 1])
+    cost = pair_costs(p.x[i, 0] - p.y[j, 0], p.x[i, 1] - p.y[j, 1])
     cost = np.maximum(cost, np.finfo(float).tiny)  # an explicit zero would drop the arc
     emd_c_sparse, check_result = _warm_entry() if warm is not None else (None, None)
     if emd_c_sparse is None:
@@ -121,19 +122,12 @@ INITS = ("knn", "multiscale", "multilevel")
 
 
 def _init_cells(par) -> int:
-    """The coarse grid size of ``init = "multiscale"`` (0 for ``"knn"`` and ``"multilevel"``); ``ValueError``
-    naming a bad ``init``, ``cells`` or ``warm_start``."""
-    if par["init"] not in INITS:
-        raise ValueError(f"init must be one of {', '.join(map(repr, INITS))}, got {par['init']!r}")
-    if not isinstance(par["warm_start"], (bool, np.bool_)):
-        raise ValueError(f"warm_start must be True or False, got {par['warm_start']!r}")
-    cells = par["cells"]
-    if cells is not None and (isinstance(cells, bool) or not isinstance(cells, (int, np.integer))
-                              or not 1 <= cells <= 10_000):
-        raise ValueError(f"cells must be None (automatic) or an integer in [1, 10000], got {cells!r}")
+    """The coarse grid size of ``init``: 0 for ``"knn"`` (no grid), else ``cells`` (-1: automatic).
+
+    ``init``, ``cells`` and ``warm_start`` are checked by the solver's schema before any work."""
     if par["init"] == "knn":
         return 0
-    return int(cells) if cells is not None else -1
+    return int(par["cells"]) if par["cells"] is not None else -1
 
 
 def _auto_cells(cells: int, p: TransportProblem) -> int:
@@ -205,7 +199,7 @@ def _multilevel_start(sub: TransportProblem, par, clock, cells: int):
         return None, None, []
     big_y = sub.m >= sub.n
     q = _coarsen_big(sub, targets[0], big_y)
-    C = np.sqrt(np.maximum(ot.dist(q.x, q.y), 0.0))
+    C = q.cost_matrix()
     _, lg = ot.emd(q.a, q.b, C, numItermax=int(par["max_iter"]), log=True, check_marginals=False)
     pot = np.asarray(lg["u"] if big_y else lg["v"], float)
     levels = [{"n": q.n, "m": q.m, "rounds": 0, "arcs": q.n * q.m, "seconds": round(clock.seconds(), 3)}]
@@ -236,7 +230,7 @@ def _rounds(q: TransportProblem, keys: np.ndarray, warm, par, clock, tol: float,
     ``warm``: potentials to start the first solve from (``None``: cold);
     later solves start from the previous one's when ``par["warm_start"]``.
     Stops when no new arc is violated, after ``max_rounds`` or
-    ``time_budget``, or (``gap_stop``) when the certified relative gap is
+    ``time_limit``, or (``gap_stop``) when the certified relative gap is
     below it. Returns a dict: ``G, u, v, log, rounds, added, times, keys``.
     """
     rounds, added, times = 0, [], []
@@ -253,7 +247,7 @@ def _rounds(q: TransportProblem, keys: np.ndarray, warm, par, clock, tol: float,
         added.append(len(new))
         # none new: the violations (if any) are on shortlisted arcs, at the simplex's own tolerance;
         # the certificate decides whether the value is optimal
-        over = par["time_budget"] is not None and clock.seconds() > float(par["time_budget"])
+        over = par["time_limit"] is not None and clock.seconds() > float(par["time_limit"])
         if len(new) == 0 or rounds >= int(par["max_rounds"]) or over:
             break
         # the certified gap is at most -worst (u made feasible by a c-transform drops by at most -worst, total 1),
@@ -280,7 +274,7 @@ class Solver(TransportSolver):
        of the cost scale), or the certificate of step 4 closes the gap (tried
        once the worst violation is within :data:`CERTIFY_RATIO` of the
        tolerance: with p = 1 costs many violations are ties that change
-       nothing), or ``max_rounds`` / ``time_budget`` (seconds) runs
+       nothing), or ``max_rounds`` / ``time_limit`` (seconds) runs
        out: then the interval is still certified, the status "timeout" or
        "approximate" unless the certificate closes the gap.
     4. The certificate: potentials made feasible by c-transforms over all
@@ -314,9 +308,26 @@ class Solver(TransportSolver):
     name = "emd-shortlist"
     requirements = ("ot", "scipy")
     exact = True
-    parameters = {"k": 20, "add_per_row": 20, "max_rounds": 100, "tol": 1e-12, "max_full_arcs": 20_000_000,
-                  "max_iter": 1_000_000_000, "plan_init": None, "keep_plan": True, "time_budget": None,
-                  "init": "knn", "cells": None, "warm_start": True}
+    schema = {
+        "k": Param(20, "int", "nearest partners per point in the first shortlist (and per level)", low=1, high=10**6),
+        "add_per_row": Param(20, "int", "violated arcs added per row and column per round", low=1, high=10**6),
+        "max_rounds": Param(100, "int", "sparse solves at most", low=1, high=10**6),
+        "tol": Param(1e-12, "float", "reduced-cost tolerance of the all-pairs check, relative to the cost scale",
+                     low=0, high=1, open_high=True),
+        "max_full_arcs": Param(20_000_000, "int", "arcs of heavy points' full rows (and coarse arcs) at most",
+                               low=1, high=2**62),
+        "max_iter": Param(1_000_000_000, "int", "network simplex iterations per solve", low=1, high=2**62),
+        "plan_init": Param(None, "value", "a plan whose support joins the first shortlist"),
+        "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
+        "time_limit": Param(None, "float", "seconds after which no new round starts", low=0, open_low=True,
+                             none=True),
+        "init": Param("knn", "choice", "first shortlist: kNN arcs, a coarse plan, or multilevel potentials",
+                      choices=INITS),
+        "cells": Param(None, "int", "coarse grid size of multiscale/multilevel (None: automatic)", low=1,
+                       high=10_000, none=True),
+        "warm_start": Param(True, "bool", "start each sparse solve from the previous potentials"),
+    }
+    parameters = defaults(schema)
     description = "POT ot.emd on a sparse kNN shortlist of arcs + all-pairs dual check (no dense matrix)"
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
@@ -325,15 +336,14 @@ class Solver(TransportSolver):
             return False, f"shortlist needs about {need / 2**30:.2f} GiB > budget {memory_bytes / 2**30:.2f} GiB"
         return True, ""
 
-    def solve(self, problem, **params):
-        check_problem(problem)
-        par = self._merge(params)
-        cells = _init_cells(par)  # (a bad init/cells/warm_start: ValueError before any work)
-        clock = Clock()
-        I, J = np.flatnonzero(problem.a > 0), np.flatnonzero(problem.b > 0)
+    def _solve(self, problem, par, clock):
+        from otbench.transport.base import Answer
+        from otbench.transport.certificate import as_coo_parts
+
+        cells = _init_cells(par)
         # POT's simplex has absolute tolerances: solve at cost scale 1 and total 1
-        sub = TransportProblem(problem.x[I], problem.a[I], problem.y[J], problem.b[J]).normalized()
-        plan_init = self._plan_init(par["plan_init"], I, J, problem)
+        sub = problem.normalized()
+        plan_init = None if par["plan_init"] is None else as_coo_parts(par["plan_init"])[:2]
         k, max_full = int(par["k"]), int(par["max_full_arcs"])
         keys, warm, levels = None, None, []
         if par["init"] == "multilevel":
@@ -343,47 +353,23 @@ class Solver(TransportSolver):
         if keys is None:
             keys = initial_arcs(sub, k, max_full, plan_init, _auto_cells(cells, sub) if par["init"] == "multiscale" else 0)
         out = _rounds(sub, keys, warm, par, clock, float(par["tol"]) * sub.cost_scale)
-        info_extra = {"levels": levels} if par["init"] == "multilevel" else {}
-        return self._finish(problem, I, J, out["G"], out["v"], out["log"], clock, par, out["rounds"], out["added"],
-                            len(out["keys"]), out["times"], info_extra)
+        info = {"rounds": out["rounds"], "arcs": int(len(out["keys"])), "added": out["added"],
+                "round_seconds": out["times"], "init": par["init"]}
+        if par["init"] == "multilevel":
+            info["levels"] = levels
+        status, open_status, msg = _outcome(out, par, clock)
+        return Answer(plan=out["G"] * problem.total, potentials=(None, out["v"] * problem.cost_scale), status=status,
+                      open_status=open_status, message=msg, iterations=out["rounds"], info=info)
 
-    @staticmethod
-    def _plan_init(plan, I, J, problem):
-        if plan is None:
-            return None
-        from otbench.transport.certificate import as_coo_parts
 
-        r, c, _ = as_coo_parts(plan)
-        ri, cj = np.full(problem.n, -1), np.full(problem.m, -1)
-        ri[I], cj[J] = np.arange(len(I)), np.arange(len(J))
-        keep = (r < problem.n) & (c < problem.m)
-        r, c = ri[r[keep]], cj[c[keep]]
-        ok = (r >= 0) & (c >= 0)
-        return r[ok], c[ok]
-
-    def _finish(self, problem, I, J, G, v, log, clock, par, rounds, added, arcs, times, extra):
-        import scipy.sparse as sp
-
-        coo = G.tocoo()
-        plan = sp.coo_array((np.asarray(coo.data) * problem.total, (I[np.asarray(coo.row)], J[np.asarray(coo.col)])),
-                            shape=(problem.n, problem.m))
-        v_full = np.full(problem.m, -np.inf)
-        v_full[J] = v * TransportProblem(problem.x[I], problem.a[I], problem.y[J], problem.b[J]).cost_scale
-        cert = certify(problem, plan, (None, v_full))
-        warning = log.get("warning")
-        status, msg = None, f"certified by an all-pairs dual check after {rounds} round(s)"
-        if warning is not None:
-            status, msg = ("timeout" if "iteration" in str(warning).lower() else "failed"), str(warning)
-        elif added and added[-1] > 0 and cert.upper - cert.lower <= gap_tolerance(cert.upper, problem.total,
-                                                                                  problem.cost_scale):
-            msg = (f"certified after {rounds} round(s): the gap closed with {added[-1]} violated arcs left "
-                   "(their reduced costs too small to matter)")
-        elif added and added[-1] > 0:
-            why = (f"time_budget = {par['time_budget']} s" if par["time_budget"] is not None
-                   and clock.seconds() > float(par["time_budget"]) else f"max_rounds = {rounds}")
-            status = "timeout" if why.startswith("time") else "approximate"
-            msg = f"stopped by {why} after {rounds} round(s) with {added[-1]} new violated arcs left"
-        info = {"rounds": rounds, "arcs": int(arcs), "added": added, "round_seconds": times, "init": par["init"],
-                **extra}
-        return finish(problem, self.name, clock, cert, iterations=rounds, status=status, message=msg,
-                      keep_plan=bool(par["keep_plan"]), info=info)
+def _outcome(out, par, clock) -> tuple[str | None, str, str]:
+    """``(status, open_status, message)`` of the rounds: POT's warning, or why the rounds stopped."""
+    warning, rounds, added = out["log"].get("warning"), out["rounds"], out["added"]
+    if warning is not None:
+        return ("timeout" if "iteration" in str(warning).lower() else "failed"), "approximate", str(warning)
+    if added and added[-1] > 0:
+        timed = par["time_limit"] is not None and clock.seconds() > float(par["time_limit"])
+        why = f"time_limit = {par['time_limit']} s" if timed else f"max_rounds = {rounds}"
+        return None, ("timeout" if timed else "approximate"), (
+            f"rounds stopped by {why} with {added[-1]} new violated arcs left (certified interval either way)")
+    return None, "approximate", f"all-pairs dual check after {rounds} round(s)"

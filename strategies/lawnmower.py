@@ -32,6 +32,7 @@ import numpy as np
 
 from otbench.compare.turns import hand_out_turn
 from otbench.engine.strategy import BaseStrategy
+from otbench.errors import InputError
 
 
 class Strategy(BaseStrategy):
@@ -49,7 +50,7 @@ class Strategy(BaseStrategy):
         if spacing == "auto":
             spacing = 1.1 * strip * H / (sc.M * sc.u_max * sc.dt)
         elif isinstance(spacing, bool) or not isinstance(spacing, (int, float)) or not spacing > 0:
-            raise ValueError(f"lawnmower: spacing must be a number > 0 or 'auto', got {spacing!r}")
+            raise InputError(f"lawnmower: spacing must be a number > 0 or 'auto', got {spacing!r}")
         order = sorted(range(run.n_agents), key=lambda q: (run.positions[q][0], q))
         paths = [None] * run.n_agents
         for i, q in enumerate(order):

@@ -30,6 +30,7 @@ import numpy as np
 
 from otbench.compare.turns import clamp_step, hand_out_turn, known_group
 from otbench.engine.strategy import BaseStrategy
+from otbench.errors import InputError
 
 
 class Strategy(BaseStrategy):
@@ -42,9 +43,9 @@ class Strategy(BaseStrategy):
     def start(self, run, views, hand, planner):
         nb, dens = self.params["neighbours"], self.params["density"]
         if nb not in ("contact", "all"):
-            raise ValueError(f"lloyd: neighbours must be 'contact' or 'all', got {nb!r}")
+            raise InputError(f"lloyd: neighbours must be 'contact' or 'all', got {nb!r}")
         if dens not in ("map", "view"):
-            raise ValueError(f"lloyd: density must be 'map' or 'view', got {dens!r}")
+            raise InputError(f"lloyd: density must be 'map' or 'view', got {dens!r}")
         sc, Y = run.scenario, run.samples
         reach, everyone = sc.u_max * sc.dt, list(range(run.n_agents))
 

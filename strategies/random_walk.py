@@ -20,6 +20,7 @@ import math
 
 from otbench.compare.turns import hand_out_turn, rng_for
 from otbench.engine.strategy import BaseStrategy
+from otbench.errors import InputError
 
 
 class Strategy(BaseStrategy):
@@ -33,7 +34,7 @@ class Strategy(BaseStrategy):
         sc = run.scenario
         seed = self.params["seed"]
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
-            raise ValueError(f"random-walk: seed must be an integer >= 0 or None, got {seed!r}")
+            raise InputError(f"random-walk: seed must be an integer >= 0 or None, got {seed!r}")
         rngs = [rng_for(run, k, seed) for k in range(run.n_agents)]
         reach, (W, H) = sc.u_max * sc.dt, sc.domain
 

@@ -36,6 +36,18 @@ __all__ = [
     "views_and_group",
     "coords",
     "transport_problems",
+    "TransportInstance",
+    "MAX_COORD",
+    "far_zero_mass_instances",
+    "near_duplicate_instances",
+    "last_bit_total_instances",
+    "mixed_scale_instances",
+    "tie_instances",
+    "single_point_instances",
+    "adversarial_transport_instances",
+    "entropic_parameters",
+    "shifted_potentials",
+    "assignment_instances",
 ]
 
 # -- scalars ----------------------------------------------------------------
@@ -524,3 +536,277 @@ def transport_problems(draw, *, max_points: int = 12, min_points: int = 1):
     a = a * (total / a.sum())
     b = b * (a.sum() / b.sum())
     return TransportProblem(x, a, y, b)
+
+
+# -- adversarial transport instances (issue 22) ------------------------------
+#
+# Raw arrays, not TransportProblem: the exact oracle (tests/transport_oracle.py) takes the masses
+# exactly as given, before any rescaling a TransportProblem makes. Every coordinate stays within
+# |x| <= MAX_COORD; every instance has at most ``max_points`` (default 6) points a side, so that the
+# exact oracle is cheap; sizes are drawn independently (n != m is the common case).
+
+#: Largest absolute coordinate drawn by the adversarial transport strategies.
+MAX_COORD = 1e12
+
+
+@dataclasses.dataclass(frozen=True)
+class TransportInstance:
+    """``x`` (n, 2), ``a`` (n,), ``y`` (m, 2), ``b`` (m,) as given, and the family that drew them."""
+
+    x: np.ndarray
+    a: np.ndarray
+    y: np.ndarray
+    b: np.ndarray
+    family: str
+
+    def problem(self):
+        """The :class:`~otbench.transport.TransportProblem` of these arrays."""
+        from otbench.transport import TransportProblem
+
+        return TransportProblem(self.x, self.a, self.y, self.b)
+
+    def __repr__(self) -> str:  # exact, copy-pasteable (hypothesis prints the falsifying example with it)
+        def arr(v):
+            return "np.array(" + repr(np.asarray(v).tolist()) + ")"
+
+        return (f"TransportInstance(x={arr(self.x)}, a={arr(self.a)}, y={arr(self.y)}, b={arr(self.b)}, "
+                f"family={self.family!r})")
+
+
+def _sizes(draw, max_points: int) -> tuple[int, int]:
+    """Independent sizes ``n, m`` in ``[1, max_points]`` (n != m is the common case)."""
+    return draw(st.integers(1, max_points)), draw(st.integers(1, max_points))
+
+
+def _rng(draw) -> np.random.Generator:
+    return np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+
+
+def _clip(p: np.ndarray) -> np.ndarray:
+    return np.clip(p, -MAX_COORD, MAX_COORD)
+
+
+def _weights(draw, rng, k: int, *, zeros: bool = True) -> np.ndarray:
+    """Positive weights of ``k`` points: uniform, random, or heavy-tailed; optionally some zeros (never all)."""
+    kind = draw(st.sampled_from(["uniform", "random", "lognormal"]))
+    if kind == "uniform":
+        w = np.ones(k)
+    elif kind == "random":
+        w = rng.random(k) + 1e-3
+    else:
+        w = np.exp(rng.normal(0.0, 3.0, k))
+    if zeros and k > 1 and draw(st.booleans()):
+        w[rng.random(k) < 0.3] = 0.0
+        if not w.any():
+            w[rng.integers(k)] = 1.0
+    return w
+
+
+def _balanced(a: np.ndarray, b: np.ndarray, total: float) -> tuple[np.ndarray, np.ndarray]:
+    """``a`` scaled to ``total``, ``b`` to ``a``'s float total (the float totals may still differ at the last bit)."""
+    a = a * (total / a.sum())
+    b = b * (a.sum() / b.sum())
+    return a, b
+
+
+def _cloud(draw, rng, k: int) -> np.ndarray:
+    """``k`` points in the unit square: continuous, or on a small integer lattice (ties)."""
+    if draw(st.booleans()):
+        return rng.random((k, 2))
+    return rng.integers(0, 3, size=(k, 2)).astype(float)
+
+
+def _far_point(draw) -> tuple[float, float]:
+    """A point far away: each coordinate +-10^e, e in [3, 12] (or 0)."""
+    def coord():
+        e = draw(st.integers(3, 12))
+        return draw(st.sampled_from([0.0, 1.0, -1.0])) * 10.0**e * draw(st.sampled_from([1.0, 0.5, 0.999]))
+
+    p = (coord(), coord())
+    return p if p != (0.0, 0.0) else (10.0**draw(st.integers(3, 12)), 0.0)
+
+
+@st.composite
+def far_zero_mass_instances(draw, *, max_points: int = 6):
+    """A small cloud plus 1-2 zero-mass points far away (coordinates up to 1e12, either side, either sign)."""
+    rng = _rng(draw)
+    n = draw(st.integers(1, max_points - 1))
+    m = draw(st.integers(1, max_points - 1))
+    x, y = _cloud(draw, rng, n), _cloud(draw, rng, m)
+    a, b = _balanced(_weights(draw, rng, n), _weights(draw, rng, m), draw(st.sampled_from([1.0, 7.3, 1e-6])))
+    for _ in range(draw(st.integers(1, 2))):
+        far = np.array([_far_point(draw)])
+        side = draw(st.sampled_from(["x", "y"]))
+        if side == "x" and len(x) < max_points:
+            at = draw(st.integers(0, len(x)))
+            x, a = np.insert(x, at, far, axis=0), np.insert(a, at, 0.0)
+        elif len(y) < max_points:
+            at = draw(st.integers(0, len(y)))
+            y, b = np.insert(y, at, far, axis=0), np.insert(b, at, 0.0)
+    return TransportInstance(_clip(x), a, _clip(y), b, "far-zero-mass")
+
+
+@st.composite
+def near_duplicate_instances(draw, *, max_points: int = 6):
+    """``y = x + 1e-8 * noise`` with one far point shared by both sides, uniform masses ``c / n`` (n == m):
+    W is tiny against the cost scale."""
+    rng = _rng(draw)
+    k = draw(st.integers(1, max_points - 1))
+    x = _cloud(draw, rng, k)
+    y = x + draw(st.sampled_from([1e-8, 1e-10, 1e-6])) * rng.standard_normal((k, 2))
+    far = np.array([_far_point(draw)])
+    at = draw(st.integers(0, k))
+    x, y = np.insert(x, at, far, axis=0), np.insert(y, at, far, axis=0)
+    if draw(st.booleans()):
+        y = y[rng.permutation(k + 1)]
+    c = draw(st.sampled_from([1.0, 7.3, 1e-3, 1e6]))
+    n = k + 1
+    w = np.full(n, c / n)
+    return TransportInstance(_clip(x), w, _clip(y), w.copy(), "near-duplicate")
+
+
+def _nudge_to_differ(a: np.ndarray, b: np.ndarray, rng, ulps: int) -> np.ndarray:
+    """``b`` with entries moved by single ulps until its float total differs from ``a``'s (by about ``ulps``)."""
+    b = b.copy()
+    step = np.inf if ulps > 0 else -np.inf
+    target = abs(ulps)
+    for _ in range(64):
+        for _ in range(target):
+            j = int(rng.integers(len(b)))
+            if b[j] > 0 or step > 0:
+                b[j] = np.nextafter(b[j], step)
+        if float(b.sum()) != float(a.sum()):
+            break
+    return b
+
+
+@st.composite
+def last_bit_total_instances(draw, *, max_points: int = 6):
+    """Masses whose totals differ at the last bit (e.g. sum b = 0.9999999999999998 against sum a = 1.0)."""
+    rng = _rng(draw)
+    n, m = _sizes(draw, max_points)
+    x, y = _cloud(draw, rng, n), _cloud(draw, rng, m)
+    if draw(st.booleans()):  # also at a scale
+        s = 10.0 ** draw(st.integers(-9, 12))
+        x, y = x * s, y * s
+    a, b = _balanced(_weights(draw, rng, n), _weights(draw, rng, m), draw(st.sampled_from([1.0, 3.0, 1e-9, 1e6])))
+    b = _nudge_to_differ(a, b, rng, draw(st.sampled_from([-2, -1, 1, 2])))
+    if draw(st.booleans()):  # the nudged side is the source
+        x, a, y, b = y, b, x, a
+    return TransportInstance(_clip(x), a, _clip(y), b, "last-bit-totals")
+
+
+@st.composite
+def mixed_scale_instances(draw, *, max_points: int = 6):
+    """Coordinates at a scale 1e-9 ... 1e12 (with an offset), masses 1e-9 ... 1e6, within one instance or across."""
+    rng = _rng(draw)
+    n, m = _sizes(draw, max_points)
+    s = 10.0 ** draw(st.integers(-9, 12))
+    x, y = _cloud(draw, rng, n) * s, _cloud(draw, rng, m) * s
+    if draw(st.booleans()):  # two scales in one instance: one point at a larger scale
+        big = 10.0 ** draw(st.integers(0, 12))
+        (x if draw(st.booleans()) else y)[0] = rng.random(2) * max(big, s)
+    if draw(st.booleans()):
+        off = draw(st.sampled_from([1.0, -1.0])) * 10.0 ** draw(st.integers(0, 12))
+        x, y = x + off, y + off
+
+    def masses(k):
+        if draw(st.booleans()):
+            return 10.0 ** rng.uniform(-9, 6, k)
+        return _weights(draw, rng, k) * 10.0 ** draw(st.integers(-9, 6))
+
+    a, b = masses(n), masses(m)
+    if not a.any() or not b.any():
+        a, b = np.ones(n), np.ones(m)
+    b = b * (a.sum() / b.sum())
+    return TransportInstance(_clip(x), a, _clip(y), b, "mixed-scales")
+
+
+@st.composite
+def tie_instances(draw, *, max_points: int = 6):
+    """Points on a lattice, repeated within a side and shared between sides; equal masses: many optimal plans."""
+    rng = _rng(draw)
+    n, m = _sizes(draw, max_points)
+    L = draw(st.integers(1, 3))
+    x = rng.integers(0, L + 1, size=(n, 2)).astype(float)
+    y = rng.integers(0, L + 1, size=(m, 2)).astype(float)
+    if n > 1 and draw(st.booleans()):
+        x[1:] = x[rng.integers(0, n, n - 1)]  # repeats
+    if draw(st.booleans()):
+        c = min(n, m)
+        y[:c] = x[:c]
+    scale = draw(st.sampled_from([1.0, 0.1, 1e-9, 1e6]))
+    x, y = x * scale, y * scale
+    a = np.ones(n) if draw(st.booleans()) else _weights(draw, rng, n)
+    b = np.ones(m) if draw(st.booleans()) else _weights(draw, rng, m)
+    a, b = _balanced(a, b, draw(st.sampled_from([1.0, float(n), 0.1])))
+    return TransportInstance(_clip(x), a, _clip(y), b, "ties")
+
+
+@st.composite
+def single_point_instances(draw, *, max_points: int = 6):
+    """One point on one side (or both): the plan is forced; W = sum of mass times distance."""
+    rng = _rng(draw)
+    n = draw(st.sampled_from([1, 1, draw(st.integers(1, max_points))]))
+    m = 1 if n > 1 else draw(st.integers(1, max_points))
+    s = 10.0 ** draw(st.integers(-9, 12))
+    x, y = _cloud(draw, rng, n) * s, _cloud(draw, rng, m) * s
+    a, b = _balanced(_weights(draw, rng, n), _weights(draw, rng, m), draw(st.sampled_from([1.0, 1e-9, 1e6])))
+    return TransportInstance(_clip(x), a, _clip(y), b, "single-point")
+
+
+def adversarial_transport_instances(*, max_points: int = 6) -> st.SearchStrategy[TransportInstance]:
+    """Every adversarial family above (issue 22), at most ``max_points`` points a side."""
+    return st.one_of(
+        far_zero_mass_instances(max_points=max_points),
+        near_duplicate_instances(max_points=max_points),
+        last_bit_total_instances(max_points=max_points),
+        mixed_scale_instances(max_points=max_points),
+        tie_instances(max_points=max_points),
+        single_point_instances(max_points=max_points),
+    )
+
+
+def entropic_parameters(*, max_iter_high: int = 1000) -> st.SearchStrategy[dict]:
+    """``epsilon`` (relative to the cost scale) log-uniform over 1e-9 ... 1e12, ends included; ``max_iter``
+    1 ... ``max_iter_high``, log-uniform (1 frequent), so that most draws stay cheap."""
+    eps = st.one_of(st.sampled_from([1e-9, 1e12, 1e6, 1.0]),
+                    st.floats(-9.0, 12.0).map(lambda e: float(10.0**e)))
+    top = math.log10(max_iter_high)
+    iters = st.one_of(st.just(1), st.just(max_iter_high),
+                      st.floats(0.0, top).map(lambda e: max(1, min(max_iter_high, int(round(10.0**e))))))
+    return st.fixed_dictionaries({"epsilon": eps, "max_iter": iters})
+
+
+@st.composite
+def shifted_potentials(draw, instance: TransportInstance):
+    """An optimal dual ``(u, v)`` of ``instance`` (exact, from the oracle, rounded to floats) shifted by a huge
+    offset: ``(u + s, v - s)`` (still optimal when the totals are equal), or only one side shifted (infeasible or
+    loose: a solver must repair it). ``|s|`` up to 1e12."""
+    from transport_oracle import exact_w
+
+    r = exact_w(instance.x, instance.a, instance.y, instance.b)
+    u = np.array([float(t) for t in r.u])
+    v = np.array([float(t) for t in r.v])
+    s = draw(st.one_of(st.sampled_from([1e12, -1e12, 1e9, -1e9]),
+                       st.floats(-1e12, 1e12, allow_nan=False, allow_infinity=False)))
+    mode = draw(st.sampled_from(["balanced", "balanced", "u", "v"]))
+    if mode == "balanced":
+        return u + s, v - s
+    if mode == "u":
+        return u + s, v
+    return u, v + s
+
+
+def _uniform_square(inst: TransportInstance) -> TransportInstance:
+    """The first ``min(n, m)`` points of each side with uniform masses (total ``sum a``): an assignment problem."""
+    k = min(len(inst.x), len(inst.y))
+    w = np.full(k, float(inst.a.sum()) / k)
+    return TransportInstance(inst.x[:k], w, inst.y[:k], w.copy(), inst.family + "/square")
+
+
+def assignment_instances(*, max_points: int = 6) -> st.SearchStrategy[TransportInstance]:
+    """Adversarial instances an assignment solver takes (n == m, uniform masses): the near-duplicate family
+    and every other family cut to a square with uniform masses."""
+    return st.one_of(near_duplicate_instances(max_points=max_points),
+                     adversarial_transport_instances(max_points=max_points).map(_uniform_square))

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import ast
+import importlib
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = sorted([*ROOT.glob("otbench/**/*.py"), *ROOT.glob("solvers/*.py"), *ROOT.glob("strategies/*.py")])
@@ -102,13 +105,11 @@ def _module_imports(path: Path) -> set[str]:
 
 
 def test_no_import_cycle_between_modules():
-    """The modules of otbench import each other without a cycle (lazy imports included; deprecated aliases aside)."""
+    """The modules of otbench import each other without a cycle (lazy imports included)."""
     modules = {}
     for path in ROOT.glob("otbench/**/*.py"):
         name = ".".join(path.relative_to(ROOT).with_suffix("").parts)
         name = name.removesuffix(".__init__")
-        if "DeprecationWarning" in path.read_text() and "sys.modules[__name__]" in path.read_text():
-            continue  # an alias module: it imports its new home and replaces itself
         modules[name] = path
     graph = {m: {d for d in _module_imports(p) if d in modules and d != m} for m, p in modules.items()}
     # a package's __init__ re-exporting its own submodules is not a cycle of the architecture
@@ -131,3 +132,46 @@ def test_no_import_cycle_between_modules():
         if m not in state:
             cycle = visit(m, [])
             assert cycle is None, "import cycle: " + " -> ".join(cycle)
+
+
+#: the old top-level names of modules that moved, and their new homes (issue 23: the deprecated aliases at the old
+#: names, never released, are deleted)
+GONE = {
+    "planner": "otbench.engine.planner",
+    "contact": "otbench.engine.contact",
+    "neighbours": "otbench.engine.neighbours",
+    "motion": "otbench.engine.motion",
+    "spatial": "otbench.engine.spatial",
+    "_kernels": "otbench.engine._kernels",
+    "_plan_kernels": "otbench.engine._plan_kernels",
+    "wasserstein": "otbench.transport.exact",
+    "bound": "otbench.transport.bound",
+    "bench_report": "otbench.bench.report",
+    "cli_sweep": "otbench.cli.sweep",
+    "cli_bench": "otbench.cli.bench",
+}
+
+
+@pytest.mark.parametrize("name", sorted(GONE))
+def test_old_module_names_are_gone(name, monkeypatch):
+    """otbench.<old name> does not import (ModuleNotFoundError for that very name): the module lives only at its new
+    home, and no alias module at the top level re-exports it."""
+    monkeypatch.delitem(sys.modules, f"otbench.{name}", raising=False)
+    with pytest.raises(ModuleNotFoundError) as err:
+        importlib.import_module(f"otbench.{name}")
+    assert err.value.name == f"otbench.{name}"
+    assert not (ROOT / "otbench" / f"{name}.py").exists()
+    assert importlib.import_module(GONE[name]).__name__ == GONE[name]
+
+
+def test_results_folder_stays_under_10_mb():
+    """results/ holds what the docs cite, compactly: at most 10 MB in all (a fresh clone holds tracked files
+    only), no file over 2 MB."""
+    files = [p for p in (ROOT / "results").rglob("*") if p.is_file()]
+    tracked = subprocess.run(["git", "ls-files", "results"], cwd=ROOT, capture_output=True, text=True)
+    if tracked.returncode == 0 and tracked.stdout.strip():
+        names = set(tracked.stdout.split())
+        files = [p for p in files if p.relative_to(ROOT).as_posix() in names]
+    sizes = {p.relative_to(ROOT).as_posix(): p.stat().st_size for p in files}
+    assert sum(sizes.values()) <= 10 * 2**20, sum(sizes.values())
+    assert not {k: v for k, v in sizes.items() if v > 2 * 2**20}

@@ -5,6 +5,8 @@ Timings are never asserted: only what was recorded, and how.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -28,6 +30,8 @@ from otbench.scenario import paper_scenario
 from otbench.steplp import check_plan
 
 _FILL = '''
+from pathlib import Path
+
 import numpy as np
 from otbench.steplp import BaseSolver, StepLPResult
 
@@ -317,3 +321,11 @@ def test_machine_info_names_the_machine_and_versions():
     info = machine_info()
     assert info["n_cores"] >= 1 and info["cpu"] and info["python"]
     assert set(bench.VERSION_PACKAGES) <= set(info) and info["numpy"] == np.__version__
+
+
+def test_bench_rows_carry_the_commit_and_the_tree_state(steplp_table):
+    """Every bench row records the 40-hex commit of this checkout and whether its tree was clean."""
+    if not (Path(__file__).resolve().parents[1] / ".git").exists():
+        pytest.skip("not a git checkout")
+    assert steplp_table["git_commit"].str.fullmatch(r"[0-9a-f]{40}").all()
+    assert set(steplp_table["git_dirty"]) <= {"true", "false"} and set(steplp_table["git_source"]) == {"checkout"}

@@ -1,4 +1,4 @@
-"""Tests of otbench.bench_report: tables on disk, the markdown report and its plots (never timings)."""
+"""Tests of otbench.bench.report: tables on disk, the markdown report and its plots (never timings)."""
 
 from __future__ import annotations
 
@@ -97,3 +97,13 @@ def test_plots_mark_timeouts_and_put_slopes_in_the_legend():
     assert tri and list(tri[0].get_ydata()) == [10.0]
     fig2 = plot_bench_panels(t.assign(instance=["p", "q"] * 3 + ["p"]), facet="instance")
     assert len([a for a in fig2.axes if a.get_visible()]) == 2
+
+
+def test_machine_lines_say_unknown_for_a_table_without_provenance():
+    """A table from before the provenance columns reads "git unknown (tree state unknown ...)", never "git -"."""
+    from otbench.bench.report import _machine_md
+
+    row = {"cpu": "c", "n_cores": 1, "cpu_affinity": "0", "platform": "p", "python": "3", "load_avg_1min": 0.0,
+           "otbench": "0.1.0", "git_commit": "", "run_id": "r", "timestamp": "t", "command": "x"}
+    text = _machine_md({"steplp": pd.DataFrame([row])})
+    assert "git unknown (tree state unknown, source unknown)" in text and "git -" not in text

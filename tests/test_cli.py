@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from otbench.cli import main
+from otbench.errors import InputError
 
 SMALL = ["--M", "60", "--N", "80", "--no-progress"]
 
@@ -406,5 +407,36 @@ def test_a_first_run_with_an_empty_kernel_cache_compiles_nothing(tmp_path):
     assert p.returncode == 0, p.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["path"] == "reference (numpy only)" and s["compile_seconds"] == 0.0
-    assert "path reference (numpy only): numpy only: " in p.stdout
+    assert "path reference (numpy only): kernels not compiled (otbench warmup)" in p.stdout.splitlines()
     assert not list((tmp_path / "numba").rglob("*.nbc"))  # (nothing compiled into the fresh cache)
+
+
+@pytest.mark.parametrize("exc, code", [(ValueError("zero-size array to reduction operation maximum"), 1),
+                                       (KeyError("x"), 1),
+                                       (InputError("k must be >= 1, got 0"), 2)])
+def test_a_user_error_is_one_line_exit_2_and_anything_else_is_a_reported_bug(exc, code, monkeypatch, capsys):
+    """Only otbench's InputError reads as bad input (one line, exit 2); any other exception inside a command,
+    numpy's ValueError included, is a bug: its traceback, a line asking to report it, exit 1."""
+    import importlib
+
+    cli_main = importlib.import_module("otbench.cli.main")
+
+    def boom(args):
+        raise exc
+
+    monkeypatch.setitem(cli_main.COMMANDS, "solvers", boom)
+    monkeypatch.delenv("OTBENCH_DEBUG", raising=False)
+    assert main(["solvers"]) == code
+    err = capsys.readouterr().err
+    if code == 2:
+        assert err.strip() == "otbench: error: k must be >= 1, got 0"
+    else:
+        assert "Traceback" in err and "internal error" in err and "please report it" in err
+
+
+def test_warmup_says_so_where_numba_cannot_run(tmp_path):
+    """`otbench warmup` without numba (OTBENCH_DISABLE_NUMBA): one line saying there is nothing to compile, exit 0."""
+    env = {**os.environ, "OTBENCH_DISABLE_NUMBA": "1", "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    p = subprocess.run([sys.executable, "-m", "otbench", "warmup"], capture_output=True, text=True, env=env,
+                       timeout=300)
+    assert p.returncode == 0 and p.stdout.count("\n") == 1 and "nothing to compile" in p.stdout

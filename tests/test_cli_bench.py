@@ -73,3 +73,14 @@ def test_parse_sizes_forms():
     assert parse_sizes("steplp", "100, 1e3,10_000") == [100, 1000, 10000]
     assert parse_sizes("exact", "1000,3300x1600") == [(1000, 1000), (3300, 1600)]
     assert parse_sizes("explore", "1600,6400x500") == [(1600, 3000), (6400, 500)]
+
+
+def test_each_bench_sub_command_has_its_own_help_page(capsys):
+    """`otbench bench SUB --help` prints a page of SUB's own (no two alike), and --sizes says what it takes there."""
+    pages = {}
+    for sub in ("steplp", "exact", "explore", "all", "transport", "report"):
+        assert main(["bench", sub, "--help"]) == 0
+        pages[sub] = " ".join(capsys.readouterr().out.split())
+    assert len(set(pages.values())) == len(pages)
+    assert "3300x1600" in pages["exact"] and "6400x3000" in pages["explore"] and "inloop=1000" in pages["transport"]
+    assert "--sizes" not in pages["report"]

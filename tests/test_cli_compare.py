@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -144,3 +145,31 @@ def test_no_w2_and_no_agent_w_leave_those_nan_and_say_so(tmp_path):
     assert runs["w"].notna().all() and runs["exact_solves"].iloc[0] == curves["w"].nunique()  # (team solves only)
     text = (out / "report.md").read_text()
     assert "W2 not computed" in text and "per-agent W1 not computed" in text
+
+
+def test_compare_records_the_commit_per_run_and_mixed_when_parts_differ(tmp_path):
+    """runs.parquet and compare.json carry the commit and tree state, the report says it; parts from
+    different commits read "mixed", runs saved before the fields existed read "unknown"."""
+    from otbench.compare.io import runs_provenance
+
+    out = tmp_path / "cmp"
+    assert main(["compare", "--strategies", "paper,random-walk", "--seeds", "0", *SMALL, "--out", str(out)]) == 0
+    runs = pd.read_parquet(out / "runs.parquet")
+    meta = json.loads((out / "compare.json").read_text())
+    assert meta["git_commit"] == runs["git_commit"].iloc[0] and meta["git_dirty"] in ("true", "false", "unknown")
+    assert f"Code: git {meta['git_commit']} (" in (out / "report.md").read_text()
+    mixed = pd.concat([runs, runs.assign(git_commit="c" * 40)], ignore_index=True)
+    assert runs_provenance(mixed)["git_commit"] == "mixed"
+    assert runs_provenance(runs.drop(columns=["git_commit", "git_dirty", "git_source"])) == {
+        "git_commit": "unknown", "git_dirty": "unknown", "git_source": "unknown"}
+
+
+def test_compare_help_describes_the_command_and_names_the_strategies(capsys):
+    """`otbench compare --help` says what is run and measured and names every registered strategy."""
+    from otbench.cli import main
+    from otbench.engine.strategy import list_strategies
+
+    assert main(["compare", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "same maps" in text and "certified W1" in text
+    assert all(name in text for name in list_strategies())

@@ -117,3 +117,11 @@ def test_sweep_lock_refuses_a_live_holder_and_replaces_a_stale_one(tmp_path):
         assert json.loads(lock.read_text())["pid"] == os.getpid()
     assert not (out / LOCK).exists()
     assert messages == [f"removed a stale lock of pid {dead.pid} on {host} (no longer running)"]
+
+
+def test_the_manifest_records_the_commit_and_the_tree_state(tmp_path):
+    """manifest.json names the commit, the tree state and where they came from (or "unknown")."""
+    write_run(tmp_path / "run", {"a.txt": lambda p: p.write_text("a")}, "explore")
+    manifest = json.loads((tmp_path / "run" / MANIFEST).read_text())
+    assert {"git_commit", "git_dirty", "git_source"} <= set(manifest)
+    assert manifest["git_dirty"] in ("true", "false", "unknown") and manifest["git_commit"]

@@ -227,3 +227,42 @@ def test_installed_folder_comes_first():
     """The installed solvers folder is searched, and it holds greedy.py."""
     dirs = solver_dirs()
     assert dirs and (dirs[0] / "greedy.py").is_file()
+
+
+def test_every_solver_declares_its_parameters_in_one_schema():
+    """Every registered solver, per-step and transport, declares each parameter once (kind, range, doc) and its
+    defaults are allowed by it; a value outside the range is refused at construction (step) with its name."""
+    from otbench._plugin import KINDS, defaults
+    from otbench.registry import list_solvers, solver_class
+
+    for info in list_solvers(problem=None):
+        if not info.available:
+            continue
+        cls = solver_class(info.name)
+        assert cls.parameters == defaults(cls.schema), info.name
+        for key, spec in cls.schema.items():
+            assert spec.kind in KINDS and spec.doc, (info.name, key)
+            spec.check(info.name, key, spec.default)
+    with pytest.raises(ValueError, match="solver 'greedy': window must be an integer in \\[1, 1000000\\], got -3"):
+        get_solver("greedy", window=-3)
+
+
+def test_transport_template_copied_into_a_solver_folder_registers_and_keeps_the_contract(extra_dir):
+    """solvers/_template_transport.py, copied as a drop-in file, is listed as a transport solver with its schema,
+    refuses a parameter outside it, and its answer (a north-west-corner plan, no potentials) is certified: upper >=
+    emd's W on a problem with zero masses, whose rows stay empty."""
+    import shutil
+
+    from otbench.transport import TransportProblem, solve
+
+    shutil.copy(Path(registry._SOURCE) / "_template_transport.py", extra_dir / "transport_corner.py")
+    registry._registry.cache_clear()
+    info = {i.name: i for i in list_solvers(problem="transport")}["my-transport-solver"]
+    assert info.available and info.schema["order"]["allowed"] == "one of 'x', 'y'"
+    rng = np.random.default_rng(3)
+    p = TransportProblem(rng.random((7, 2)), np.array([1, 0, 2, 1, 0, 3, 1.0]), rng.random((5, 2)), np.full(5, 1.6))
+    r, exact = solve(p, "my-transport-solver", order="y"), solve(p, "emd")
+    assert r.status == "approximate" and r.lower == -np.inf and r.upper >= exact.upper and exact.lower <= r.upper
+    assert r.plan.shape == (7, 5) and not r.plan.toarray()[[1, 4]].any()
+    with pytest.raises(ValueError, match="solver 'my-transport-solver': order must be one of 'x', 'y', got 'z'"):
+        solve(p, "my-transport-solver", order="z")

@@ -20,6 +20,7 @@ from otbench.sweep import (
     load_sweep,
     parse_sweep,
     read_records,
+    records_frame,
     run_sweep,
     run_task,
     summarize_sweep,
@@ -286,3 +287,14 @@ def test_compare_task_on_cluster_matches_otbench_compare(cluster, tmp_path):
     assert "W1 median" in md and sum(line.startswith("| strategy=") for line in md.splitlines()) == 2
     with pytest.raises(ValueError, match="grid.strategy applies only to task = 'compare'"):
         parse_sweep({"task": "explore", "grid": {"strategy": ["paper"]}})
+
+
+def test_task_records_carry_the_commit_and_old_ones_read_unknown():
+    """A sweep record names the code's commit and tree state; a record saved without them reads "unknown"."""
+    spec = parse_sweep({"task": "explore", "base": {"preset": "paper", "N": 30, "M": 45}, "grid": {"seed": [0]}})
+    (task,) = expand(spec)
+    rec = run_task(task.payload())
+    assert rec["git_dirty"] in ("true", "false", "unknown") and rec["git_commit"]
+    old = {k: v for k, v in rec.items() if not k.startswith("git_")}
+    frame = records_frame([old])
+    assert list(frame[["git_commit", "git_dirty", "git_source"]].iloc[0]) == ["unknown"] * 3

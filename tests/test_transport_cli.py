@@ -104,6 +104,8 @@ def test_solvers_json_lists_both_kinds(capsys):
     assert all({"name", "problem", "exact", "available", "version"} <= set(r) for r in rows)
     geo = next(r for r in rows if r["name"] == "geomloss")
     assert isinstance(geo["available"], bool) and (geo["available"] or geo["reason"])
+    emd = next(r for r in rows if r["name"] == "emd")
+    assert emd["schema"]["max_iter"]["allowed"].startswith("an integer in [1, ") and emd["schema"]["max_iter"]["doc"]
 
 
 def test_solvers_text_groups_by_kind(capsys):
@@ -111,3 +113,42 @@ def test_solvers_text_groups_by_kind(capsys):
     assert main(["solvers"]) == 0
     out = capsys.readouterr().out
     assert out.index("per-step") < out.index("greedy") < out.index("transport solvers") < out.index("emd-shortlist")
+
+
+def _bad_values(spec) -> list[str]:
+    """Command-line values outside a numeric parameter's declared range, whatever that range is."""
+    bad = ["nan", '"abc"', "true"]
+    if spec.low is not None:
+        bad.append(repr(spec.low - 1))
+    if spec.high is not None:
+        bad.append(repr(spec.high * 2 + 1))
+    if spec.kind == "int":
+        bad.append("1.5")
+    return bad
+
+
+def _schema_cases():
+    from otbench.registry import solver_class
+    from otbench.transport.solve import transport_solvers
+
+    out = []
+    for info in transport_solvers():
+        if not info.available:
+            continue
+        for key, spec in solver_class(info.name).schema.items():
+            if spec.kind in ("int", "float"):
+                out += [(info.name, key, value) for value in _bad_values(spec)]
+            elif spec.kind in ("choice", "bool"):
+                out.append((info.name, key, '"no-such-choice"' if spec.kind == "choice" else "3"))
+    return out
+
+
+@pytest.mark.parametrize("solver, key, value", _schema_cases())
+def test_every_parameter_outside_its_schema_is_one_line_exit_2(tmp_path, files, solver, key, value, capsys):
+    """Negative, NaN, wrong-type and out-of-range values of every transport solver's parameters: exit 2 and one
+    line naming the solver, the parameter and its allowed range (from the solver's schema), before any work."""
+    rc = main(["wasserstein", *files, "--solver", solver, "--param", f"{key}={value}"])
+    out = capsys.readouterr()
+    lines = out.err.strip().splitlines()
+    assert rc == 2 and out.out == "", (rc, out.err)
+    assert len(lines) == 1 and f"solver {solver!r}: {key} must be" in lines[0], lines

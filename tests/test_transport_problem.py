@@ -57,8 +57,16 @@ def test_from_arrays_none_means_uniform_unit_mass():
 
 @given(transport_problems(max_points=10))
 def test_cost_scale_bounds_every_cost(p):
-    """cost_scale is >= every pairwise distance (the entropic epsilon is relative to it)."""
-    assert p.cost_matrix().max() <= p.cost_scale * (1 + 1e-12)
+    """cost_scale is >= every distance between points that carry mass (the entropic epsilon is relative to it)."""
+    C = p.cost_matrix()[np.ix_(p.a > 0, p.b > 0)]
+    assert C.max() <= p.cost_scale * (1 + 1e-12)
+
+
+def test_far_zero_mass_point_does_not_change_the_cost_scale():
+    """A zero-mass point at (1e12, 1e12) leaves cost_scale (and so every relative epsilon) as it was."""
+    x, y = np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[0.0, 1.0]])
+    far = TransportProblem(np.vstack([x, [[1e12, 1e12]]]), [0.5, 0.5, 0.0], y, [1.0])
+    assert far.cost_scale == TransportProblem(x, [0.5, 0.5], y, [1.0]).cost_scale == np.sqrt(2.0)
 
 
 @given(transport_problems(max_points=10))
@@ -68,3 +76,16 @@ def test_normalized_problem_has_unit_scale_and_total(p):
     assert u.total == pytest.approx(1.0, rel=1e-12)
     assert u.cost_scale == pytest.approx(1.0, rel=1e-9) or p.cost_matrix().max() == 0
     assert np.allclose(u.cost_matrix() * p.cost_scale, p.cost_matrix(), rtol=1e-9, atol=1e-9 * p.cost_scale)
+
+
+@pytest.mark.parametrize("field, kwargs, match", [
+    ("x", dict(x=[[1e300, 0.0]]), r"x must have coordinates within \[-1e\+150, 1e\+150\]"),
+    ("y", dict(y=[[0.0, -2e150]]), r"y must have coordinates within"),
+    ("a", dict(a=[1e200], b=[1e200]), r"a must be in \[0, 1e\+150\]"),
+])
+def test_coordinates_and_masses_beyond_the_certified_range_are_refused(field, kwargs, match):
+    """Coordinates beyond 1e150 (squares would overflow) and masses beyond 1e150 get one ValueError naming the
+    field and the range."""
+    args = {**dict(x=[[0.0, 0.0]], a=[1.0], y=[[1.0, 1.0]], b=[1.0]), **kwargs}
+    with pytest.raises(ValueError, match=match):
+        TransportProblem(**args)

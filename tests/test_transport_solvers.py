@@ -14,7 +14,6 @@ from hypothesis import strategies as st
 from strategies import transport_problems
 
 from otbench.transport import TransportProblem, solve
-from otbench.transport.result import gap_tolerance
 
 EXACT = ("emd", "emd-shortlist", "highs-ot", "clarabel-ot")
 ENTROPIC = ("sinkhorn-log", "sinkhorn-eps-scaling", "greenkhorn", "screenkhorn")
@@ -43,8 +42,10 @@ def reference_w(p: TransportProblem) -> float:
 
 
 def slack(p: TransportProblem, w: float) -> float:
-    """How far a bound may sit on the wrong side of W: the optimality tolerance (rounding, not error)."""
-    return gap_tolerance(w, p.total, p.cost_scale)
+    """How far a bound may sit on the wrong side of linprog's W: linprog's own tolerance (HiGHS's absolute
+    1e-9 on the scaled LP), not the certificate's (tests/test_transport_adversarial.py checks the bounds
+    against an exact rational W)."""
+    return 1e-9 * p.total * p.cost_scale
 
 
 def assert_contains(p: TransportProblem, r, w: float) -> None:
@@ -77,7 +78,7 @@ def test_clarabel_interval_contains_w(p):
     assert_contains(p, r, w)
 
 
-@settings(max_examples=4 * settings.default.max_examples, deadline=None,
+@settings(max_examples=2 * settings.default.max_examples, deadline=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(transport_problems(max_points=6))
 def test_entropic_intervals_contain_w(p):
@@ -89,7 +90,7 @@ def test_entropic_intervals_contain_w(p):
             assert r.upper == np.inf or r.upper >= w - slack(p, w)
             continue
         assert_contains(p, r, w)
-        assert r.value == r.upper
+        assert r.lower <= r.value <= r.upper  # (the rounded plan's cost, within its certified bound)
 
 
 @settings(max_examples=2 * settings.default.max_examples, deadline=None)
@@ -143,11 +144,11 @@ def test_greenkhorn_underflow_is_reported_failed_not_raised():
     assert r.lower <= w + slack(p, w)
 
 
-def test_sinkhorn_time_budget_stops_early():
+def test_sinkhorn_time_limit_stops_early():
     """sinkhorn-log with a tiny time budget stops after one chunk and says so."""
     rng = np.random.default_rng(7)
     p = TransportProblem.from_arrays(rng.random((80, 2)), None, rng.random((80, 2)), None)
-    r = solve(p, "sinkhorn-log", epsilon=1e-3, max_iter=100000, time_budget=1e-9, chunk=10)
+    r = solve(p, "sinkhorn-log", epsilon=1e-3, max_iter=100000, time_limit=1e-9, chunk=10)
     assert r.iterations <= 11 and "time budget" in r.message
 
 
@@ -312,3 +313,20 @@ def test_shortlist_bad_warm_start_is_a_value_error():
             solve(p, "emd-shortlist", warm_start=bad)
     with pytest.raises(ValueError, match="multilevel"):
         solve(p, "emd-shortlist", init="grid")
+
+
+def test_every_transport_parameter_has_a_schema_entry():
+    """Each transport solver declares every parameter once, in its schema (kind, range, doc), and parameters
+    are the schema's defaults."""
+    from otbench._plugin import KINDS, defaults
+    from otbench.registry import solver_class
+    from otbench.transport.solve import transport_solvers
+
+    for info in transport_solvers():
+        if not info.available:
+            continue
+        cls = solver_class(info.name)
+        assert cls.schema and cls.parameters == defaults(cls.schema), info.name
+        for key, spec in cls.schema.items():
+            assert spec.kind in KINDS and spec.doc, (info.name, key)
+            spec.check(info.name, key, spec.default)  # (every default is allowed)

@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
+from ..provenance import provenance_text
 from .runner import BENCHES, OK_STATUSES, fit_slopes, run_bench, table_columns
 
 __all__ = [
@@ -84,9 +86,9 @@ def read_table(path: str | os.PathLike, bench: str | None = None):
             for ext in ("parquet", "csv"):
                 if (path / f"{b}.{ext}").is_file():
                     return read_table(path / f"{b}.{ext}")
-        raise ValueError(f"{str(path)!r} holds no bench table ({', '.join(f'{b}.parquet' for b in names)})")
+        raise InputError(f"{str(path)!r} holds no bench table ({', '.join(f'{b}.parquet' for b in names)})")
     if not path.is_file():
-        raise ValueError(f"bench table {str(path)!r} does not exist")
+        raise InputError(f"bench table {str(path)!r} does not exist")
     if path.suffix == ".parquet":
         return pd.read_parquet(path)
     text_cols = {c for b in BENCHES for c, dt in table_columns(b).items() if dt == "str"}
@@ -120,7 +122,7 @@ def load_tables(path: str | os.PathLike | None = None) -> dict[str, Any]:
                 found[b] = read_table(folder, b)
                 break
     if not found:
-        raise ValueError(f"no bench table under {str(root)!r} (run `otbench bench all --out {root}`)")
+        raise InputError(f"no bench table under {str(root)!r} (run `otbench bench steplp|exact|explore|all --out {root}`, or `otbench bench transport --out {root}`)")
     return found
 
 
@@ -598,7 +600,8 @@ def _machine_md(tables: Mapping[str, Any]) -> str:
         (f"- Machine: {first['cpu']}, {int(first['n_cores'])} cores, the benches pinned to CPU {pinned} "
          f"(affinity of the process); {first['platform']}; Python {first['python']}."),
         f"- Load average (1 min) at the start of each bench: {loads}.",
-        f"- Versions: otbench {first['otbench']} (git {first['git_commit'] or '-'}), {versions}.",
+        f"- Code: otbench {first['otbench']}, {provenance_text(first)}.",
+        f"- Versions: {versions}.",
     ]
     for b, t in tables.items():
         lines.append(f"- `{b}`: run `{t['run_id'].iloc[0]}` started {t['timestamp'].iloc[0]}, "

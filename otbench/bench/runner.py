@@ -83,6 +83,8 @@ from typing import Any
 import numpy as np
 
 from .._checks import check_float, check_int
+from ..errors import InputError, InputTypeError
+from ..provenance import provenance
 from ..steplp import StepProblem
 
 __all__ = [
@@ -183,7 +185,7 @@ BENCH_COLUMNS = {
 #: Machine and version columns, the same on every row of one bench call.
 MACHINE_COLUMNS = {
     "python": _S, "platform": _S, "cpu": _S, "n_cores": _I, "cpu_affinity": _S, "load_avg_1min": _F,
-    "git_commit": _S, "command": _S,
+    "git_commit": _S, "git_dirty": _S, "git_source": _S, "command": _S,
     **{name: _S for name in VERSION_PACKAGES},
 }
 
@@ -231,25 +233,11 @@ def table_columns(bench: str) -> dict[str, str]:
 
 def _check_bench(bench: str) -> None:
     if bench not in BENCHES:
-        raise ValueError(f"bench must be one of {', '.join(BENCHES)}; got {bench!r}")
+        raise InputError(f"bench must be one of {', '.join(BENCHES)}; got {bench!r}")
 
 
 # ---------------------------------------------------------------------------
 # Machine description
-
-
-def _git_commit() -> str:
-    root = Path(__file__).resolve().parents[2]
-    if not (root / ".git").exists():
-        return ""
-    try:
-        head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
-                              text=True, timeout=10, check=False).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10, check=False).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return ""
-    return f"{head}+dirty" if head and dirty else head
 
 
 def _cpu_model() -> str:
@@ -288,8 +276,9 @@ def machine_info() -> dict[str, Any]:
         The keys of :data:`MACHINE_COLUMNS` except ``command`` (``python``, ``platform``, ``cpu`` (the model name from
         ``/proc/cpuinfo``), ``n_cores``, ``cpu_affinity`` (the CPUs this
         process may run on, e.g. ``"1"`` under ``taskset -c 1``),
-        ``load_avg_1min``, ``git_commit`` (``+dirty`` when the checkout has
-        uncommitted changes) and one entry per :data:`VERSION_PACKAGES`).
+        ``load_avg_1min``, ``git_commit``, ``git_dirty`` and ``git_source``
+        (:func:`otbench.provenance.provenance`: the 40-hex commit, ``"true"``/``"false"`` and where they were
+        found, each ``"unknown"`` when not found) and one entry per :data:`VERSION_PACKAGES`).
     """
     info: dict[str, Any] = {
         "python": platform.python_version(),
@@ -298,7 +287,7 @@ def machine_info() -> dict[str, Any]:
         "n_cores": int(os.cpu_count() or 1),
         "cpu_affinity": _ranges(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else "",
         "load_avg_1min": float(os.getloadavg()[0]) if hasattr(os, "getloadavg") else float("nan"),
-        "git_commit": _git_commit(),
+        **provenance().as_dict(),
     }
     for col, dist in VERSION_PACKAGES.items():
         try:
@@ -494,7 +483,7 @@ def _check_kinds(kinds: Sequence[str]) -> tuple[str, ...]:
     kinds = tuple(kinds)
     bad = [k for k in kinds if k not in STEPLP_INSTANCES]
     if bad or not kinds or len(set(kinds)) != len(kinds):
-        raise ValueError(f"instances must be distinct names among {', '.join(STEPLP_INSTANCES)}; got {list(kinds)}")
+        raise InputError(f"instances must be distinct names among {', '.join(STEPLP_INSTANCES)}; got {list(kinds)}")
     return kinds
 
 
@@ -886,7 +875,7 @@ def _solver_choice(solvers: Sequence[str] | None, *, exact_only: bool) -> list:
     solvers = list(solvers)
     unknown = [s for s in solvers if s not in by_name]
     if unknown or not solvers or len(set(solvers)) != len(solvers):
-        raise ValueError(f"solvers must be distinct registered solver names; unknown: {', '.join(map(repr, unknown))}; "
+        raise InputError(f"solvers must be distinct registered solver names; unknown: {', '.join(map(repr, unknown))}; "
                          f"known: {', '.join(sorted(by_name))}" if unknown else
                          f"solvers must be a non-empty list of distinct names, got {solvers!r}")
     return [by_name[s] for s in solvers]
@@ -896,9 +885,9 @@ def _check_sizes_int(sizes: Iterable[int], name: str = "sizes") -> tuple[int, ..
     try:
         sizes = tuple(sizes)
     except TypeError:
-        raise TypeError(f"{name} must be a sequence of integers, got {sizes!r}") from None
+        raise InputTypeError(f"{name} must be a sequence of integers, got {sizes!r}") from None
     if not sizes:
-        raise ValueError(f"{name} must hold at least one size")
+        raise InputError(f"{name} must hold at least one size")
     return tuple(check_int(f"{name} (each size)", s, low=1) for s in sizes)
 
 
@@ -907,16 +896,16 @@ def _check_pairs(sizes: Iterable, name: str, what: str) -> tuple[tuple[int, int]
     try:
         sizes = tuple(sizes)
     except TypeError:
-        raise TypeError(f"{name} must be a sequence of {what} pairs, got {sizes!r}") from None
+        raise InputTypeError(f"{name} must be a sequence of {what} pairs, got {sizes!r}") from None
     if not sizes:
-        raise ValueError(f"{name} must hold at least one size")
+        raise InputError(f"{name} must hold at least one size")
     for s in sizes:
         if isinstance(s, int | np.integer) and not isinstance(s, bool):
             s = (s, s) if what == "(m, n)" else (s, 3000)
         try:
             a, b = s
         except (TypeError, ValueError):
-            raise ValueError(f"{name} must hold {what} pairs, got {s!r}") from None
+            raise InputError(f"{name} must hold {what} pairs, got {s!r}") from None
         out.append((check_int(f"{name} (each size)", a, low=1), check_int(f"{name} (each size)", b, low=1)))
     return tuple(out)
 
@@ -1136,7 +1125,7 @@ def _backend_infos(backends: Sequence[str] | str | None) -> list[_BackendInfo]:
     backends = [backends] if isinstance(backends, str) else list(backends)
     bad = [b for b in backends if b not in BACKENDS]
     if bad or not backends or len(set(backends)) != len(backends):
-        raise ValueError(f"backends must be distinct names among {', '.join(BACKENDS)}; got {backends!r}")
+        raise InputError(f"backends must be distinct names among {', '.join(BACKENDS)}; got {backends!r}")
     infos = []
     for b in backends:
         missing = [m for m in _BACKEND_MODULES[b][1] if importlib.util.find_spec(m) is None]
@@ -1353,7 +1342,7 @@ def fit_slopes(
         tail = check_int("tail", tail, low=2)
     missing = [c for c in [*by, x, y, "status"] if c not in table.columns]
     if missing:
-        raise ValueError(f"table lacks the column(s) {', '.join(missing)}")
+        raise InputError(f"table lacks the column(s) {', '.join(missing)}")
     out = []
     for key, g in table.groupby(by, sort=True, dropna=False):
         key = key if isinstance(key, tuple) else (key,)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..errors import InputError
+
 __all__ = ["scenario_from_args"]
 
 
@@ -39,7 +41,7 @@ def scenario_from_args(args: argparse.Namespace):
     if sample_path is not None:
         samples = load_samples(sample_path, domain=sc.domain)
         if args.N is not None and args.N != len(samples):
-            raise ValueError(f"--N {args.N} disagrees with the {len(samples)} rows of samples file "
+            raise InputError(f"--N {args.N} disagrees with the {len(samples)} rows of samples file "
                              f"{str(sample_path)!r}")
         check_run_size(sc.M, len(samples), sc.n_agents, names={"N": "the samples file's rows"})
         sc = sc.replace(N=len(samples), samples_file=str(sample_path))

@@ -22,13 +22,48 @@ import argparse
 import shlex
 from pathlib import Path
 
+from ..errors import InputError
+
 __all__ = ["register", "cmd_bench", "parse_sizes"]
 
 _TARGETS = ("steplp", "exact", "explore", "all", "report", "transport")
 
 
+#: Each bench sub-command: (one-line help, description, what --sizes takes).
+_VERBS = {
+    "steplp": ("time the per-step LP solvers (eq. 7) on random step problems",
+               "Time every available per-step LP solver (or --solvers) on random instances of the step LP (eq. 7) "
+               "of growing size N, check every answer against the exact greedy optimum (Proposition 1), and write "
+               "a tidy table (parquet + CSV), report.md and log-log plots of time against N with fitted slopes. "
+               "--quick (the CI size) took 66 s here (results/cli_verbs.txt).",
+               "comma-separated N values (sample points of one step problem), e.g. 100,1000,10000"),
+    "exact": ("time the exact-W backends (POT, HiGHS, Clarabel) on random transport instances",
+              "Time the exact Wasserstein backends (pot, highs, clarabel) on random point sets of growing size and "
+              "write the table, report.md and plots. A size MxN is M robot points against N samples.",
+              "comma-separated MxN (robot points x samples) or K (= KxK) values, e.g. 1000,3300x1600"),
+    "explore": ("time whole explorations (Algorithm 1) against N and M",
+                "Time whole runs of Algorithm 1 on the paper's map at growing N (samples) and M (robot points per "
+                "agent) and write the table, report.md and plots of the seconds per agent-step.",
+                "comma-separated N or NxM values (samples, or samples x robot points per agent), e.g. 1600,6400x3000"),
+    "all": ("steplp, exact and explore in one report",
+            "Run the steplp, exact and explore benches with their default sizes and solvers into one --out folder "
+            "(--sizes and --solvers belong to one bench and are refused here).", None),
+    "transport": ("accuracy against time of every transport solver on instance families",
+                  "Run every available transport solver (or --solvers) on the instance families (--families: "
+                  "uniform and GMM clouds, DOTmark-style images, in-loop measures of a run), each answer certified, "
+                  "and write transport.parquet, report.md, report.html and plots (error against time, performance "
+                  "profiles, time against size). --quick took 309 s on a busy machine (results/cli_verbs.txt).",
+                  "comma-separated SIZE or GROUP=SIZE values, GROUP one of uniform, gmm (points a side), dotmark "
+                  "(image side), inloop (robot points of the run); a bare SIZE sets uniform and gmm; e.g. "
+                  "1000,dotmark=32,inloop=1000"),
+    "report": ("rebuild DIR/report.md and the plots from the table(s) in DIR",
+               "Rebuild report.md and the plots of a bench folder (steplp, exact, explore or transport) from the "
+               "table(s) it holds, without running anything.", None),
+}
+
+
 def register(subparsers) -> None:
-    """Add the ``bench`` sub-command to ``subparsers`` (of :func:`otbench.cli.build_parser`).
+    """Add the ``bench`` sub-command and its sub-commands to ``subparsers`` (of :func:`otbench.cli.build_parser`).
 
     Parameters
     ----------
@@ -36,26 +71,38 @@ def register(subparsers) -> None:
         The ``otbench`` sub-command group.
     """
     b = subparsers.add_parser(
-        "bench", help="solver timing reports: steplp | exact | explore | all --out DIR; `bench report DIR`",
-        description="Time the per-step LP solvers (steplp), the exact-W backends (exact) or whole explorations "
-                    "(explore), or all three, and write a tidy table (parquet + CSV) and report.md with log-log "
-                    "plots into --out DIR. `bench report DIR` rebuilds the report from the table(s) in DIR.",
+        "bench", help="solver timing and accuracy reports: steplp | exact | explore | all | transport | report",
+        description="Solver timing and accuracy reports, one sub-command each (`otbench bench SUB --help`).",
     )
-    b.add_argument("target", metavar="steplp|exact|explore|all|report|transport", help="which bench, or report")
-    b.add_argument("dir", nargs="?", type=Path, metavar="DIR", help="folder of tables (for report)")
-    b.add_argument("--out", type=Path, help="output folder (default out/bench)")
-    b.add_argument("--quick", action="store_true", help="the small version (for CI): few sizes, repeats, short limits")
-    b.add_argument("--repeats", type=int, help="timed calls per instance (default: 5 steplp, 3 exact, 3 explore)")
-    b.add_argument("--sizes", help="comma-separated sizes (see `otbench bench --help`)")
-    b.add_argument("--solvers", help="comma-separated solver names (exact: backends)")
-    b.add_argument("--time-limit", type=float, metavar="S", help="seconds one call (or run) may take")
-    b.add_argument("--cell-budget", type=float, metavar="S", help="seconds one solver at one size may take")
-    b.add_argument("--warmup", type=int, default=1, help="untimed calls per solver and size first (default 1)")
-    b.add_argument("--seed", type=int, help="seed of the random instances (explore: of the sample draw)")
-    from .bench_transport import add_arguments as _transport_arguments
+    verbs = b.add_subparsers(dest="target", metavar="steplp|exact|explore|all|transport|report", required=True,
+                             parser_class=type(b))
+    for name, (short, long, sizes) in _VERBS.items():
+        v = verbs.add_parser(name, help=short, description=long)
+        if name == "report":
+            v.add_argument("dir", nargs="?", type=Path, metavar="DIR", help="the folder of a bench's table(s)")
+            v.set_defaults(out=None)
+            continue
+        v.set_defaults(dir=None)
+        _add_common(v, sizes)
+        if name == "transport":
+            from .bench_transport import add_arguments as _transport_arguments
 
-    _transport_arguments(b)  # `bench transport`: see otbench.cli.bench_transport
-    prog = b.add_mutually_exclusive_group()
+            _transport_arguments(v)
+
+
+def _add_common(v, sizes: str | None) -> None:
+    """The options every bench sub-command but ``report`` takes."""
+    v.add_argument("--out", type=Path, help="output folder (default out/bench, transport: out/bench_transport)")
+    v.add_argument("--quick", action="store_true", help="the small version (for CI): few sizes, repeats, short limits")
+    v.add_argument("--repeats", type=int, help="timed calls per instance (default: 5 steplp, 3 exact, 3 explore)")
+    v.add_argument("--sizes", help=sizes or "refused here: each bench has its own sizes")
+    v.add_argument("--solvers", help="comma-separated solver names (`otbench solvers`; exact: the backends "
+                                     "pot, highs, clarabel)")
+    v.add_argument("--time-limit", type=float, metavar="S", help="seconds one call (or run) may take")
+    v.add_argument("--cell-budget", type=float, metavar="S", help="seconds one solver at one size may take")
+    v.add_argument("--warmup", type=int, default=1, help="untimed calls per solver and size first (default 1)")
+    v.add_argument("--seed", type=int, help="seed of the random instances (explore: of the sample draw)")
+    prog = v.add_mutually_exclusive_group()
     prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="force progress bars")
     prog.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bars")
 
@@ -74,11 +121,11 @@ def parse_sizes(bench: str, text: str) -> list:
         try:
             parts = [int(float(p)) if "e" in p else int(p) for p in tok.split("x")]
         except ValueError:
-            raise ValueError(f"--sizes must be comma-separated {form}; got {tok!r}") from None
+            raise InputError(f"--sizes must be comma-separated {form}; got {tok!r}") from None
         if len(parts) > 2 or (bench == "steplp" and len(parts) != 1):
-            raise ValueError(f"--sizes must be comma-separated {form}; got {tok!r}")
+            raise InputError(f"--sizes must be comma-separated {form}; got {tok!r}")
         if any(p < 1 for p in parts):
-            raise ValueError(f"--sizes: every size must be >= 1, got {tok!r}")
+            raise InputError(f"--sizes: every size must be >= 1, got {tok!r}")
         if bench == "steplp":
             out.append(parts[0])
         elif len(parts) == 1:
@@ -86,7 +133,7 @@ def parse_sizes(bench: str, text: str) -> list:
         else:
             out.append(tuple(parts))
     if not out:
-        raise ValueError(f"--sizes must hold at least one size ({form})")
+        raise InputError(f"--sizes must hold at least one size ({form})")
     return out
 
 
@@ -118,14 +165,14 @@ def _options(args: argparse.Namespace, bench: str | None) -> dict:
         opts["seed"] = check_int("--seed", args.seed, low=0)
     if bench is None:
         if args.sizes is not None or args.solvers is not None:
-            raise ValueError("--sizes and --solvers apply to one bench (steplp, exact or explore), not to all")
+            raise InputError("--sizes and --solvers apply to one bench (steplp, exact or explore), not to all")
         return opts
     if args.sizes is not None:
         opts["sizes"] = parse_sizes(bench, args.sizes)
     if args.solvers is not None:
         names = [s.strip() for s in args.solvers.split(",") if s.strip()]
         if not names:
-            raise ValueError("--solvers must name at least one solver")
+            raise InputError("--solvers must name at least one solver")
         _check_solver_names(bench, names)
         opts["solvers"] = names
     return opts
@@ -142,7 +189,7 @@ def _check_solver_names(bench: str, names: list[str]) -> None:
         known = tuple(i.name for i in list_solvers())
     unknown = [n for n in names if n not in known]
     if unknown:
-        raise ValueError(f"--solvers: unknown {'backend' if bench == 'exact' else 'solver'}(s) "
+        raise InputError(f"--solvers: unknown {'backend' if bench == 'exact' else 'solver'}(s) "
                          f"{', '.join(map(repr, unknown))}; known: {', '.join(sorted(known))}")
 
 
@@ -162,7 +209,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from ..bench.report import run_all, run_and_write, write_report
 
     if args.target not in _TARGETS:
-        raise ValueError(f"bench target must be one of {', '.join(_TARGETS)}; got {args.target!r}")
+        raise InputError(f"bench target must be one of {', '.join(_TARGETS)}; got {args.target!r}")
     if args.target == "transport":
         from .bench_transport import cmd_transport
 
@@ -170,7 +217,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.target == "report":
         folder = args.dir or args.out
         if folder is None:
-            raise ValueError("bench report needs the folder of a bench table: otbench bench report DIR")
+            raise InputError("bench report needs the folder of a bench table: otbench bench report DIR")
         if (Path(folder) / "transport.parquet").is_file():  # the transport bench's folder
             from ..transport.report import write_report as _transport_report
 
@@ -181,7 +228,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         print(f"wrote {', '.join(str(p) for p in written.values())}")
         return 0
     if args.dir is not None:
-        raise ValueError(f"unexpected argument {str(args.dir)!r}; the output folder is given with --out")
+        raise InputError(f"unexpected argument {str(args.dir)!r}; the output folder is given with --out")
     if args.out is None:
         args.out = Path("out/bench")
     if args.target == "all":

@@ -1,4 +1,4 @@
-"""``otbench bench transport``: the transport bench from the command line (hooked into :mod:`otbench.cli_bench`).
+"""``otbench bench transport``: the transport bench from the command line (hooked into :mod:`otbench.cli.bench`).
 
 Form::
 
@@ -20,13 +20,15 @@ import argparse
 import shlex
 from pathlib import Path
 
+from ..errors import InputError
+
 __all__ = ["add_arguments", "parse_sizes", "cmd_transport"]
 
 _GROUPS = ("inloop", "uniform", "gmm", "dotmark")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The transport-only options of ``otbench bench`` (the shared ones are :mod:`otbench.cli_bench`'s)."""
+    """The transport-only options of ``otbench bench`` (the shared ones are :mod:`otbench.cli.bench`'s)."""
     parser.add_argument("--families", help="transport: comma-separated problem families (default all)")
     parser.add_argument("--run-cap", type=float, metavar="S",
                         help="transport: an approximate solver's budgets stop growing past a run this long")
@@ -43,18 +45,18 @@ def parse_sizes(text: str) -> dict[str, tuple[int, ...]]:
         group, _, value = tok.rpartition("=")
         groups = [group] if group else ["uniform", "gmm"]
         if group and group not in _GROUPS:
-            raise ValueError(f"--sizes: unknown group {group!r} in {tok!r}; groups: {', '.join(_GROUPS)}")
+            raise InputError(f"--sizes: unknown group {group!r} in {tok!r}; groups: {', '.join(_GROUPS)}")
         try:
             size = int(float(value)) if "e" in value else int(value)
         except ValueError:
-            raise ValueError(f"--sizes must be comma-separated GROUP=SIZE or SIZE values, e.g. 1000,dotmark=32; "
+            raise InputError(f"--sizes must be comma-separated GROUP=SIZE or SIZE values, e.g. 1000,dotmark=32; "
                              f"got {tok!r}") from None
         if size < 1:
-            raise ValueError(f"--sizes: every size must be >= 1, got {tok!r}")
+            raise InputError(f"--sizes: every size must be >= 1, got {tok!r}")
         for g in groups:
             out.setdefault(g, []).append(size)
     if not out:
-        raise ValueError("--sizes must hold at least one size")
+        raise InputError("--sizes must hold at least one size")
     return {g: tuple(v) for g, v in out.items()}
 
 
@@ -63,7 +65,7 @@ def _names(flag: str, text: str | None) -> list[str] | None:
         return None
     names = [s.strip() for s in text.split(",") if s.strip()]
     if not names:
-        raise ValueError(f"{flag} must name at least one entry")
+        raise InputError(f"{flag} must name at least one entry")
     return names
 
 
@@ -92,13 +94,13 @@ def _options(args: argparse.Namespace) -> dict:
         try:
             opts["families"] = _check_families(families)
         except ValueError as exc:
-            raise ValueError(f"--families: {exc}") from None
+            raise InputError(f"--families: {exc}") from None
     solvers = _names("--solvers", args.solvers)
     if solvers is not None:
         try:
             _solver_infos(solvers)
         except ValueError as exc:
-            raise ValueError(f"--{exc}") from None
+            raise InputError(f"--{exc}") from None
         opts["solvers"] = solvers
     if args.sizes is not None:
         opts["sizes"] = parse_sizes(args.sizes)
@@ -119,7 +121,7 @@ def cmd_transport(args: argparse.Namespace) -> int:
     from ..transport.report import _fastest_md, answer_table, run_and_write
 
     if args.dir is not None:
-        raise ValueError(f"unexpected argument {str(args.dir)!r}; the output folder is given with --out")
+        raise InputError(f"unexpected argument {str(args.dir)!r}; the output folder is given with --out")
     args.out = Path("out/bench_transport") if args.out is None else args.out
     table, written = run_and_write(args.out, **_options(args))
     print(_fastest_md(answer_table(table)))

@@ -1,4 +1,4 @@
-"""``otbench compare``: every strategy on the same maps, measured by the same metrics (issue 15).
+"""``otbench compare``: every strategy on the same maps, measured by the same metrics.
 
 Writes into ``--out``: ``curves.parquet`` (one row per strategy, seed and grid
 step: ``w`` — the team's exact W1 — ``ergodic``, ``coverage``, ``w_agent<k>``),
@@ -17,6 +17,8 @@ import shlex
 import sys
 from pathlib import Path
 
+from ..errors import InputError
+
 __all__ = ["register", "cmd_compare", "parse_seeds"]
 
 
@@ -27,17 +29,40 @@ def parse_seeds(text: str) -> list[int]:
         a = int(lo)
         b = int(hi) if sep else a
     except ValueError:
-        raise ValueError(f"--seeds must be LO-HI or one seed (integers >= 0), got {text!r}") from None
+        raise InputError(f"--seeds must be LO-HI or one seed (integers >= 0), got {text!r}") from None
     if a < 0 or b < a:
-        raise ValueError(f"--seeds must be LO-HI with 0 <= LO <= HI, got {text!r}")
+        raise InputError(f"--seeds must be LO-HI with 0 <= LO <= HI, got {text!r}")
     if b - a >= 10_000:
-        raise ValueError(f"--seeds: at most 10000 seeds, got {b - a + 1}")
+        raise InputError(f"--seeds: at most 10000 seeds, got {b - a + 1}")
     return list(range(a, b + 1))
+
+
+def _strategy_names() -> str:
+    """The strategies in the strategies/ folders, comma-separated: their literal ``name = "..."`` read from the
+    files without importing them (building the parser stays cheap for every command)."""
+    import re
+
+    from ..engine.strategy import strategy_dirs
+
+    names = set()
+    for folder in strategy_dirs():
+        for path in sorted(folder.glob("[!_]*.py")):
+            names.update(re.findall(r'^\s+name\s*=\s*"([^"]+)"', path.read_text(), flags=re.M))
+    return ", ".join(sorted(names)) or "none found"
 
 
 def register(sub) -> None:
     """Add the ``compare`` sub-command to ``otbench``'s sub-parsers."""
-    c = sub.add_parser("compare", help="all (or some) strategies on the same maps, exact W1(t) and other metrics")
+    c = sub.add_parser(
+        "compare", help="all (or some) strategies on the same maps, exact W1(t) and other metrics",
+        description="Run every registered exploration strategy (or --strategies) on the same maps (one per seed), "
+                    "with the same agents, starts, u_max, dt, M, r_comm and communication model, through the same "
+                    "engine, and measure each run the same way: the team's exact, certified W1 between its "
+                    "trajectory measure and the map on a grid of steps, W2 and each agent's W1 at M, the ergodic "
+                    "metric, coverage within --radius, the time to W1 <= --eps, path length and contacts. Writes "
+                    "report.md, runs.parquet, curves.parquet, trajectories.parquet and w_curves.png into --out. "
+                    f"Strategies registered here: {_strategy_names()}. The paper's map at full size, 20 seeds: "
+                    "about 14 minutes on one core (docs/results-compare.md).")
     c.add_argument("--strategies", help="comma-separated strategy names (default: every registered strategy)")
     c.add_argument("--seeds", default="0-4", help="LO-HI (inclusive) or one seed; each seed draws one map (default 0-4)")
     c.add_argument("--preset", default="paper", choices=["paper", "large"], help="base scenario (default paper)")
@@ -73,7 +98,7 @@ def _prepare(args):
     if args.strategies is not None:
         names = [s.strip() for s in args.strategies.split(",") if s.strip()]
         if not names:
-            raise ValueError("--strategies: give at least one strategy name")
+            raise InputError("--strategies: give at least one strategy name")
     names = check_strategies(names)
     seeds = parse_seeds(args.seeds)
     try:
@@ -81,9 +106,9 @@ def _prepare(args):
                                    agent_curves=args.agent_curves, w2=not args.no_w2,
                                    agent_w=not args.no_agent_w)
     except ValueError as exc:
-        raise ValueError(f"--{exc}") from None
+        raise InputError(f"--{exc}") from None
     if args.path == "indexed" and any(n != "paper" for n in names):
-        raise ValueError("--path indexed runs the paper's strategy only; use auto, compiled or reference")
+        raise InputError("--path indexed runs the paper's strategy only; use auto, compiled or reference")
     check_out_dir(args.out)
     return sc, names, seeds, settings
 

@@ -2,15 +2,17 @@
 
 Errors in what the user gave (a bad value, a missing file, an unknown or
 unavailable solver, an output folder that cannot be written, a size outside
-:data:`otbench._checks.RUN_LIMITS`) are printed as one line ``otbench: error: ...``
-and exit with code 2 before any work is done, never a traceback (set
-``OTBENCH_DEBUG=1`` to see one). Options are never abbreviated (``--m`` is not
+:data:`otbench._checks.RUN_LIMITS`: :class:`otbench.errors.InputError`) are printed
+as one line ``otbench: error: ...`` and exit with code 2 before any work is done,
+never a traceback (set ``OTBENCH_DEBUG=1`` to see one). Any other exception is a
+bug: its traceback is printed with a line asking to report it, exit code 1. Options are never abbreviated (``--m`` is not
 ``--motion``). A run's files replace the previous run's in its folder
 (:func:`otbench.outdir.write_run`); when a write fails, what was computed is
 kept in a rescue folder the error names (exit code 2).
 
-Exit codes: 0 done; 2 bad input, a run stopped early, or an output that could
-not be written; 3 (``sweep``) some tasks failed or timed out; 130 interrupted.
+Exit codes: 0 done; 1 an internal error (a bug); 2 bad input, a run stopped
+early, or an output that could not be written; 3 (``sweep``) some tasks failed
+or timed out; 130 interrupted.
 """
 
 from __future__ import annotations
@@ -38,14 +40,18 @@ from ._scenario import scenario_from_args
 from .bound_trace import cmd_bound_trace as _cmd_bound_trace
 from .bound_trace import register as _register_bound_trace
 from .wasserstein import register as _register_wasserstein
+from . import warmup as _warmup
 
-__all__ = ["main", "build_parser", "PROGRESS_SECONDS", "EXIT_USAGE"]
+__all__ = ["main", "build_parser", "PROGRESS_SECONDS", "EXIT_USAGE", "EXIT_BUG"]
 
 #: Exit code of a user error (bad input, a run stopped early, an output that could not be written).
 EXIT_USAGE = 2
+#: Exit code of an internal error: an exception that is not a user error (a bug; its traceback is printed).
+EXIT_BUG = 1
 
 from .._checks import PROGRESS_SECONDS
 from .._checks import progress_seconds as _progress_seconds
+from ..errors import InputError
 
 
 class UsageError(Exception):
@@ -60,7 +66,7 @@ class _Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
     def error(self, message: str):
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
+        self.exit(EXIT_USAGE, f"otbench: error: {message} (see `{self.prog} --help`)\n")
 
 
 def _r_comm(text: str) -> float:
@@ -212,7 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="otbench",
         description="Decentralized multi-robot exploration by optimal transport (Kabir & Lee 2020). "
-                    "Exit codes: 0 done, 2 bad input or an output that could not be written, "
+                    "Exit codes: 0 done, 1 an internal error (a bug), 2 bad input or an output that could not be written, "
                     "3 a sweep with failed or timed-out tasks.",
     )
     p.add_argument("--version", action="version", version=f"otbench {__version__}")
@@ -225,6 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
     _register_wasserstein(sub)
     _register_bound_trace(sub)
     _register_compare(sub)
+    _warmup.register(sub)
     return p
 
 
@@ -290,7 +297,7 @@ def _cmd_explore(args: argparse.Namespace) -> int:
     solver = get_solver(args.solver)
     check_int("--agent", args.agent, low=0, high=sc.n_agents - 1)
     if args.snapshots and max(args.snapshots) > sc.M:
-        raise ValueError(f"--snapshots must be steps in [0, {sc.M}] (M, the longest a run can take), "
+        raise InputError(f"--snapshots must be steps in [0, {sc.M}] (M, the longest a run can take), "
                          f"got {max(args.snapshots)}")
     _progress_seconds()
     check_out_dir(args.out)
@@ -416,6 +423,7 @@ COMMANDS = {
     "wasserstein": _cmd_wasserstein,
     "bound-trace": _cmd_bound_trace,
     "compare": _cmd_compare,
+    "warmup": _warmup.cmd_warmup,
 }
 
 
@@ -460,13 +468,29 @@ def _main(argv: Sequence[str] | None) -> int:
         return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
     try:
         return COMMANDS[args.command](args)
-    except (UsageError, OutputError, ValueError, TypeError) as exc:
+    except (UsageError, OutputError, InputError) as exc:
         return _error_exit(exc)
     except OSError as exc:  # a file that vanished or could not be read while the command ran
         return _error_exit(OSError(f"{exc.strerror or exc}: {exc.filename!r}" if exc.filename else str(exc)))
     except KeyboardInterrupt:
         print("otbench: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # noqa: BLE001 - anything else is a bug, and says so
+        return _bug_exit(exc)
+
+
+def _bug_exit(exc: BaseException) -> int:
+    """Print the traceback of an unexpected exception and a line saying it is a bug; exit code 1."""
+    import platform
+    import traceback
+
+    if os.environ.get("OTBENCH_DEBUG"):
+        raise exc
+    traceback.print_exception(exc, file=sys.stderr)
+    print(f"otbench: internal error ({type(exc).__name__}): this is a bug in otbench or a library it calls, not "
+          f"a problem with your input; please report it with the command and the traceback above (otbench "
+          f"{__version__}, Python {platform.python_version()})", file=sys.stderr)
+    return EXIT_BUG
 
 
 if __name__ == "__main__":  # pragma: no cover

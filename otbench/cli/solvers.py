@@ -26,7 +26,8 @@ def cmd_solvers(args: argparse.Namespace) -> int:
         print(json.dumps([{"name": i.name, "problem": i.problem, "exact": i.exact, "available": i.available,
                            "version": i.version, "reason": i.reason, "description": i.description,
                            "parameters": {k: v if isinstance(v, (int, float, str, bool, type(None))) else repr(v)
-                                          for k, v in i.parameters.items()}} for i in infos]))
+                                          for k, v in i.parameters.items()},
+                           "schema": i.schema} for i in infos]))
         return 0
     w = max([len(i.name) for i in infos] + [4])
     for kind, title in TITLES.items():

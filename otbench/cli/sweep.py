@@ -19,6 +19,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..errors import InputError
+
 __all__ = ["register", "cmd_sweep", "normalise_argv", "ACTIONS"]
 
 #: The actions of ``otbench sweep``; a first argument that is none of them means ``run``.
@@ -34,7 +36,7 @@ def normalise_argv(argv: list[str]) -> list[str]:
     Raises ``ValueError`` for the retired ``otbench sweep --status DIR`` (use ``sweep status DIR``).
     """
     if argv[:1] == ["sweep"] and any(a == "--status" or a.startswith("--status=") for a in argv[1:]):
-        raise ValueError("`otbench sweep --status DIR` is gone; use `otbench sweep status DIR`")
+        raise InputError("`otbench sweep --status DIR` is gone; use `otbench sweep status DIR`")
     if argv and argv[0] == "sweep" and (len(argv) == 1 or argv[1] not in (*ACTIONS, "-h", "--help")):
         return ["sweep", "run", *argv[1:]]
     return argv

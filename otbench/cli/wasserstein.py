@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["register", "cmd_wasserstein", "read_weighted_points"]
 
 HEADER = ("x", "y", "mass")
@@ -25,22 +27,22 @@ HEADER = ("x", "y", "mass")
 
 def _table(path: Path) -> np.ndarray:
     if not path.is_file():
-        raise ValueError(f"point file {str(path)!r} does not exist")
+        raise InputError(f"point file {str(path)!r} does not exist")
     try:
         if path.suffix.lower() == ".npy":
             return np.asarray(np.load(path, allow_pickle=False), dtype=np.float64)
         with open(path, encoding="utf-8") as fh:
             header = tuple(h.strip().lower() for h in fh.readline().strip().split(","))
         if header != HEADER:
-            raise ValueError(f"point file {str(path)!r}: the first line must be the header 'x,y,mass', "
+            raise InputError(f"point file {str(path)!r}: the first line must be the header 'x,y,mass', "
                              f"got {','.join(header)!r}")
         return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64)
     except (OSError, TypeError) as exc:
-        raise ValueError(f"point file {str(path)!r} could not be read: {exc}") from None
+        raise InputError(f"point file {str(path)!r} could not be read: {exc}") from None
     except ValueError as exc:
         if str(exc).startswith("point file"):
             raise
-        raise ValueError(f"point file {str(path)!r} could not be read as numbers: {exc}") from None
+        raise InputError(f"point file {str(path)!r} could not be read as numbers: {exc}") from None
 
 
 def read_weighted_points(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
@@ -52,12 +54,12 @@ def read_weighted_points(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarra
     path = Path(path)
     arr = _table(path)
     if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] < 1:
-        raise ValueError(f"point file {str(path)!r} must hold k >= 1 rows of 3 columns x, y, mass; got shape {arr.shape}")
+        raise InputError(f"point file {str(path)!r} must hold k >= 1 rows of 3 columns x, y, mass; got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"point file {str(path)!r} has NaN or inf values (coordinates and masses must be finite)")
+        raise InputError(f"point file {str(path)!r} has NaN or inf values (coordinates and masses must be finite)")
     if np.any(arr[:, 2] < 0):
         row = int(np.argmax(arr[:, 2] < 0))
-        raise ValueError(f"point file {str(path)!r}: masses must be >= 0, row {row + 1} has mass {float(arr[row, 2])!r}")
+        raise InputError(f"point file {str(path)!r}: masses must be >= 0, row {row + 1} has mass {float(arr[row, 2])!r}")
     return np.ascontiguousarray(arr[:, :2]), np.ascontiguousarray(arr[:, 2])
 
 
@@ -108,9 +110,9 @@ def _check_solver(name: str) -> None:
     if name == "exact":
         return
     if name not in infos or infos[name].problem != "transport":
-        raise ValueError(f"--solver: unknown transport solver {name!r}; choose exact or one of {', '.join(transport)}")
+        raise InputError(f"--solver: unknown transport solver {name!r}; choose exact or one of {', '.join(transport)}")
     if not infos[name].available:
-        raise ValueError(f"--solver: {name!r} is unavailable here ({infos[name].reason})")
+        raise InputError(f"--solver: {name!r} is unavailable here ({infos[name].reason})")
 
 
 def _write_outputs(args, result) -> list[str]:
@@ -157,13 +159,13 @@ def cmd_wasserstein(args: argparse.Namespace) -> int:
     _check_solver(args.solver)
     for out in (args.plan, args.potentials):
         if out is not None and out.exists() and out.is_dir():
-            raise ValueError(f"output {str(out)!r} is a folder, not a file")
+            raise InputError(f"output {str(out)!r} is a folder, not a file")
     x, a = read_weighted_points(args.source)
     y, b = read_weighted_points(args.target)
     try:
         problem = TransportProblem(x, a, y, b)
     except ValueError as exc:
-        raise ValueError(f"{exc} (a: masses of {str(args.source)!r}, b: masses of {str(args.target)!r})") from None
+        raise InputError(f"{exc} (a: masses of {str(args.source)!r}, b: masses of {str(args.target)!r})") from None
     params = dict(args.param)
     if args.plan is not None and args.solver != "exact":
         params.setdefault("keep_plan", True)

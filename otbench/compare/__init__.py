@@ -1,4 +1,4 @@
-"""Exploration strategies under one metric (issue 15): the numerics the baseline strategies share
+"""Exploration strategies under one metric: the numerics the baseline strategies share
 (:mod:`~otbench.compare.ergodic`, :mod:`~otbench.compare.turns`), the metrics of a run
 (:mod:`~otbench.compare.metrics`) and the comparison runner (:mod:`~otbench.compare.runner`).
 

@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["FourierBasis", "ergodic_metric"]
 
 
@@ -47,10 +49,10 @@ class FourierBasis:
 
     def __post_init__(self) -> None:
         if not isinstance(self.K, int) or isinstance(self.K, bool) or self.K < 1:
-            raise ValueError(f"K must be an integer >= 1, got {self.K!r}")
+            raise InputError(f"K must be an integer >= 1, got {self.K!r}")
         L1, L2 = (float(v) for v in self.domain)
         if not (L1 > 0 and L2 > 0):
-            raise ValueError(f"domain must have width and height > 0, got {self.domain!r}")
+            raise InputError(f"domain must have width and height > 0, got {self.domain!r}")
         k = np.arange(self.K)
         k1, k2 = np.meshgrid(k, k, indexing="ij")
         lam = (1.0 + k1 ** 2 + k2 ** 2) ** -1.5
@@ -74,7 +76,7 @@ class FourierBasis:
         """The mean of ``f_k`` over the points (uniform weights): shape ``(K, K)``."""
         P = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         if len(P) == 0:
-            raise ValueError("coefficients need at least one point")
+            raise InputError("coefficients need at least one point")
         a1, a2 = self._args(P)
         return np.einsum("ni,nj->ij", np.cos(a1), np.cos(a2)) / len(P) / self._h
 

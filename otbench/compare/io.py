@@ -9,7 +9,9 @@ from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
-__all__ = ["comparison_writers", "derived_writers", "rewrite_report", "part_writers", "read_part"]
+from ..errors import InputError
+
+__all__ = ["comparison_writers", "derived_writers", "rewrite_report", "part_writers", "read_part", "runs_provenance"]
 
 
 def derived_writers(curves, runs, settings, scenario: dict, seeds, command: str) -> dict[str, Callable[[Path], None]]:
@@ -20,7 +22,7 @@ def derived_writers(curves, runs, settings, scenario: dict, seeds, command: str)
     summary = summary_table(runs)
     paired = paired_table(runs) if "paper" in set(runs["strategy"]) else None
     bands = band(curves, "w")
-    text = report_markdown(summary, settings, scenario, seeds, command, paired, bands)
+    text = report_markdown(summary, settings, scenario, seeds, command, paired, bands, code=runs_provenance(runs))
     out = {
         "summary.csv": lambda p: summary.to_csv(p, index=False),
         "w_bands.csv": lambda p: bands.to_csv(p, index=False),
@@ -39,9 +41,20 @@ def comparison_writers(result, seeds, command: str) -> dict[str, Callable[[Path]
             **derived_writers(result.curves, result.runs, result.settings, result.scenario, seeds, command)}
 
 
+def runs_provenance(runs) -> dict[str, str]:
+    """``git_commit``, ``git_dirty`` and ``git_source`` of a comparison's runs: the value all runs share,
+    ``"mixed"`` where resumed parts were computed from different code (``runs.parquet`` has each run's), and
+    ``"unknown"`` for runs saved before they were recorded."""
+    out = {}
+    for key in ("git_commit", "git_dirty", "git_source"):
+        values = set(runs[key].fillna("unknown").astype(str).replace("", "unknown")) if key in runs else {"unknown"}
+        out[key] = values.pop() if len(values) == 1 else "mixed"
+    return out
+
+
 def _meta(result, seeds, command: str) -> dict:
     return {"command": command, "settings": asdict(result.settings), "scenario": result.scenario, "seeds": list(seeds),
-            "strategies": list(dict.fromkeys(result.runs["strategy"]))}
+            "strategies": list(dict.fromkeys(result.runs["strategy"])), **runs_provenance(result.runs)}
 
 
 def part_writers(result, seeds, command: str) -> dict[str, Callable[[Path], None]]:
@@ -77,7 +90,7 @@ def read_part(folder, settings, scenario: dict, strategies, seeds):
             "strategies": list(strategies), "seeds": list(seeds)}
     for key, value in want.items():
         if meta.get(key) != value:
-            raise ValueError(f"--resume: {folder} holds a comparison with other {key} ({meta.get(key)!r}, "
+            raise InputError(f"--resume: {folder} holds a comparison with other {key} ({meta.get(key)!r}, "
                              f"this command: {value!r}); use another --out")
     return Comparison(pd.read_parquet(folder / "curves.parquet"), pd.read_parquet(folder / "runs.parquet"),
                       pd.read_parquet(folder / "trajectories.parquet"), settings, scenario)

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["trajectory", "step_grid", "w1", "w1_series", "w2", "coverage", "path_lengths", "time_to", "RunMetrics",
            "run_metrics"]
 
@@ -44,7 +46,7 @@ def trajectory(result, agent: int | None = None) -> tuple[np.ndarray, np.ndarray
 def step_grid(M: int, every: int) -> np.ndarray:
     """The steps the curves are computed at: ``every, 2 every, ...`` and ``M`` (the budget's last step)."""
     if not isinstance(every, int) or isinstance(every, bool) or every < 1:
-        raise ValueError(f"every must be an integer >= 1, got {every!r}")
+        raise InputError(f"every must be an integer >= 1, got {every!r}")
     return np.unique(np.append(np.arange(every, M + 1, every), M)).astype(np.int64)
 
 
@@ -223,9 +225,9 @@ def run_metrics(result, grid: np.ndarray, *, radius: float, eps: float, K: int =
 
     grid = np.asarray(grid, dtype=np.int64)
     if grid.ndim != 1 or grid.size == 0 or np.any(np.diff(grid) <= 0) or grid[0] < 1:
-        raise ValueError("grid must be a non-empty increasing array of steps >= 1")
+        raise InputError("grid must be a non-empty increasing array of steps >= 1")
     if not radius > 0 or not eps > 0:
-        raise ValueError(f"radius and eps must be > 0, got {radius!r} and {eps!r}")
+        raise InputError(f"radius and eps must be > 0, got {radius!r} and {eps!r}")
     Y, n_a = result.samples, result.scenario.n_agents
     st, P = trajectory(result)
     order = np.argsort(st, kind="stable")

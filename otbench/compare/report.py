@@ -76,16 +76,22 @@ def _fmt(v: float, lo: float, hi: float, digits: int) -> str:
     return f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
-def report_markdown(summary, settings, scenario: dict, seeds, command: str, paired=None, bands=None) -> str:
+def report_markdown(summary, settings, scenario: dict, seeds, command: str, paired=None, bands=None,
+                    code=None) -> str:
     """The comparison table (mean and 95 % CI over seeds) with what was run and how it was measured, and the
     paired differences to the paper's method (:func:`paired_table`) and W1 along the run
-    (:func:`curve_markdown` of :func:`band`'s table) when given."""
+    (:func:`curve_markdown` of :func:`band`'s table) when given; ``code``: the runs' ``git_commit``,
+    ``git_dirty`` and ``git_source`` (:func:`otbench.compare.io.runs_provenance`; missing: "unknown")."""
+    from ..provenance import provenance_text
+
     digits = {"coverage": 3, "ergodic": 4, "contacts": 0, "T": 0, "path_length": 0, "us_per_agent_step": 0}
     head = ["strategy", *[SUMMARY_METRICS[c] for c in SUMMARY_METRICS], f"steps to W1 ≤ {settings.eps:g} (reached)"]
     lines = [
         "# Strategy comparison",
         "",
         f"Command: `{command}`",
+        "",
+        f"Code: {provenance_text(code or {})}.",
         "",
         f"Scenario: N = {scenario['N']}, M = {scenario['M']}, {len(scenario['starts'])} agents, "
         f"u_max = {scenario['u_max']}, dt = {scenario['dt']}, r_comm = {scenario['r_comm']}, "

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import check_int
+from ..errors import InputError, InputTypeError
+from ..provenance import provenance
 
 __all__ = ["CompareSettings", "Comparison", "compare", "check_strategies", "concat"]
 
@@ -58,7 +60,7 @@ class CompareSettings:
         for name in ("radius", "eps"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (v > 0 and math.isfinite(v)):
-                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+                raise InputError(f"{name} must be a finite number > 0, got {v!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,12 +97,12 @@ def check_strategies(names: Sequence[str] | None) -> list[str]:
         return known
     names = list(names)
     if not names:
-        raise ValueError("strategies: give at least one strategy name")
+        raise InputError("strategies: give at least one strategy name")
     for n in names:
         get_strategy(n)  # (raises ValueError naming an unknown or unavailable one)
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
-        raise ValueError(f"strategies: {', '.join(dup)} given more than once")
+        raise InputError(f"strategies: {', '.join(dup)} given more than once")
     return names
 
 
@@ -137,11 +139,11 @@ def compare(scenario, strategies: Sequence[str] | None = None, seeds: Sequence[i
     from .metrics import run_metrics, step_grid
 
     if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+        raise InputTypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
     names = check_strategies(strategies)
     seeds = [check_int("seed", s, low=0) for s in seeds]
     if not seeds:
-        raise ValueError("seeds: give at least one seed")
+        raise InputError("seeds: give at least one seed")
     grid = step_grid(scenario.M, settings.every)
     curves, runs, trajs = [], [], []
     for seed in seeds:
@@ -156,7 +158,8 @@ def compare(scenario, strategies: Sequence[str] | None = None, seeds: Sequence[i
                              agent_curves=settings.agent_curves, with_w2=settings.w2,
                              with_agents=settings.agent_w)
             metric_s = time.perf_counter() - t0
-            runs.append(_run_row(name, seed, res, rm, res.timings["wall_seconds"], metric_s))
+            runs.append({**_run_row(name, seed, res, rm, res.timings["wall_seconds"], metric_s),
+                         **provenance().as_dict()})  # per run, so that resumed parts keep their own
             curves.append(pd.DataFrame(_curve_rows(name, seed, rm)))
             st = res.steps
             trajs.append(pd.DataFrame({"strategy": name, "seed": seed, "step": st["step"], "agent": st["agent"],
@@ -172,10 +175,10 @@ def concat(parts: Sequence[Comparison]) -> Comparison:
     import pandas as pd
 
     if not parts:
-        raise ValueError("concat: give at least one comparison")
+        raise InputError("concat: give at least one comparison")
     first = parts[0]
     for p in parts[1:]:
         if p.settings != first.settings or p.scenario != first.scenario:
-            raise ValueError("concat: the comparisons differ in settings or scenario")
+            raise InputError("concat: the comparisons differ in settings or scenario")
     return Comparison(*(pd.concat([getattr(p, name) for p in parts], ignore_index=True)
                         for name in ("curves", "runs", "trajectories")), first.settings, first.scenario)

@@ -22,6 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
+from ..transport.problem import cost_between, pair_costs
+
 __all__ = ["W2Result", "w2_shortlist"]
 
 #: Rows per block of the all-pairs checks (block = rows x m float64).
@@ -49,10 +52,6 @@ class W2Result:
     upper: float
     rounds: int
     arcs: int
-
-
-def _sq_block(x, y):
-    return (x[:, None, 0] - y[None, :, 0]) ** 2 + (x[:, None, 1] - y[None, :, 1]) ** 2
 
 
 def _knn_keys(src, dst, k, m, flip):
@@ -100,7 +99,7 @@ def _violations(x, y, u, v, tol, per_row):
     """Keys of the ``per_row`` most violated arcs of each row (reduced cost below ``-tol``), all pairs."""
     m, out = len(y), []
     for s in range(0, len(x), BLOCK_ROWS):
-        R = _sq_block(x[s:s + BLOCK_ROWS], y) - u[s:s + BLOCK_ROWS, None] - v[None, :]
+        R = cost_between(x[s:s + BLOCK_ROWS], y, 2) - u[s:s + BLOCK_ROWS, None] - v[None, :]
         r, c = np.nonzero(R < -tol)
         if len(r) == 0:
             continue
@@ -112,25 +111,16 @@ def _violations(x, y, u, v, tol, per_row):
     return np.concatenate(out) if out else np.empty(0, np.int64)
 
 
-def _lower_bound(x, a, y, b, v):
-    """Weak-duality bound from ``v``: ``u = v^c`` over all pairs, then ``v = u^c``."""
-    u = np.empty(len(x))
-    v2 = np.full(len(y), np.inf)
-    for s in range(0, len(x), BLOCK_ROWS):
-        u[s:s + BLOCK_ROWS] = (_sq_block(x[s:s + BLOCK_ROWS], y) - v[None, :]).min(axis=1)
-    for s in range(0, len(x), BLOCK_ROWS):
-        np.minimum(v2, (_sq_block(x[s:s + BLOCK_ROWS], y) - u[s:s + BLOCK_ROWS, None]).min(axis=0), out=v2)
-    return math.fsum(np.concatenate([a * u, b * v2]).tolist())
-
-
-def _upper_bound(x, a, y, b, G):
-    """The squared cost of the plan ``G`` rounded onto the marginals (a feasible plan)."""
-    from ..transport.certificate import as_coo_parts, round_to_marginals
+def _certified(x, a, y, b, G, v, scale):
+    """``(lower, upper)`` on the squared-cost optimum of the measures as given, proven in floating point
+    (:func:`otbench.transport.certificate.certify` with ``power = 2``): ``G`` and ``v`` of the normalized
+    problem (coordinates / ``scale``, total 1) scaled back."""
+    from ..transport.certificate import certify
     from ..transport.problem import TransportProblem
 
-    coo, _ = round_to_marginals(TransportProblem(x, a, y, b), G)
-    r, c, d = as_coo_parts(coo)
-    return math.fsum((d * ((x[r, 0] - y[c, 0]) ** 2 + (x[r, 1] - y[c, 1]) ** 2)).tolist())
+    problem = TransportProblem(x, a, y, b)
+    cert = certify(problem, G * problem.total, (None, np.asarray(v, float) * (scale * scale)), power=2)
+    return cert.lower, cert.upper
 
 
 def w2_shortlist(x: np.ndarray, a: np.ndarray, y: np.ndarray, b: np.ndarray, *, k: int = 20,
@@ -155,12 +145,12 @@ def w2_shortlist(x: np.ndarray, a: np.ndarray, y: np.ndarray, b: np.ndarray, *, 
     x, y = np.asarray(x, np.float64), np.asarray(y, np.float64)
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
     if x.ndim != 2 or y.ndim != 2 or x.shape[1] != 2 or y.shape[1] != 2 or len(a) != len(x) or len(b) != len(y):
-        raise ValueError("x, y must be (n, 2), (m, 2) with masses a (n,), b (m,)")
+        raise InputError("x, y must be (n, 2), (m, 2) with masses a (n,), b (m,)")
     if not (np.all(a > 0) and np.all(b > 0)):
-        raise ValueError("masses a and b must be > 0")
+        raise InputError("masses a and b must be > 0")
     if cells is not None and (isinstance(cells, bool) or not isinstance(cells, (int, np.integer))
                               or not 0 <= cells <= 10_000):
-        raise ValueError(f"cells must be None (automatic) or an integer in [0, 10000], got {cells!r}")
+        raise InputError(f"cells must be None (automatic) or an integer in [0, 10000], got {cells!r}")
     cells = max(1, min(AUTO_CELLS, min(len(x), len(y)) // 3)) if cells is None else int(cells)
     scale = float(np.ptp(np.concatenate([x, y]), axis=0).max()) or 1.0
     xs, ys, an, bn = x / scale, y / scale, a / a.sum(), b / b.sum()  # the simplex's tolerances are absolute
@@ -168,7 +158,7 @@ def w2_shortlist(x: np.ndarray, a: np.ndarray, y: np.ndarray, b: np.ndarray, *, 
     while True:
         rounds += 1
         i, j = np.divmod(keys, m)
-        cost = np.maximum((xs[i, 0] - ys[j, 0]) ** 2 + (xs[i, 1] - ys[j, 1]) ** 2, np.finfo(float).tiny)
+        cost = np.maximum(pair_costs(xs[i, 0] - ys[j, 0], xs[i, 1] - ys[j, 1], 2), np.finfo(float).tiny)
         G, log = ot.emd(an, bn, sp.coo_array((cost, (i, j)), shape=(len(xs), m)), numItermax=1_000_000_000,
                         log=True, check_marginals=False, center_dual=False)
         if log.get("warning") is not None:
@@ -178,9 +168,7 @@ def w2_shortlist(x: np.ndarray, a: np.ndarray, y: np.ndarray, b: np.ndarray, *, 
         if len(new) == 0 or rounds >= max_rounds:
             break
         keys = _unique(np.concatenate([keys, new]))
-    lower, upper = _lower_bound(xs, an, ys, bn, v), _upper_bound(xs, an, ys, bn, G)
+    lower, upper = _certified(x, a, y, b, G, v, scale)
     if not upper - lower <= rtol * abs(upper):
         raise RuntimeError(f"W2 not certified after {rounds} round(s): gap {upper - lower:.3e} of {upper:.3e}")
-    f = scale * scale * float(a.sum())
-    return W2Result(value=math.sqrt(max(upper, 0.0) * f), lower=lower * f, upper=upper * f, rounds=rounds,
-                    arcs=int(len(keys)))
+    return W2Result(value=math.sqrt(max(upper, 0.0)), lower=lower, upper=upper, rounds=rounds, arcs=int(len(keys)))

@@ -10,6 +10,8 @@
 :mod:`.planner`             the cheapest of the ``h!`` paths (eq. 4-5)
 :mod:`.motion`              the move (eq. 8)
 :mod:`.spatial`             the grid index of the indexed path
+:mod:`.kernel_cache`        whether a path's kernels are loaded, in numba's cache, or absent (``path="auto"``)
+:mod:`.warmup`              :func:`otbench.warmup`: compile the default choices' kernels once
 ``_kernels``, ...           the numba kernels (private; the numpy stages are the reference)
 ==========================  =====================================================
 

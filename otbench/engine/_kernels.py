@@ -59,9 +59,18 @@ if os.environ.get("OTBENCH_DISABLE_NUMBA", "") in ("", "0"):
 AVAILABLE = numba is not None
 
 
+#: Every kernel :func:`_jit` made, in order (:mod:`otbench.engine.kernel_cache` reads their public
+#: ``signatures`` and ``py_func``).
+JITTED: list = []
+
+
 def _jit(f):
     # error_model="numpy": x / 0.0 is inf or nan as in numpy, not ZeroDivisionError
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(f) if AVAILABLE else f
+    if not AVAILABLE:
+        return f
+    d = numba.njit(cache=True, nogil=True, error_model="numpy")(f)
+    JITTED.append(d)
+    return d
 
 
 def load():

@@ -6,6 +6,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["neighbours_of", "component_of", "merge_views", "contact_group"]
 
 
@@ -54,7 +56,7 @@ def contact_group(
         return component_of(k, positions, present, r_comm)
     if comm == "pairwise":
         return sorted([k, *neighbours_of(k, positions, present, r_comm)])
-    raise ValueError(f"comm must be 'relay', 'pairwise' or 'off', got {comm!r}")
+    raise InputError(f"comm must be 'relay', 'pairwise' or 'off', got {comm!r}")
 
 
 def merge_views(views: np.ndarray, k: int, group: Sequence[int], comm: str) -> None:
@@ -75,4 +77,4 @@ def merge_views(views: np.ndarray, k: int, group: Sequence[int], comm: str) -> N
             np.minimum(views[k], views[q], out=views[k])
             views[q] = views[k]
     else:
-        raise ValueError(f"merge_views: comm must be 'relay' or 'pairwise', got {comm!r}")
+        raise InputError(f"merge_views: comm must be 'relay' or 'pairwise', got {comm!r}")

@@ -1,149 +1,217 @@
-"""Whether numba's on-disk cache holds a speed path's kernels, and the numpy seconds spent instead.
+"""Whether a speed path's compiled kernels are ready: loaded in this process, in numba's on-disk cache, or not.
 
-``path="auto"`` (:func:`otbench.engine.paths.auto_path`) weighs compiling the kernels of the
-fastest path against running the numpy reference; it needs to know whether they are compiled
-already. numba caches each kernel in its own index file (beside the source, in ``__pycache__``,
-or under ``NUMBA_CACHE_DIR``), valid while the source file's time stamp and size and numba's
-version are unchanged. After a path's kernels were compiled or loaded (the engine's warm-up),
-:func:`record_warm` writes the names of the kernels that then hold code into a small file,
-``otbench-kernels.json``, in numba's cache folder of the engine's kernels; :func:`cached` says
-whether every kernel named there for a path still has a valid index (numba's own check).
+``path="auto"`` (:func:`otbench.engine.paths.auto_path`) takes the fastest path when its kernels
+need no compiling. :func:`state` says which of three cases holds for a *kernel set* (the key of
+:func:`kernel_key`: the path, the readings, planner and strategy that choose which kernels a run
+calls), by reading files and public attributes only, never numba's private API:
 
-The same file keeps the *rent*: the seconds that runs on the numpy reference path spent
-instead of compiling (:func:`add_rent`, :func:`rent`), over processes, so that a command run
-again and again compiles the kernels once the numpy runs have cost about as much as compiling
-(the ski-rental rule, which never spends more than twice the better of the two choices).
+``"loaded"``
+    every kernel the manifest (below) names for the set holds compiled code in this process
+    (numba's public ``Dispatcher.signatures``), as after a warm-up or a run in this process (where
+    numba has no writable cache there is no manifest, so a set is never "loaded": every run then
+    decides as for "absent", the same way each time);
+``"cached"``
+    the set's manifest entry (below) is valid: numba's index file of every kernel of the set exists
+    where numba keeps it, is no older than the kernels' sources (numba stamps an index with its
+    source's modification time), and the sources' content, numba's and Python's versions are those
+    the entry was written with;
+``"absent"``
+    anything else: nothing was warmed up here, the cache was deleted, a kernel's source changed,
+    another numba, or no writable cache (numba then compiles in memory only).
 
-Nothing here compiles or loads a kernel. Any problem with the file (absent, unreadable,
-unwritable, another version) reads as "not cached" and "no rent": the run is the same either
-way, only its speed differs.
+The manifest, ``otbench-kernels.json``, is this project's own file. After the engine compiled or
+loaded a kernel set (:func:`otbench.engine.loop.explore`'s warm-up, or :func:`otbench.warmup`),
+:func:`record` writes into it the names of the set's kernels (every engine kernel that then holds
+code in the process: a superset of the set's, which can only make "cached" stricter) and the paths of their index files
+(``<module>.<function>-<line>.py<X><Y>.nbi``, found by name in the folders numba caches in, in
+numba's documented order: ``$NUMBA_CACHE_DIR/engine_<sha1 of the folder>`` where that is set, and
+then only there; else the ``__pycache__`` beside the kernels' sources, then the user-wide
+``~/.cache/numba/engine_<sha1>``), with the sha-256 of
+the kernels' sources and the two versions. It lives in the folder of those index files, so deleting
+numba's cache deletes it too. Reading it imports nothing (numba's version comes from the package's
+metadata): a run that takes the numpy path never imports numba.
+
+Nothing here compiles or loads a kernel. A wrong answer costs time only (a run that compiles
+after all, or runs on numpy), never a different run: every path gives the same run.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+import sys
 import tempfile
+from pathlib import Path
 
-__all__ = ["MARKER", "cached", "record_warm", "rent", "process_rent", "add_rent", "cache_folder"]
+__all__ = ["MANIFEST", "STATES", "kernel_key", "numba_available", "state", "on_disk", "loaded", "record", "manifest_folder",
+           "cache_folders", "source_digest"]
 
-#: The file's name, in numba's cache folder of :mod:`otbench.engine._kernels`.
-MARKER = "otbench-kernels.json"
+#: The manifest's file name, in the folder of numba's index files of the engine's kernels.
+MANIFEST = "otbench-kernels.json"
 
-_RENT: dict[str, float] = {}  # rent by key in this process (where the file cannot be written)
+#: What :func:`state` returns, readiest first.
+STATES = ("loaded", "cached", "absent")
+
+#: The engine's kernel modules (their sources are hashed into the manifest).
+KERNEL_MODULES = ("_kernels", "_plan_kernels", "_turn_kernels", "_agent_kernels", "_motion_kernels", "_dot_kernels")
+
+_ENGINE = Path(__file__).resolve().parent
+_FORMAT = 1
 
 
-def _modules():
-    from . import _agent_kernels, _dot_kernels, _kernels, _motion_kernels, _plan_kernels, _turn_kernels
+def kernel_key(scenario, path: str, strategy, planner: str) -> str:
+    """The kernel set a run calls: its path and the readings, planner and strategy that choose its kernels."""
+    rd = scenario.readings
+    return "|".join(map(str, (path, rd.neighbours, rd.comm != "off", scenario.h >= 6, planner, strategy.name)))
 
-    mods = (_kernels, _plan_kernels, _turn_kernels, _agent_kernels, _motion_kernels, _dot_kernels)
-    return mods if _kernels.AVAILABLE else ()
+
+def numba_available() -> bool:
+    """Whether the kernels can run here: numba is installed and ``OTBENCH_DISABLE_NUMBA`` is unset (or "0").
+
+    Found without importing numba (``importlib.util.find_spec``)."""
+    import importlib.util
+
+    if os.environ.get("OTBENCH_DISABLE_NUMBA", "") not in ("", "0"):
+        return False
+    return importlib.util.find_spec("numba") is not None
 
 
-def _dispatchers() -> dict[str, object]:
-    """Every numba kernel of the engine by ``module.name`` (none without numba)."""
-    out = {}
-    for mod in _modules():
-        for name, v in vars(mod).items():
-            if getattr(v, "_cache", None) is not None and hasattr(v, "signatures") and v.__module__ == mod.__name__:
-                out[f"{mod.__name__.rsplit('.', 1)[-1]}.{name}"] = v
+def cache_folders() -> list[Path]:
+    """The folders numba may cache the engine's kernels in, in numba's documented order of lookup."""
+    tag = f"{_ENGINE.name}_{hashlib.sha1(str(_ENGINE).encode()).hexdigest()}"
+    if os.environ.get("NUMBA_CACHE_DIR"):  # (numba then caches there and nowhere else)
+        return [Path(os.environ["NUMBA_CACHE_DIR"]) / tag]
+    out = [_ENGINE / "__pycache__"]
+    home = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    out.append(Path(home) / "numba" / tag)
     return out
 
 
-def cache_folder() -> str | None:
-    """numba's cache folder of the engine's kernels (where :data:`MARKER` lives), or None without numba."""
-    for d in _dispatchers().values():
-        return d._cache.cache_path
-    return None
+def source_digest() -> str:
+    """sha-256 of the engine's kernel sources, numba's version and Python's (what the manifest is valid for)."""
+    from importlib.metadata import PackageNotFoundError, version
 
-
-def _read() -> dict:
-    folder = cache_folder()
-    if folder is None:
-        return {}
+    h = hashlib.sha256()
+    for name in KERNEL_MODULES:
+        h.update((_ENGINE / f"{name}.py").read_bytes())
     try:
-        with open(os.path.join(folder, MARKER), encoding="utf-8") as f:
-            data = json.load(f)
-    except (OSError, ValueError):
-        return {}
-    from . import _kernels
-
-    ok = isinstance(data, dict) and data.get("numba") == _kernels.numba.__version__
-    return data if ok else {}
+        h.update(version("numba").encode())
+    except PackageNotFoundError:
+        return ""
+    h.update(f"{sys.version_info[0]}.{sys.version_info[1]}{getattr(sys, 'abiflags', '')}".encode())
+    return h.hexdigest()
 
 
-def _write(data: dict) -> None:
-    folder = cache_folder()
-    if folder is None:
-        return
-    from . import _kernels
-
-    data["numba"] = _kernels.numba.__version__
-    try:
-        os.makedirs(folder, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".otbench-kernels-", suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(data, f, indent=1, sort_keys=True)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, os.path.join(folder, MARKER))
-    except OSError:  # (an unwritable cache: numba cannot cache there either)
+def _manifest() -> tuple[Path | None, dict]:
+    """The first manifest found in :func:`cache_folders` and its content (``{}`` where none is readable)."""
+    for folder in cache_folders():
         try:
-            os.unlink(tmp)
-        except (OSError, UnboundLocalError):
-            pass
+            data = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if isinstance(data, dict) and data.get("format") == _FORMAT:
+            return folder, data
+    return None, {}
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+def manifest_folder() -> Path | None:
+    """The folder of the manifest (numba's cache folder of the engine's kernels), or None where there is none."""
+    return _manifest()[0]
 
 
-def _valid_index(dispatcher) -> bool:
-    try:
-        return bool(dispatcher._cache._cache_file._load_index())
-    except Exception:  # (numba's private API changed, or an unreadable index: treat as not cached)
+def on_disk(key: str) -> bool:
+    """Whether numba's on-disk cache holds every kernel of ``key`` for these sources and versions (the manifest)."""
+    _, data = _manifest()
+    entry = data.get("keys", {}).get(key)
+    if not entry or not entry.get("index") or data.get("sources") != source_digest():
+        return False
+    newest = max(os.stat(_ENGINE / f"{m}.py").st_mtime for m in KERNEL_MODULES)
+    try:  # (numba stamps an index with its source's mtime: a source touched since reads as stale)
+        return all(os.stat(p).st_mtime >= newest for p in entry["index"])
+    except OSError:
         return False
 
 
-def cached(key: str) -> bool:
-    """Whether numba's cache holds every kernel that the warm-up of ``key`` compiled or loaded."""
-    names = _read().get("warm", {}).get(key)
+def _dispatchers() -> dict[str, object]:
+    """The engine's numba kernels by ``module.function`` (those :func:`otbench.engine._kernels._jit` made)."""
+    from . import _kernels
+
+    if not _kernels.AVAILABLE:
+        return {}
+    from . import _agent_kernels, _dot_kernels, _motion_kernels, _plan_kernels, _turn_kernels  # noqa: F401
+
+    engine = {f"{__package__}.{m}" for m in KERNEL_MODULES}
+    return {f"{d.py_func.__module__.rsplit('.', 1)[-1]}.{d.py_func.__name__}": d
+            for d in _kernels.JITTED if d.py_func.__module__ in engine}
+
+
+def loaded(key: str) -> bool:
+    """Whether every kernel the manifest names for ``key`` holds compiled code in this process (no import)."""
+    if f"{__package__}._kernels" not in sys.modules:
+        return False
+    _, data = _manifest()
+    names = data.get("keys", {}).get(key, {}).get("kernels")
     if not names:
         return False
     disp = _dispatchers()
-    return all(n in disp and _valid_index(disp[n]) for n in names)
+    return all(n in disp and disp[n].signatures for n in names)
 
 
-def record_warm(key: str) -> None:
-    """After the warm-up of ``key``: name the kernels that hold code, if numba's cache has an index for each."""
+def state(key: str) -> str:
+    """``"loaded"``, ``"cached"`` or ``"absent"`` for the kernel set ``key`` (the module docstring says how)."""
+    if loaded(key):
+        return "loaded"
+    return "cached" if on_disk(key) else "absent"
+
+
+def _index_file(d) -> Path | None:
+    """numba's index file of the kernel ``d``, by its documented name, in the first folder that holds one."""
+    f = d.py_func
+    prefix = f"{Path(f.__code__.co_filename).stem}.{f.__qualname__}-{f.__code__.co_firstlineno}.py"
+    for folder in cache_folders():
+        try:
+            hits = sorted(p for p in folder.glob(prefix + "*.nbi"))
+        except OSError:
+            continue
+        if hits:
+            return hits[0]
+    return None
+
+
+def record(key: str) -> Path | None:
+    """After ``key``'s kernels were compiled or loaded: write their names and index files into the manifest.
+
+    Returns the manifest's folder, or None where numba keeps no index for some kernel (no writable cache)."""
     disp = _dispatchers()
     names = sorted(n for n, d in disp.items() if d.signatures)
-    if not names or not all(_valid_index(disp[n]) for n in names):
-        return  # (nothing cached: numba could not write its cache, or caching is off)
-    data = _read()
-    data.setdefault("warm", {})[key] = names
-    data.get("rent", {}).pop(key, None)
-    _write(data)
+    index = [_index_file(disp[n]) for n in names]
+    if not names or None in index:
+        return None
+    folder = index[0].parent
+    old_folder, data = _manifest()
+    if old_folder != folder or data.get("sources") != source_digest():
+        data = {}
+    data.update(format=_FORMAT, sources=source_digest())
+    data.setdefault("keys", {})[key] = {"kernels": names, "index": [str(p) for p in index]}
+    _write(folder / MANIFEST, data)
+    return folder
 
 
-def rent(key: str) -> float:
-    """Seconds that runs on the numpy reference path spent instead of compiling ``key``'s kernels."""
-    return max(_RENT.get(key, 0.0), float(_read().get("rent", {}).get(key, 0.0)))
-
-
-def process_rent(key: str) -> float:
-    """``key``'s rent as this process knows it (no file read, no numba import)."""
-    return _RENT.get(key, 0.0)
-
-
-def add_rent(key: str, seconds: float, *, persist: bool = True) -> None:
-    """Add ``seconds`` of a numpy reference run to ``key``'s rent (in this process, and in the file if ``persist``)."""
-    if not persist:  # (a run that never imported numba: the file's folder is numba's to say)
-        _RENT[key] = process_rent(key) + max(0.0, float(seconds))
-        return
-    total = rent(key) + max(0.0, float(seconds))
-    _RENT[key] = total
-    data = _read()
-    data.setdefault("rent", {})[key] = total
-    _write(data)
+def _write(path: Path, data: dict) -> None:
+    """Write ``data`` to ``path`` by a rename (an unwritable folder leaves things as they were)."""
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".otbench-kernels-", suffix=".tmp")
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(data, f, indent=1, sort_keys=True)
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)
+        os.replace(tmp, path)
+    except OSError:
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass

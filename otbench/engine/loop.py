@@ -31,8 +31,10 @@ from .._checks import check_choice
 from ..registry import get_solver, solver_class
 from ..result import ExplorationResult
 from ..scenario import Scenario, draw_samples, validate_samples
-from ..steplp import NUMPY_ONLY, BaseSolver
-from .paths import PATHS, REFERENCE_MAX_H, AutoChoice, HandOut, auto_path, choose_path, tiny_run
+from ..steplp import BaseSolver
+from . import kernel_cache
+from ..errors import InputError, InputTypeError
+from .paths import REFERENCE_MAX_H, AutoChoice, HandOut, auto_path, choose_path
 from .planner import PLANNERS
 from .state import Observer, RunState, StepState, resolve_w_ub_every
 from .strategy import BaseStrategy, get_strategy
@@ -100,13 +102,15 @@ def explore(
     path : {"auto", "indexed", "compiled", "reference"}
         The speed path (:mod:`otbench.engine.paths`); every path gives the same
         run. ``"auto"``: the fastest that supports the choices (``indexed``
-        needs the built-in greedy and no observer; ``compiled`` needs numba)
-        where its kernels are compiled in this process or in numba's cache;
-        where they are not, a small run takes the numpy reference path with no
-        compiled kernel at all, by the cost model of
-        :func:`~otbench.engine.paths.auto_path` (compiling costs seconds; see
-        ``docs/architecture.md``). The result's ``path`` and ``path_reason`` say
-        which path ran and why.
+        needs the built-in greedy and no observer; ``compiled`` needs numba),
+        or the numpy reference with no compiled kernel at all, by
+        :func:`~otbench.engine.paths.auto_path`: a pure function of the
+        scenario's size, these choices and whether that path's kernels are
+        ready (loaded in this process or valid in numba's on-disk cache,
+        :func:`~otbench.engine.kernel_cache.state`), never of earlier runs'
+        timings. ``otbench warmup`` (:func:`otbench.warmup`) makes them ready;
+        see ``docs/architecture.md``. The result's ``path`` and ``path_reason``
+        say which path ran and why.
 
     Returns
     -------
@@ -122,8 +126,8 @@ def explore(
     ``readings.bound``; both are kept in mass x distance.
 
     ``timings`` holds ``wall_seconds`` (the main loop), ``compile_seconds``
-    (compiling or loading the kernels, before the loop: 0 once done in this
-    process) and the seconds of the loop's stages: ``contact`` (eq. 9),
+    (compiling or loading the kernels, before the loop: 0 where they were
+    loaded in this process already) and the seconds of the loop's stages: ``contact`` (eq. 9),
     ``turn`` (the strategy: candidates, plan, move and hand-out), ``solve``
     (the part of ``turn`` in the per-step solver and its check; NaN on the
     indexed path, whose greedy hand-out is fused with the search), ``bound``
@@ -131,32 +135,28 @@ def explore(
     path with the paper's strategy), all of it is in ``turn``: ``contact`` and
     ``bound`` read 0.
     """
-    run, views, turn, hand, every, compile_seconds, choice, key = _prepare(
+    run, views, turn, hand, every, compile_seconds, choice = _prepare(
         scenario, samples, solver, on_failure, observers, planner, w_ub_every, strategy, path)
-    if not choice.numpy_only:
-        result = _loop(run, views, turn, hand, every, compile_seconds, tuple(observers), progress)
-    else:  # no kernel anywhere in this run: the step solver and its check run their numpy code too
-        token = NUMPY_ONLY.set(True)
-        try:
-            result = _loop(run, views, turn, hand, every, compile_seconds, tuple(observers), progress)
-        finally:
-            NUMPY_ONLY.reset(token)
-        from . import kernel_cache
-
-        kernel_cache.add_rent(key, result.timings["wall_seconds"], persist=not choice.tiny)
+    result = _loop(run, views, turn, hand, every, compile_seconds, tuple(observers), progress)
     return replace(result, path=views.name + (" (numpy only)" if choice.numpy_only else ""), path_reason=choice.reason)
 
 
 def _loop(run, views, turn, hand, every, compile_seconds, observers, progress) -> ExplorationResult:
     """The loop of Algorithm 1 (steps 1-5 of the module docstring), from the prepared run."""
-    clock = time.perf_counter
+    t_start = time.perf_counter()
+    turns = _steps(run, views, turn, every, observers, progress)
+    return run.result(hand.solver.name, _timings(time.perf_counter() - t_start, compile_seconds, turns.seconds(),
+                                                 views))
+
+
+def _steps(run, views, turn, every, observers, progress, last: float = math.inf):
+    """Steps 1, 2, ... of Algorithm 1 until the run ends (or after step ``last``); returns the turns object."""
     stages = StagedTurn(run, views, turn, every, observers)
     turns = views.whole_turns(turn, stages)  # (stages, or the path's own whole turn)
     play = turns.play
     agents = range(run.n_agents)
-    t_start = clock()
     step = 0
-    while run.status == "completed":
+    while run.status == "completed" and step < last:
         step += 1
         if step > run.M:  # (the guard reads the run's state)
             turns.sync()
@@ -172,7 +172,7 @@ def _loop(run, views, turn, hand, every, compile_seconds, observers, progress) -
         if progress is not None:
             progress(step)
     turns.sync()
-    return run.result(hand.solver.name, _timings(clock() - t_start, compile_seconds, turns.seconds(), views))
+    return turns
 
 
 class StagedTurn:
@@ -240,9 +240,9 @@ def _w_ub(run: RunState, views, k: int, group: list[int]) -> float:
 
 
 def _prepare(scenario, samples, solver, on_failure, observers, planner, w_ub_every, strategy, path):
-    """Check every argument, then set up the state, the speed path and the strategy's turn."""
+    """Check every argument, pick the speed path, warm its kernels up, then set up the state and the turn."""
     if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+        raise InputTypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
     check_choice("on_failure", on_failure, ON_FAILURE)
     check_choice("planner", planner, ENGINE_PLANNERS)
     check_choice("path", path, ENGINE_PATHS)
@@ -254,111 +254,88 @@ def _prepare(scenario, samples, solver, on_failure, observers, planner, w_ub_eve
     trusted = type(solver_obj) is solver_class("greedy")
     fallback = get_solver("greedy") if on_failure == "greedy" and not trusted else None
     observers = tuple(observers)
-    small = _tiny(path, scenario, strat, planner, trusted, bool(observers))
-    if small is not None:  # (numpy only, and numba not even imported)
-        (choice, key), kern = small, None
-        cls = choice.cls
-    else:
-        from . import _kernels as kernels_module  # (imported here: `import otbench` stays numba-free)
+    choice, kern, key = _pick_path(path, scenario, strat, planner, trusted, bool(observers))
+    compile_seconds = 0.0
+    if kern is not None and not kernel_cache.loaded(key):
+        compile_seconds = _warm_up(scenario, Y, choice.cls, kern, strat, planner, observers, key)
+    hand = HandOut(solver_obj, fallback, trusted, bool(observers))
+    run, views, turn = _build(scenario, Y, choice.cls, kern, hand, strat, planner, every)
+    return run, views, turn, hand, every, compile_seconds, choice
 
-        kern = kernels_module.load()
-        cls = choose_path(path if path != "auto" else _auto(strat), kernels=kern is not None, greedy=trusted,
-                          observers=bool(observers))
-        if cls.name not in strat.paths:
-            raise ValueError(f"strategy {strat.name!r} runs on the path(s) {', '.join(strat.paths)}, not {cls.name!r}")
-        key = _warm_key(scenario, cls.name, strat, planner)
-        choice = _choose(path, cls, scenario, strat, key, kern is not None)
-        if choice.numpy_only:
-            cls, kern = choice.cls, None
-    compile_seconds = _warm_up(scenario, Y, cls.name, strat, planner, observers) if kern else 0.0
+
+def _build(scenario, Y, cls, kern, hand: HandOut, strat, planner: str, every: int):
+    """The run's state, its speed path ``cls`` (its kernels ``kern``, or None: no compiled code at all, the step
+    solver's and ``check_plan``'s included) and the strategy's turn."""
     rd = scenario.readings
     run = RunState(scenario, Y)
     n_select = scenario.h if rd.neighbours == "knn" else max(scenario.h, rd.max_candidates)
     views = cls(run, kern, comm=rd.comm, r_comm=scenario.r_comm, n_select=n_select, every=every,
-                bounded_moves=strat.bounded_moves)
-    hand = HandOut(solver_obj, fallback, trusted, bool(observers))
+                bounded_moves=strat.bounded_moves, solver_kernels=kern is not None)
     # (W_UB at step 0 by the reference's own expression on every path: the views are full)
     run.record_start([float(np.dot(run.views[k], np.hypot(views.Yx - x, views.Yy - y))) * run.unit
                       for k, (x, y) in enumerate(run.positions)])
-    return run, views, strat.start(run, views, hand, planner), hand, every, compile_seconds, choice, key
+    return run, views, strat.start(run, views, hand, planner)
 
 
-def _tiny(path: str, scenario, strat, planner: str, greedy: bool, observers: bool):
-    """``(choice, key)`` for a run too small to be worth loading kernels (:func:`tiny_run`), else None."""
-    if path != "auto" or "reference" not in strat.paths or scenario.h > REFERENCE_MAX_H:
-        return None
-    try:
-        fast = choose_path(_auto(strat), kernels=True, greedy=greedy, observers=observers)
-    except ValueError:  # (the usual route says why)
-        return None
-    from . import kernel_cache
+def _pick_path(path: str, scenario, strat, planner: str, greedy: bool, observers: bool):
+    """``(choice, kernels, key)``: the path that runs (:class:`AutoChoice`), the kernel module (None: no compiled
+    code in this run) and the run's kernel set (:func:`~otbench.engine.kernel_cache.kernel_key`).
 
-    key = _warm_key(scenario, fast.name, strat, planner)
-    choice = tiny_run(scenario, fast, warm=key in _WARM, rent=kernel_cache.process_rent(key), reference_ok=True)
-    return None if choice is None else (choice, key)
+    For ``path="auto"`` the choice is :func:`auto_path`'s, made before numba is imported: a run that takes the
+    numpy reference never imports it."""
+    if path == "auto":
+        fast = choose_path(_auto(strat), kernels=kernel_cache.numba_available(), greedy=greedy, observers=observers)
+    else:
+        fast = None
+    if fast is not None and fast.name != "reference":
+        _check_strategy_path(strat, fast)
+        key = kernel_cache.kernel_key(scenario, fast.name, strat, planner)
+        ok = "reference" in strat.paths and scenario.h <= REFERENCE_MAX_H
+        choice = auto_path(fast, scenario, cache=kernel_cache.state(key), reference_ok=ok)
+        if choice.numpy_only:
+            return choice, None, key
+    from . import _kernels as kernels_module  # (imported here: `import otbench` stays numba-free)
 
-
-def _choose(path: str, cls, scenario, strat, key: str, kernels: bool) -> AutoChoice:
-    """The path named, or ``path="auto"``'s choice between ``cls`` and the numpy reference (:func:`auto_path`)."""
+    kern = kernels_module.load()
     if path != "auto":
-        return AutoChoice(cls, False, "asked for")
-    if not kernels:
-        return auto_path(PATHS["reference"], scenario, warm=False, cached=False, rent=0.0, reference_ok=True)
-    from . import kernel_cache
-
-    warm = key in _WARM
-    cached = not warm and kernel_cache.cached(key)
-    ok = "reference" in strat.paths and scenario.h <= REFERENCE_MAX_H
-    rent = kernel_cache.rent(key) if ok and not (warm or cached) else 0.0
-    return auto_path(cls, scenario, warm=warm, cached=cached, rent=rent, reference_ok=ok)
+        cls = choose_path(path, kernels=kern is not None, greedy=greedy, observers=observers)
+        choice = AutoChoice(cls, False, "asked for")
+    elif fast is None or fast.name == "reference" or kern is None:
+        cls = choose_path(_auto(strat), kernels=kern is not None, greedy=greedy, observers=observers)
+        choice = auto_path(cls, scenario, cache="absent", reference_ok=True)
+    _check_strategy_path(strat, choice.cls)
+    return choice, kern, kernel_cache.kernel_key(scenario, choice.cls.name, strat, planner)
 
 
-def _warm_key(scenario, path: str, strat, planner: str) -> str:
-    """What picks a run's set of kernels: the path and the readings, planner and strategy that choose kernels."""
-    rd = scenario.readings
-    return "|".join(map(str, (path, rd.neighbours, rd.comm != "off", scenario.h >= 6, planner, strat.name)))
+def _check_strategy_path(strat, cls) -> None:
+    if cls.name not in strat.paths:
+        raise InputError(f"strategy {strat.name!r} runs on the path(s) {', '.join(strat.paths)}, not {cls.name!r}")
 
 
-#: The kernel sets this process has compiled (or loaded from numba's cache): keys of :func:`_warm_key`.
-_WARM: set[str] = set()
+def _warm_up(scenario, Y, cls, kern, strat, planner, observers, key: str, steps: int = 3) -> float:
+    """Seconds to compile or load the kernels of this run (the kernel set ``key``), spent before its loop.
 
-
-class _StopWarmUp(Exception):
-    """Raised by the warm-up run's progress callback to end it after a few steps."""
-
-
-def _warm_up(scenario, Y, path, strat, planner, observers, steps: int = 3) -> float:
-    """Seconds to compile or load the kernels of this run, spent before its loop (once per kernel set and process).
-
-    A kernel compiles on its first call. The first ``steps`` steps of the same
-    scenario, samples, path and strategy with ``r_comm = inf`` (so that the
-    merges run too) make those first calls and take no other code path (a
-    shortened run, e.g. ``M = 2``, would compile kernels the real run never
-    calls), so that ``wall_seconds`` times the exploration only. They run the
-    registry's greedy and a fresh instance of the strategy, never the caller's
-    solver or observers (a solver that counts its calls sees only the run's).
-    Branches the first steps do not reach compile later, inside the loop.
+    A kernel compiles (or loads from numba's cache) on its first call. The
+    first ``steps`` steps of the same scenario, samples, path and strategy with
+    ``r_comm = inf`` (so that the merges run too) make those first calls and
+    take no other code path (a shortened run, e.g. ``M = 2``, would compile
+    kernels the real run never calls), so that ``wall_seconds`` times the
+    exploration only. They run the registry's greedy and a fresh instance of the
+    strategy, never the caller's solver or observers (a solver that counts its
+    calls sees only the run's). Branches the first steps do not reach compile
+    later, inside the loop. Then the kernel set is named in numba's cache
+    folder (:func:`~otbench.engine.kernel_cache.record`), so that
+    :func:`~otbench.engine.kernel_cache.state` reads it as ready.
     """
-    key = _warm_key(scenario, path, strat, planner)
-    if key in _WARM:
-        return 0.0
-    _WARM.add(key)
-
-    def stop(step: int) -> None:
-        if step >= steps:
-            raise _StopWarmUp
-
     t0 = time.perf_counter()
-    try:  # (the registry's greedy and a fresh strategy: nothing of the caller's objects is called or changed)
-        explore(scenario.replace(r_comm=math.inf), Y, solver="greedy", strategy=type(strat)(**strat.params),
-                planner=planner, path=path, observers=[lambda s: None] if observers else (), progress=stop)
-    except _StopWarmUp:
-        pass
+    sc = scenario.replace(r_comm=math.inf)
+    watch = (lambda s: None,) if observers else ()
+    hand = HandOut(get_solver("greedy"), None, True, bool(watch))
+    every = resolve_w_ub_every("auto", sc.N)
+    run, views, turn = _build(sc, Y, cls, kern, hand, type(strat)(**strat.params), planner, every)
+    _steps(run, views, turn, every, watch, None, last=steps)
     seconds = time.perf_counter() - t0
-    from . import kernel_cache
-
-    if not kernel_cache.cached(key):  # (name the kernels in numba's cache, for auto_path in later processes)
-        kernel_cache.record_warm(key)
+    kernel_cache.record(key)
     return seconds
 
 
@@ -372,7 +349,7 @@ def _solver(solver) -> BaseSolver:
         return get_solver(solver)
     if isinstance(solver, BaseSolver):
         return solver
-    raise TypeError(f"solver must be a solver name or a BaseSolver, got {type(solver).__name__}")
+    raise InputTypeError(f"solver must be a solver name or a BaseSolver, got {type(solver).__name__}")
 
 
 def _notify(observers, run, views, step, k, group, tr, w_tilde, w_ub) -> None:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+from ..errors import InputError
+
 __all__ = ["move"]
 
 
@@ -40,7 +42,7 @@ def move(
         if dist <= reach:
             return (goal[0], goal[1])
     elif mode != "literal":
-        raise ValueError(f"mode must be 'clamped' or 'literal', got {mode!r}")
+        raise InputError(f"mode must be 'clamped' or 'literal', got {mode!r}")
     f = reach / dist
     if f == math.inf:  # a subnormal distance: go by the unit direction instead
         return (position[0] + reach * (dx / dist), position[1] + reach * (dy / dist))

@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["select_candidates", "search_radius", "count_in_circle"]
 
 
@@ -123,7 +125,7 @@ def select_candidates(
     if mode == "knn":
         return nearest
     if mode != "radius":
-        raise ValueError(f"mode must be 'knn' or 'radius', got {mode!r}")
+        raise InputError(f"mode must be 'knn' or 'radius', got {mode!r}")
     r = search_radius(float(masked[nearest[-1]]), r0, delta)
     inside = np.flatnonzero(masked <= r)
     return _sorted_by_distance(inside, masked)[: max(h, max_candidates)]

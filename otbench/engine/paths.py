@@ -15,9 +15,9 @@ runs the same steps in numba kernels and keeps every distance (solvers and
 observers read them); ``indexed`` keeps a grid per view and never computes all
 ``N`` distances. Each gives the same run bit for bit (``W_UB`` on the indexed path
 to rounding). :func:`choose_path` picks one once, at the start, and says why;
-for ``path="auto"``, :func:`auto_path` then weighs compiling that path's kernels
-against running the numpy reference (a cost model, below), and :func:`tiny_run`
-sends a run too small to be worth loading kernels to numpy before numba is imported.
+for ``path="auto"``, :func:`auto_path` then weighs that path's kernels, by whether
+they are loaded, cached or absent, against running the numpy reference (a cost
+model, below): a pure function of the scenario, the choices and the cache state.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..errors import InputError
 from ..result import ContactEvent
 from ..steplp import StepProblem, check_plan
 from .contact import contact_group, merge_views
@@ -37,7 +38,7 @@ from .neighbours import count_in_circle, select_candidates
 from .state import RunState, Turn
 
 __all__ = ["PATHS", "choose_path", "auto_path", "AutoChoice", "reference_seconds", "REFERENCE_COST", "REFERENCE_MAX_H",
-           "COMPILE_SECONDS", "LOAD_SECONDS", "tiny_run", "HandOut", "ReferenceViews", "CompiledViews", "IndexedViews"]
+           "COMPILE_SECONDS", "LOAD_SECONDS", "HandOut", "ReferenceViews", "CompiledViews", "IndexedViews"]
 
 _INT64 = np.dtype(np.int64)
 
@@ -68,8 +69,10 @@ class _Views:
     solve_seconds = math.nan
 
     def __init__(self, run: RunState, kern, *, comm: str, r_comm: float, n_select: int, every: int = 1,
-                 bounded_moves: bool = False):
+                 bounded_moves: bool = False, solver_kernels: bool = True):
         self.run, self.kern, self.bounded_moves = run, kern, bounded_moves
+        #: whether the step solver and check_plan may call compiled kernels (StepProblem.kernels)
+        self.solver_kernels = solver_kernels
         self.comm, self.comm_on, self.r_comm = comm, comm != "off", r_comm
         self.n_select, self.n_near = n_select, n_select + self.near_extra
         Y = run.samples
@@ -152,7 +155,7 @@ class ReferenceViews(_Views):
         """LP (7) of agent ``k`` at its new position: the distances from there and the view's weights."""
         self._moved(k, new, prev)
         return StepProblem(distances=self.ro_dists[k], weights=self.ro_views[k], cap=self.run.cap, mass=mass,
-                           nearest=self._nearest(k))
+                           nearest=self._nearest(k), kernels=self.solver_kernels)
 
     def hand_out(self, k: int, step: int, new, prev, mass: int, hand: "HandOut"):
         """Solve LP (7) at ``new``, check the plan and apply it: ``(objective, fallback, problem, plan, failure)``.
@@ -588,19 +591,19 @@ def choose_path(name: str, *, kernels: bool, greedy: bool, observers: bool) -> t
             if cls.supports(kernels=kernels, greedy=greedy, observers=observers)[0]:
                 return cls
     if name not in PATHS:
-        raise ValueError(f"path must be one of 'auto', {', '.join(map(repr, PATHS))}; got {name!r}")
+        raise InputError(f"path must be one of 'auto', {', '.join(map(repr, PATHS))}; got {name!r}")
     ok, why = PATHS[name].supports(kernels=kernels, greedy=greedy, observers=observers)
     if not ok:
-        raise ValueError(f"path {name!r} cannot run here: {why}")
+        raise InputError(f"path {name!r} cannot run here: {why}")
     return PATHS[name]
 
 
 # ---------------------------------------------------------------------------
-# path="auto": compile the kernels, or run the numpy reference?
+# path="auto": a pure function of the scenario, the choices and the kernels' cache state.
 #
-# Compiling the kernels of a path costs seconds (numba, on a first run with an empty cache); a small
-# run on the numpy reference costs less than that, and gives the same run bit for bit. Measured on
-# this project's machine, one core (benchmarks/bench_startup.py --cost-model, results/bench_startup.txt).
+# Compiling the kernels of a path costs seconds (numba, with an empty cache); a small run on the numpy
+# reference costs less than that, and gives the same run bit for bit. Measured on this project's machine,
+# one core (benchmarks/bench_startup.py --cost-model, results/bench_startup.txt; benchmarks/bench_compile.py).
 
 #: Seconds per agent-step of the numpy reference path (no kernel anywhere): ``a + b * N``, for ``h <= REFERENCE_MAX_H``.
 REFERENCE_COST = (150e-6, 0.06e-6)
@@ -609,37 +612,17 @@ REFERENCE_MAX_H = 7
 #: Seconds to compile each path's kernels for a run (numba's cache empty): the medians of
 #: benchmarks/bench_compile.py for the paper preset (results/bench_compile.txt; they drift by a quarter on this host).
 COMPILE_SECONDS = {"indexed": 19.0, "compiled": 22.0}
-#: Seconds that using cached kernels costs before the first step: importing numba (0.16 s) and loading the
-#: kernels, with numba's own start-up (0.31 s), on a quiet core (results/bench_startup.txt of commit 160db57).
-#: A run estimated below this takes the numpy path without even importing numba.
+#: Seconds that loading cached kernels costs before the first step: importing numba and loading the kernels
+#: (results/bench_startup_s6.txt: 0.20-0.26 s and 0.34-0.47 s on a busy core; about 0.45 s together on a quiet one).
 LOAD_SECONDS = 0.45
 
 
 class AutoChoice(NamedTuple):
-    """What ``path="auto"`` runs: the path class, whether without any kernel (numpy only), and why."""
+    """What ``path="auto"`` runs: the path class, whether without any kernel (numpy only), and why (a few words)."""
 
     cls: type
     numpy_only: bool
     reason: str
-    #: numpy only because the run is below :data:`LOAD_SECONDS` (decided without importing numba)
-    tiny: bool = False
-
-
-def tiny_run(scenario, fast: type, *, warm: bool, rent: float, reference_ok: bool) -> AutoChoice | None:
-    """``path="auto"`` for a run so small that even loading cached kernels costs more than all of it on numpy.
-
-    Decided before numba is imported (so ``cached`` is unknown): the numpy reference, with no kernel
-    and no numba import, when ``fast``'s kernels are not compiled in this process (``warm``), the run
-    is estimated under :data:`LOAD_SECONDS`, and the numpy seconds this process spent so far on such
-    runs (``rent``) plus this one stay under the compile time (so that many small runs in one
-    process, e.g. a batch, still compile once). ``None``: decide by :func:`auto_path`.
-    """
-    est = reference_seconds(scenario)
-    if (warm or not reference_ok or fast.name not in COMPILE_SECONDS or est >= LOAD_SECONDS
-            or rent + est >= COMPILE_SECONDS[fast.name]):
-        return None
-    return AutoChoice(PATHS["reference"], True, f"numpy only: this run (at most about {est:.2f} s on numpy) costs "
-                                                f"less than loading compiled kernels (about {LOAD_SECONDS:g} s)", True)
 
 
 def reference_seconds(scenario) -> float:
@@ -652,32 +635,50 @@ def reference_seconds(scenario) -> float:
     return scenario.n_agents * scenario.M * (a + b * scenario.N)
 
 
-def auto_path(fast: type, scenario, *, warm: bool, cached: bool, rent: float, reference_ok: bool) -> AutoChoice:
+def auto_path(fast: type, scenario, *, cache: str, reference_ok: bool) -> AutoChoice:
     """``path="auto"``: the fastest path ``fast`` that runs these choices, or the numpy reference.
 
-    ``fast``'s kernels are used when they need no compiling: compiled in this process already
-    (``warm``) or in numba's on-disk cache (``cached``, :func:`otbench.engine.kernel_cache.cached`).
-    Otherwise the run takes the numpy reference path, with no kernel at all, while the seconds
-    the numpy runs of this choice spent so far (``rent``, kept over processes) plus this run's
-    estimate (:func:`reference_seconds`) stay under the compile time :data:`COMPILE_SECONDS`;
-    then, or for a larger run, or where the numpy path is no choice (``reference_ok`` false: the
-    strategy does not run there, or ``h > REFERENCE_MAX_H``), ``fast`` compiles its kernels.
-    The rule (ski rental) never spends more than about twice the better choice in hindsight.
+    A pure function of its arguments: the same scenario, choices and cache state give the same
+    path, whatever ran before.
+
+    Parameters
+    ----------
+    fast : type
+        The fastest path that supports the run's choices (:func:`choose_path` with ``"auto"``).
+    scenario : Scenario
+        The run; only :func:`reference_seconds` (``n_agents``, ``M``, ``N``) is read.
+    cache : {"loaded", "cached", "absent"}
+        Whether ``fast``'s kernels are compiled in this process, in numba's on-disk cache, or
+        neither (:func:`otbench.engine.kernel_cache.state`).
+    reference_ok : bool
+        Whether the numpy reference is a choice for this run: the strategy runs there and
+        ``h <= REFERENCE_MAX_H``.
+
+    Returns
+    -------
+    AutoChoice
+        With ``e = reference_seconds(scenario)`` and the numpy path a choice:
+
+        * ``"loaded"``: ``fast``;
+        * ``"cached"``: the numpy reference where ``e < LOAD_SECONDS`` (loading costs more than
+          the whole run), else ``fast`` (loads its kernels);
+        * ``"absent"``: the numpy reference where ``e < COMPILE_SECONDS[fast]`` (compiling costs
+          more than the whole run), else ``fast`` (compiles its kernels, which caches them).
+
+        Where the numpy path is no choice, ``fast``; where ``fast`` is the reference (no numba), it.
+        ``otbench warmup`` (:func:`otbench.warmup`) turns "absent" into "cached".
     """
-    name = fast.name
-    if name == "reference":
-        return AutoChoice(fast, False, "no compiled kernels (numba is not installed, or OTBENCH_DISABLE_NUMBA is set)")
-    if warm:
-        return AutoChoice(fast, False, "its kernels are compiled in this process")
-    if cached:
-        return AutoChoice(fast, False, "its kernels are in numba's cache")
-    if not reference_ok:
-        return AutoChoice(fast, False, "compiling its kernels (the numpy path is no choice for this run)")
-    est, compile_s = reference_seconds(scenario), COMPILE_SECONDS[name]
-    so_far = f"; numpy runs so far {rent:.1f} s" if rent > 0 else ""
-    if rent + est < compile_s:
-        return AutoChoice(PATHS["reference"], True,
-                          f"numpy only: the {name} kernels are not compiled, and compiling them (about {compile_s:g} s) "
-                          f"would cost more than this run on numpy (at most about {est:.1f} s{so_far})")
-    return AutoChoice(fast, False, f"compiling its kernels (about {compile_s:g} s) costs less than numpy "
-                                   f"(this run at most about {est:.1f} s{so_far})")
+    if cache not in ("loaded", "cached", "absent"):
+        raise InputError(f"cache must be 'loaded', 'cached' or 'absent', got {cache!r}")
+    if fast.name == "reference":
+        return AutoChoice(fast, False, "no compiled path for these choices")
+    if cache == "loaded":
+        return AutoChoice(fast, False, "kernels loaded")
+    est = reference_seconds(scenario)
+    if cache == "cached":
+        if reference_ok and est < LOAD_SECONDS:
+            return AutoChoice(PATHS["reference"], True, "small run: numpy beats loading kernels")
+        return AutoChoice(fast, False, "kernels cached")
+    if reference_ok and est < COMPILE_SECONDS[fast.name]:
+        return AutoChoice(PATHS["reference"], True, "kernels not compiled (otbench warmup)")
+    return AutoChoice(fast, False, "compiling kernels")

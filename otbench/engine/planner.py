@@ -55,6 +55,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = [
     "PathChoice",
     "PLANNERS",
@@ -170,7 +172,7 @@ def resolve_planner(name: str, c: int, *, compiled: bool = True) -> str:
     if name == "auto":
         return "dp" if c >= (AUTO_DP_MIN_C if compiled else AUTO_DP_MIN_C_NUMPY) else "brute"
     if name not in PLANNERS:
-        raise ValueError(f"planner must be 'auto' or one of {PLANNERS}, got {name!r}")
+        raise InputError(f"planner must be 'auto' or one of {PLANNERS}, got {name!r}")
     return name
 
 
@@ -229,10 +231,10 @@ def best_path(origin: np.ndarray, points: np.ndarray, weights: np.ndarray, *, me
     ``cost`` bit for bit (see the module docstring).
     """
     if method not in PLANNERS:
-        raise ValueError(f"method must be one of {PLANNERS}, got {method!r}")
+        raise InputError(f"method must be one of {PLANNERS}, got {method!r}")
     c = len(points)
     if c == 0:
-        raise ValueError("best_path needs at least one candidate point")
+        raise InputError("best_path needs at least one candidate point")
     if method == "dp":
         first, legs = leg_tables(origin, points, weights)
         if not (np.isnan(first).any() or np.isnan(legs).any()):

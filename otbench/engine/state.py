@@ -18,6 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._checks import check_int
+from ..errors import InputError
 from ..result import STEP_COLUMNS, ContactEvent, ExplorationResult
 from ..scenario import Scenario
 from ..steplp import StepLPResult, StepProblem
@@ -54,7 +55,7 @@ def resolve_w_ub_every(w_ub_every: int | str, N: int) -> int:
     """
     if isinstance(w_ub_every, str):
         if w_ub_every != "auto":
-            raise ValueError(f"w_ub_every must be 'auto' or an integer >= 1, got {w_ub_every!r}")
+            raise InputError(f"w_ub_every must be 'auto' or an integer >= 1, got {w_ub_every!r}")
         return max(1, -(-N // W_UB_EVERY_N))
     return check_int("w_ub_every", w_ub_every, low=1)
 

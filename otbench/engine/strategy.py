@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from .._folders import folders, scan
+from ..errors import InputError, InputTypeError
 from .state import RunState, Turn
 
 __all__ = ["BaseStrategy", "get_strategy", "list_strategies", "strategy_dirs", "TurnFunction"]
@@ -52,7 +53,7 @@ class BaseStrategy:
     def __init__(self, **params: Any):
         unknown = set(params) - set(self.parameters)
         if unknown:
-            raise ValueError(f"strategy {self.name!r} takes no parameter(s) {', '.join(sorted(unknown))}; "
+            raise InputError(f"strategy {self.name!r} takes no parameter(s) {', '.join(sorted(unknown))}; "
                              f"its parameters: {', '.join(self.parameters) or 'none'}")
         self.params = {**self.parameters, **params}
 
@@ -86,10 +87,10 @@ def get_strategy(name: str | BaseStrategy, **params: Any) -> BaseStrategy:
     if isinstance(name, BaseStrategy):
         return name
     if not isinstance(name, str):
-        raise TypeError(f"strategy must be a strategy name or a BaseStrategy, got {type(name).__name__}")
+        raise InputTypeError(f"strategy must be a strategy name or a BaseStrategy, got {type(name).__name__}")
     found, broken = _registry(tuple(strategy_dirs()))
     if name not in found:
         if name in broken:
-            raise ValueError(f"strategy {name!r} is unavailable: {broken[name]}")
-        raise ValueError(f"unknown strategy {name!r}; known strategies: {', '.join(sorted(found)) or 'none'}")
+            raise InputError(f"strategy {name!r} is unavailable: {broken[name]}")
+        raise InputError(f"unknown strategy {name!r}; known strategies: {', '.join(sorted(found)) or 'none'}")
     return found[name][0](**params)

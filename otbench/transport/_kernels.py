@@ -2,9 +2,10 @@
 
 Each kernel computes what the numpy code in :mod:`otbench.transport.certificate`
 computes in row chunks (the reference), pair by pair, without a temporary
-block. Distances are ``sqrt(dx*dx + dy*dy)`` (within an ulp or two of
-``np.hypot``, and about ten times faster than the C library's ``hypot``;
-coordinates up to 1e150 cannot overflow). Disabled like the engine's
+block. Distances are :func:`otbench.transport.problem.pair_costs`'s
+``sqrt(dx*dx + dy*dy)``, the same operations in the same order (numba does not
+contract them into fused multiply-adds), so kernels and numpy give the same
+bits; the problem's coordinate limit (1e150) rules out overflow. Disabled like the engine's
 kernels by ``OTBENCH_DISABLE_NUMBA``; :func:`load` returns ``None`` then, or
 when numba is missing.
 """
@@ -17,6 +18,7 @@ import numpy as np
 
 # one switch for every kernel module: numba importable and OTBENCH_DISABLE_NUMBA unset (otbench.engine._kernels)
 from ..engine._kernels import AVAILABLE, _jit
+from .problem import COST_MARGIN, DIFF_MARGIN, TINY_COST
 
 
 def load():
@@ -28,33 +30,52 @@ def load():
 
 @_jit
 def _dist(dx, dy):
+    """:func:`otbench.transport.problem.pair_costs` with ``power = 1``: the same operations, the same bits."""
     return math.sqrt(dx * dx + dy * dy)
 
 
 @_jit
-def row_ctransform(x, y, v, u):
-    """``u[i] = min_j (||x_i - y_j|| - v[j])``."""
+def _cost_down(dx, dy, power):
+    """A lower bound on the exact cost of the pair (the certificate's ``c_lo``)."""
+    s = dx * dx + dy * dy
+    c = math.sqrt(s) if power == 1 else s
+    if c > 0:
+        c = c - c * COST_MARGIN
+        c = c - TINY_COST
+    return c
+
+
+@_jit
+def _minus_down(c, w):
+    """``c - w`` rounded down (below the exact difference)."""
+    r = c - w
+    return r - abs(r) * DIFF_MARGIN
+
+
+@_jit
+def row_ctransform(x, y, v, u, power):
+    """``u[i] = min_j down(c_lo_ij - v[j])``: ``u_i + v_j <= C_ij`` exactly."""
     m = y.shape[0]
     for i in range(x.shape[0]):
         xi0, xi1 = x[i, 0], x[i, 1]
         best = np.inf
         for j in range(m):
-            r = _dist(xi0 - y[j, 0], xi1 - y[j, 1]) - v[j]
+            r = _minus_down(_cost_down(xi0 - y[j, 0], xi1 - y[j, 1], power), v[j])
             if r < best:
                 best = r
         u[i] = best
 
 
 @_jit
-def col_ctransform(x, y, u, v):
-    """``v[j] = min_i (||x_i - y_j|| - u[i])``."""
+def col_ctransform(x, y, u, v, power):
+    """``v[j] = min_i down(c_lo_ij - u[i])``: ``u_i + v_j <= C_ij`` exactly."""
     m = y.shape[0]
     for j in range(m):
         v[j] = np.inf
     for i in range(x.shape[0]):
         xi0, xi1, ui = x[i, 0], x[i, 1], u[i]
         for j in range(m):
-            r = _dist(xi0 - y[j, 0], xi1 - y[j, 1]) - ui
+            r = _minus_down(_cost_down(xi0 - y[j, 0], xi1 - y[j, 1], power), ui)
             if r < v[j]:
                 v[j] = r
 

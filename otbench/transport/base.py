@@ -9,16 +9,122 @@ from __future__ import annotations
 import math
 import time
 import tracemalloc
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
+import numpy as np
+
 from .._plugin import Plugin
+from ..errors import InputError, InputTypeError
+from .certificate import as_coo_parts, certify
 from .problem import TransportProblem
 from .result import TransportResult, gap_tolerance
 
-__all__ = ["TransportSolver", "check_problem", "Clock", "finish", "DEFAULT_MEMORY_BYTES"]
+__all__ = ["TransportSolver", "Answer", "Support", "check_problem", "Clock", "finish", "DEFAULT_MEMORY_BYTES"]
 
 #: Memory the dense exact solver may use by default (cost matrix and plan) before "exact" picks the shortlist.
 DEFAULT_MEMORY_BYTES = 2 * 2**30
+
+
+@dataclass(frozen=True)
+class Answer:
+    """What a solver's :meth:`TransportSolver._solve` found, in the indices of the problem it was given.
+
+    Attributes
+    ----------
+    plan : array or scipy.sparse or None
+        A non-negative plan (approximate marginals allowed: it is rounded).
+    potentials : (u, v) or None
+        Approximate dual potentials; either may be ``None``.
+    status : str or None
+        ``None``: the certificate decides ("optimal" or ``open_status``);
+        ``"failed"`` or ``"timeout"``: kept whatever the certificate says.
+    open_status : str
+        The status when the certificate does not close: ``"approximate"`` or
+        ``"timeout"`` (a budget stopped the solver).
+    message, iterations, info
+        Passed on to the :class:`~otbench.transport.result.TransportResult`.
+    """
+
+    plan: Any = None
+    potentials: tuple | None = None
+    status: str | None = None
+    open_status: str = "approximate"
+    message: str = ""
+    iterations: int | None = None
+    info: dict | None = None
+
+
+class Support:
+    """A problem without its points of zero mass, and the way back.
+
+    Every solver sees only the points that carry mass (``problem``); its plan
+    and potentials are lifted back (zero rows and columns; potentials of the
+    dropped points recomputed by the certificate's c-transforms).
+    """
+
+    def __init__(self, full: TransportProblem) -> None:
+        self.full = full
+        self.rows = np.flatnonzero(full.a > 0)
+        self.cols = np.flatnonzero(full.b > 0)
+        self.whole = len(self.rows) == full.n and len(self.cols) == full.m
+        self.problem = full if self.whole else TransportProblem(
+            full.x[self.rows], full.a[self.rows], full.y[self.cols], full.b[self.cols])
+
+    def plan_in(self, plan: Any):
+        """A plan of the full problem restricted to the support (a sparse plan, in the support's indices)."""
+        import scipy.sparse as sp
+
+        if plan is None or self.whole:
+            return plan
+        r, c, d = as_coo_parts(plan)
+        ri, cj = np.full(self.full.n, -1), np.full(self.full.m, -1)
+        ri[self.rows], cj[self.cols] = np.arange(len(self.rows)), np.arange(len(self.cols))
+        keep = (r < self.full.n) & (c < self.full.m)
+        r, c, d = ri[r[keep]], cj[c[keep]], d[keep]
+        ok = (r >= 0) & (c >= 0)
+        return sp.coo_array((d[ok], (r[ok], c[ok])), shape=(self.problem.n, self.problem.m))
+
+    def potentials_in(self, pots):
+        """Potentials ``(u, v)`` of the full problem restricted to the support (each may be ``None``)."""
+        if pots is None or self.whole:
+            return pots
+        u, v = pots
+        u = None if u is None else _potential("u", u, self.full.n)[self.rows]
+        v = None if v is None else _potential("v", v, self.full.m)[self.cols]
+        return u, v
+
+    def plan_out(self, plan: Any):
+        """A plan of the support as a plan of the full problem (zero rows and columns for the dropped points)."""
+        import scipy.sparse as sp
+
+        if plan is None or self.whole:
+            return plan
+        r, c, d = as_coo_parts(plan)
+        return sp.coo_array((d, (self.rows[r], self.cols[c])), shape=(self.full.n, self.full.m))
+
+    def potentials_out(self, pots):
+        """Potentials of the support as potentials of the full problem (``-inf`` where dropped: the
+        certificate recomputes those)."""
+        if pots is None or self.whole:
+            return pots
+        u, v = pots
+        uu = None if u is None else _spread(u, self.rows, self.full.n)
+        vv = None if v is None else _spread(v, self.cols, self.full.m)
+        return uu, vv
+
+
+def _potential(name: str, p: Any, k: int) -> np.ndarray:
+    arr = np.asarray(p, dtype=np.float64).reshape(-1)
+    if arr.shape != (k,):
+        raise InputError(f"potentials_init: {name} must have shape ({k},), got {arr.shape}")
+    return arr
+
+
+def _spread(p, idx, k) -> np.ndarray:
+    out = np.full(k, -np.inf)
+    out[idx] = np.asarray(p, dtype=np.float64).reshape(-1)
+    return out
 
 
 class TransportSolver(Plugin):
@@ -29,8 +135,14 @@ class TransportSolver(Plugin):
     ``requirements`` (module names, checked without importing them), ``exact``,
     ``parameters`` (defaults), ``sampling`` (for approximate solvers: the
     schedule a bench sweeps, e.g. ``{"epsilon": (...), "max_iter": (...)}``) and
-    ``description``, and the methods :meth:`fits` and :meth:`solve`. Heavy
-    imports go inside methods.
+    ``description``, and the methods :meth:`fits`, :meth:`check` and
+    :meth:`_solve`. Heavy imports go inside methods.
+
+    :meth:`solve` is the same for every solver: it checks the problem and the
+    parameters, drops the points of zero mass (:class:`Support`), calls
+    :meth:`_solve` on what is left, and certifies the answer on the full
+    problem (:func:`otbench.transport.certificate.certify`), so that every
+    solver's interval is proven the same way.
     """
 
     name: ClassVar[str] = ""
@@ -41,6 +153,9 @@ class TransportSolver(Plugin):
     sampling: ClassVar[dict[str, tuple]] = {}
     tolerance: ClassVar[float] = 0.0
     description: ClassVar[str] = ""
+    #: Parameters given in the full problem's indices, restricted to the support before :meth:`_solve`.
+    _plan_params: ClassVar[tuple[str, ...]] = ("plan_init",)
+    _potential_params: ClassVar[tuple[str, ...]] = ("potentials_init",)
 
     def __init__(self, **params: Any) -> None:
         self.params = self._merge(params, dict(self.parameters))
@@ -49,15 +164,32 @@ class TransportSolver(Plugin):
         """Whether this solver can take ``problem`` within ``memory_bytes``, and if not, why."""
         return True, ""
 
-    def solve(self, problem: TransportProblem, **params: Any) -> TransportResult:  # pragma: no cover - abstract
+    def check(self, params: dict[str, Any]) -> None:
+        """``ValueError`` naming a parameter outside its range, before any work (default: none checked)."""
+
+    def solve(self, problem: TransportProblem, **params: Any) -> TransportResult:
         """Solve ``problem``; ``params`` override the instance's parameters for this call."""
+        check_problem(problem)
+        p = self._merge(params)
+        self.check_schema(p)
+        self.check(p)
+        clock = Clock()
+        support = Support(problem)
+        p = {**p, **{k: support.plan_in(p[k]) for k in self._plan_params if p.get(k) is not None},
+             **{k: support.potentials_in(p[k]) for k in self._potential_params if p.get(k) is not None}}
+        answer = self._solve(support.problem, p, clock)
+        cert = certify(problem, support.plan_out(answer.plan), support.potentials_out(answer.potentials))
+        return finish(problem, self.name, clock, cert, answer, keep_plan=bool(p.get("keep_plan", True)))
+
+    def _solve(self, problem: TransportProblem, params: dict[str, Any], clock: Clock) -> Answer:  # pragma: no cover
+        """Solve ``problem`` (every mass ``> 0``) with the merged, checked ``params``."""
         raise NotImplementedError
 
 
 def check_problem(problem: object) -> TransportProblem:
     """``problem`` itself if it is a :class:`TransportProblem`, else a ``TypeError``."""
     if not isinstance(problem, TransportProblem):
-        raise TypeError(f"problem must be a TransportProblem, got {type(problem).__name__}")
+        raise InputTypeError(f"problem must be a TransportProblem, got {type(problem).__name__}")
     return problem
 
 
@@ -77,27 +209,37 @@ class Clock:
         return tracemalloc.get_traced_memory()[1] if self.tracing else None
 
 
-def finish(problem: TransportProblem, name: str, clock: Clock, cert, *, value: float | None = None,
-           iterations: int | None = None, message: str = "", status: str | None = None,
-           keep_plan: bool = True, info: dict | None = None, raw_error: float | None = None) -> TransportResult:
-    """The :class:`TransportResult` of a solve from its certificate.
+def _status(cert, answer: Answer) -> tuple[str, str]:
+    """The status and message of an answer from its certificate.
 
-    ``status`` None: "optimal" when the certificate's gap is within
-    :func:`~otbench.transport.result.gap_tolerance`, else "approximate";
-    a given "failed"/"timeout" is kept (the interval is still valid).
-    ``value`` None: the certified plan's cost ``upper``.
+    ``lower > upper`` contradicts the proof of both bounds: "failed", named.
+    Otherwise a given "failed"/"timeout" is kept; else "optimal" when the
+    gap is within :func:`~otbench.transport.result.gap_tolerance`, and
+    ``answer.open_status`` when it is not.
     """
-    lower, upper = cert.lower, cert.upper
-    certified = math.isfinite(upper) and upper - lower <= gap_tolerance(upper, problem.total, problem.cost_scale)
-    if status is None:
-        status = "optimal" if certified else "approximate"
-    elif status == "optimal" and not certified:
-        status = "approximate"
-        message = f"{message}; certificate gap {upper - lower:.3g} not within tolerance".lstrip("; ")
-    err = cert.marginal_error if raw_error is None else raw_error
+    lower, upper, message = cert.lower, cert.upper, answer.message
+    if lower > upper:
+        return "failed", f"broken certificate: lower {lower!r} > upper {upper!r} ({message})"
+    closed = math.isfinite(upper) and math.isfinite(lower) and upper - lower <= gap_tolerance(lower)
+    if answer.status is not None:
+        return answer.status, message
+    if closed:
+        return "optimal", message
+    return answer.open_status, message
+
+
+def finish(problem: TransportProblem, name: str, clock: Clock, cert, answer: Answer, *,
+           keep_plan: bool = True) -> TransportResult:
+    """The :class:`TransportResult` of a solve from its certificate (status by :func:`_status`).
+
+    ``value`` is the certified plan's cost (to rounding), kept within ``[lower, upper]``.
+    """
+    status, message = _status(cert, answer)
+    value = min(max(cert.cost, cert.lower), cert.upper) if math.isfinite(cert.cost) else cert.upper
+    err = cert.marginal_error
     return TransportResult(
-        value=float(upper if value is None else value), lower=float(lower), upper=float(upper), status=status,
-        solver=name, iterations=iterations, seconds=clock.seconds(), certificate_seconds=cert.seconds,
+        value=float(value), lower=float(cert.lower), upper=float(cert.upper), status=status,
+        solver=name, iterations=answer.iterations, seconds=clock.seconds(), certificate_seconds=cert.seconds,
         peak_memory=clock.peak(), marginal_error=float(0.0 if math.isnan(err) else err), message=message,
-        plan=cert.plan if keep_plan else None, potentials=cert.potentials, info=info or {},
+        plan=cert.plan if keep_plan else None, potentials=cert.potentials, info=answer.info or {},
     )

@@ -12,14 +12,14 @@ How a solver is sampled
 * An **approximate** solver is run once per point of its ``sampling`` schedule
   (the class attribute, e.g. ``{"epsilon": (...), "max_iter": (...)}``): the
   grid in the schedule's order, the last axis (``max_iter`` or
-  ``time_budget`` when present) being the budget. Each run starts from scratch,
+  ``time_limit`` when present) being the budget. Each run starts from scratch,
   so a row's time is the time to get that answer. Within one setting of the
   other axes the budgets stop growing once a run returned before its budget
   (it converged: a larger budget gives the same answer), failed, took more
   than ``run_cap`` seconds, or the next budget is predicted to (a line
   through the runs so far; after one run, that run's time scaled by the budget
   ratio against 80 % of ``time_limit``); the rest are recorded ``"skipped"``
-  with the reason. Approximate solvers with a ``time_budget`` parameter are
+  with the reason. Approximate solvers with a ``time_limit`` parameter are
   given ``run_cap`` (exact solvers never get a time budget: they run to their
   certificate or the ``time_limit``).
 
@@ -58,6 +58,7 @@ import numpy as np
 
 from .._checks import check_float, check_int
 from ..bench.runner import COMMON_COLUMNS, MACHINE_COLUMNS, _Cell, _check_common, _frame, _guard, _Run
+from ..errors import InputError, InputTypeError
 from .base import DEFAULT_MEMORY_BYTES
 from .families import FAMILIES, make_instances
 
@@ -80,7 +81,7 @@ TRANSPORT_COLUMNS = {
     "sample": _I,  # index in the solver's schedule (exact solvers: 0)
     "params": _S,  # the schedule point as JSON (e.g. {"epsilon": 0.01, "max_iter": 100})
     "epsilon": _F,  # relative to the problem's cost_scale (NaN for exact solvers)
-    "budget": _F,  # the budget axis' value (max_iter or time_budget; NaN for exact solvers)
+    "budget": _F,  # the budget axis' value (max_iter or time_limit; NaN for exact solvers)
     "value": _F, "lower": _F, "upper": _F,
     "certified": _NB,  # status == "optimal": upper - lower within the 1e-9 tolerance
     "rel_gap": _F,  # (upper - lower) / |upper|
@@ -164,7 +165,7 @@ def _group(family: str) -> str:
 
 
 def _budget_axis(sampling: Mapping[str, Sequence]) -> str | None:
-    for k in ("max_iter", "time_budget"):
+    for k in ("max_iter", "time_limit"):
         if k in sampling:
             return k
     return list(sampling)[-1] if sampling else None
@@ -222,7 +223,7 @@ class _TransportWorker:
         self.problems = {k: TransportProblem(*arrs) for k, arrs in p["problems"].items()}
         self.points = p["points"]  # sample index -> params
         self.budget_key = p["budget_key"]
-        self.supports_time_budget = p["time_budget"]
+        self.solver_time_limit = p["solver_time_limit"]
         self.run_cap = p["run_cap"]
         self.n_warm = p["warmup"]
         self.stopped: dict[tuple, str] = {}  # (instance, other params) -> why the larger budgets are skipped
@@ -285,8 +286,8 @@ class _TransportWorker:
         group = (inst, tuple((k, v) for k, v in params.items() if k != self.budget_key))
         if group in self.stopped:
             return {"status": "skipped", "message": self.stopped[group]}
-        if self.supports_time_budget and "time_budget" not in params:
-            params["time_budget"] = float(self.run_cap)
+        if self.solver_time_limit and "time_limit" not in params:
+            params["time_limit"] = float(self.run_cap)
         before = _status_kb("VmRSS")
         reset = _reset_peak()
         t0 = time.perf_counter()
@@ -373,10 +374,10 @@ def _solver_infos(solvers: Sequence[str] | None) -> list:
     solvers = [solvers] if isinstance(solvers, str) else list(solvers)
     unknown = [s for s in solvers if s not in by_name]
     if unknown:
-        raise ValueError(f"solvers: unknown transport solver(s) {', '.join(map(repr, unknown))}; "
+        raise InputError(f"solvers: unknown transport solver(s) {', '.join(map(repr, unknown))}; "
                          f"known: {', '.join(sorted(by_name))}")
     if not solvers or len(set(solvers)) != len(solvers):
-        raise ValueError(f"solvers must be a non-empty list of distinct names, got {solvers!r}")
+        raise InputError(f"solvers must be a non-empty list of distinct names, got {solvers!r}")
     return [by_name[s] for s in solvers]
 
 
@@ -386,7 +387,7 @@ def _check_families(families: Sequence[str] | None) -> tuple[str, ...]:
     families = (families,) if isinstance(families, str) else tuple(families)
     bad = [f for f in families if f not in FAMILIES]
     if bad or not families or len(set(families)) != len(families):
-        raise ValueError(f"families must be distinct names among {', '.join(FAMILIES)}; got {list(families)}")
+        raise InputError(f"families must be distinct names among {', '.join(FAMILIES)}; got {list(families)}")
     return families
 
 
@@ -394,14 +395,14 @@ def _check_sizes(sizes, defaults: dict) -> dict[str, tuple[int, ...]]:
     if sizes is None:
         return defaults
     if not isinstance(sizes, Mapping):
-        raise TypeError(f"sizes must map family groups ({', '.join(defaults)}) to sequences of sizes, got {sizes!r}")
+        raise InputTypeError(f"sizes must map family groups ({', '.join(defaults)}) to sequences of sizes, got {sizes!r}")
     out = dict(defaults)
     for k, v in sizes.items():
         if k not in defaults:
-            raise ValueError(f"sizes: unknown family group {k!r}; known: {', '.join(defaults)}")
+            raise InputError(f"sizes: unknown family group {k!r}; known: {', '.join(defaults)}")
         v = (v,) if isinstance(v, int) else tuple(v)
         if not v:
-            raise ValueError(f"sizes[{k!r}] must hold at least one size")
+            raise InputError(f"sizes[{k!r}] must hold at least one size")
         out[k] = tuple(sorted({check_int(f"sizes[{k!r}] (each)", s, low=2 if k == "dotmark" else 1) for s in v}))
     return out
 
@@ -479,7 +480,7 @@ def _cell_for(info, cls, family: str, size: int, insts: list, gen_seconds: float
             "solver_version": "" if info is None else info.version, "size": size,
             "exact": True if info is None else bool(info.exact), "role": role}
     payload = {"solver": name, "problems": problems, "points": points, "budget_key": budget_key,
-               "time_budget": "time_budget" in params and not (info is None or info.exact),  # (approximate only)
+               "solver_time_limit": "time_limit" in params and not (info is None or info.exact),  # (approximate only)
                "run_cap": float(run_cap), "warmup": warmup,
                "time_limit": float(time_limit)}
     cell = _Cell(_WORKER_KIND, name, size, keys, payload, base, per_instance)
@@ -564,7 +565,7 @@ def bench_transport(families: Sequence[str] | None = None, *, sizes: Mapping[str
         cell's budget is this times its instances; default 25; quick 6).
     run_cap : float, optional
         An approximate solver's budgets stop growing after a run this long
-        (or predicted this long); also passed as ``time_budget`` to solvers
+        (or predicted this long); also passed as ``time_limit`` to solvers
         that take one (default 5; quick 1).
     total_budget : float, optional
         Seconds after which no further solver cell starts (its rows are

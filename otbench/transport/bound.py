@@ -2,7 +2,7 @@
 
 :class:`BoundObserver` plugs into :func:`otbench.explore` and, every ``every``
 steps, builds the true ``W^k(t)`` of the acting agent with an exact backend
-(:mod:`otbench.wasserstein`) and records it beside ``W_UB^k(t)``.
+(:mod:`otbench.transport.exact`) and records it beside ``W_UB^k(t)``.
 
 Which LP is ``W^k(t)``? For one agent the paper is precise (Assumption 1):
 the past robot points ``x_1..x_t`` with ``1/M`` each plus the unspent mass
@@ -117,7 +117,7 @@ class BoundObserver:
     every : int
         Check every ``every``-th step of each agent (1: all).
     backend : str
-        Exact backend of :func:`otbench.wasserstein.wasserstein`.
+        Exact backend of :func:`otbench.transport.exact.wasserstein`.
     tol : float
         A violation is ``W > W_UB + tol * max(1, W_UB)`` (mass x distance).
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .certificate import as_coo_parts
-from .problem import TransportProblem
+from .problem import TransportProblem, cost_between
 
 __all__ = ["CarriedCertificate"]
 
@@ -68,8 +68,8 @@ class CarriedCertificate:
         if len(moved) == 0:
             return [self.v]
         y = problem.y
-        old = np.hypot(self.x[moved, None, 0] - y[None, :, 0], self.x[moved, None, 1] - y[None, :, 1])
-        new = np.hypot(problem.x[moved, None, 0] - y[None, :, 0], problem.x[moved, None, 1] - y[None, :, 1])
+        old = cost_between(self.x[moved], y)
+        new = cost_between(problem.x[moved], y)
         reduced = old - self.v[None, :]
         reduced -= reduced.min(axis=1, keepdims=True)  # C_ij - u_i - v_j with u_i = min_j (C_ij - v_j)
         attached = np.argmin(reduced, axis=0)
@@ -80,10 +80,10 @@ class CarriedCertificate:
         """``(lower, upper)`` on ``W(problem)`` from what was carried (``(-inf, inf)`` before any solve)."""
         if not self.ready:
             return -np.inf, np.inf
-        from .certificate import c_transform_rows, dual_value, plan_cost, round_to_marginals
+        from .certificate import dual_value, feasible_potentials, round_to_marginals, upper_bound
 
-        upper = plan_cost(problem, round_to_marginals(problem, self._plan_for(problem))[0])
-        lower = max(dual_value(problem, c_transform_rows(problem, v), v) for v in self._candidate_vs(problem))
+        upper, _ = upper_bound(problem, round_to_marginals(problem, self._plan_for(problem))[0])
+        lower = max(dual_value(problem, *feasible_potentials(problem, v=v)) for v in self._candidate_vs(problem))
         return lower, upper
 
     def plan_init(self, problem: TransportProblem):

@@ -1,15 +1,63 @@
-"""Certificates for transport answers: ``lower <= W <= upper`` from potentials and plans.
+"""Certificates for transport answers: ``lower <= W <= upper``, proven in floating point.
 
-* Lower bound (weak duality of eq. 1): any ``(u, v)`` with ``u_i + v_j <= C_ij``
-  gives ``W >= sum_i a_i u_i + sum_j b_j v_j``. Potentials from a solver are made
-  feasible by c-transforms, ``u_i = min_j (C_ij - v_j)`` then
-  ``v_j = min_i (C_ij - u_i)``, computed over row chunks: never a dense
-  ``n x m`` matrix for large problems.
-* Upper bound: the cost of a feasible plan. A plan whose marginals are off
-  (entropic solvers) is first rounded onto them (Altschuler, Weed & Rigollet
-  2017, Algorithm 2): rows scaled down to ``a``, columns down to ``b``, the
-  leftover mass routed by a rank-one plan (or, when its support would be large,
-  by a north-west-corner plan of the leftovers: also feasible, and sparse).
+W is the real number of :class:`~otbench.transport.problem.TransportProblem`:
+``W = A * OT(a / A, b / B)`` with ``A``, ``B`` the exact sums of the stored
+masses and ``C_ij`` the exact Euclidean distance (``power = 1``) or its square
+(``power = 2``) of the stored coordinates. Both bounds below are theorems
+about that number, whatever the floating-point rounding of the computation.
+
+Error analysis (``u = 2**-53``, round to nearest; the coordinate and mass
+limits of the problem rule out overflow):
+
+1. **Costs.** The computed cost ``c = fl(sqrt(fl(fl(dx)^2 + fl(dy)^2)))``
+   (:func:`~otbench.transport.problem.pair_costs`) is within ``3.01 u``
+   relative of ``C`` (``2.01 u`` for the square), except where a square
+   underflows, which moves it by at most ``3e-162`` absolute. So
+   ``c_lo = fl(fl(c - fl(c * 2**-49)) - 2**-500)`` (``0`` when ``c == 0``: then
+   ``C >= 0``) is ``<= C``, and ``c_hi = c + c * 2**-49`` (plus ``2**-500``
+   when ``c < 2**-400`` and the points differ) is ``>= C``.
+2. **c-transforms** (:func:`c_transform_rows`, :func:`c_transform_cols`). Each
+   difference ``r = fl(c_lo - v_j)`` is within ``u |r|`` of the exact one, so
+   ``fl(r - fl(|r| * 2**-51)) <= c_lo - v_j <= C_ij - v_j`` (a subnormal
+   result is exact). ``u_i`` is the minimum of these over ``j``, so
+   ``u_i + v_j <= C_ij`` holds *exactly* for every pair.
+3. **Dual value** (:func:`dual_value`). For exactly feasible ``(u, v)``, weak
+   duality gives ``W >= sum_i a_i u_i + (A / B) sum_j b_j v_j`` over the
+   points with mass. Each product is split exactly (Dekker's two-product),
+   the parts summed by ``math.fsum`` (correctly rounded), the ``(A - B) / B``
+   term bounded with ``A - B`` from ``fsum`` as well, and the result rounded
+   down in exact rational arithmetic. Products that underflow add
+   ``2**-1070`` each to the margin. The potentials are centred first (their
+   ``b``-weighted mean moved to 0): the value is shift-invariant in exact
+   arithmetic, and the rounding is relative to the potentials' size.
+   Every cost is ``>= 0``, so ``W >= 0`` too: the lower bound is the larger
+   of the two (a plan of cost exactly 0 then certifies ``W = 0``).
+4. **Plan cost** (:func:`upper_bound`). For any plan ``pi >= 0`` with row and
+   column sums ``r``, ``s`` (exact sums of its entries), a feasible plan for
+   ``(a, b A / B)`` costs at most ``sum pi_ij C_ij + D (2 |r - a|_1 + 2 |s -
+   b|_1 + 2 |A - B|)``, ``D`` the largest cost between points with mass
+   (scale rows down to ``a``, columns down to ``b A / B``, route the
+   deficits at cost ``<= D`` each). The sums are bounded from their
+   computed values: ``fsum`` (correctly rounded) of products of ``c_hi``
+   rounded up by ``(1 + 4u)``; ``bincount``'s row sums within ``(k_i - 1) u``
+   (relative, times 1.02) of exact, ``k_i`` the row's entries (a single entry
+   is exact; additions are exact where the result is subnormal, so no
+   underflow term). A plan exactly on the marginals adds nothing.
+5. **Zero masses.** The c-transforms between points with mass run first;
+   the potentials of points of zero mass are then their c-transforms against
+   those (columns against the rows with mass, rows against every column), so
+   every pair is feasible and far points of zero mass cannot pollute the
+   others by cancellation.
+
+A plan whose marginals are off (entropic solvers) is first rounded onto them
+(Altschuler, Weed & Rigollet 2017, Algorithm 2): rows scaled down to ``a``,
+columns down to ``b``, the leftover mass routed by a rank-one plan (or, when
+its support would be large, by a north-west-corner plan of the leftovers: also
+feasible, and sparse). The bound of 4 holds for the rounded plan as for any.
+
+The tests (``tests/test_transport_adversarial.py``) check both bounds against
+an exact rational LP on adversarial instances: far zero masses, near
+duplicates, huge potential offsets, totals apart by one ulp, mixed scales.
 """
 
 from __future__ import annotations
@@ -17,11 +65,13 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
 
-from .problem import TransportProblem
+from ..errors import InputError
+from .problem import COST_MARGIN, DIFF_MARGIN, TINY_COST, TransportProblem, pair_costs
 
 __all__ = [
     "Certificate",
@@ -30,7 +80,7 @@ __all__ = [
     "c_transform_cols",
     "feasible_potentials",
     "dual_value",
-    "plan_cost",
+    "upper_bound",
     "as_coo_parts",
     "round_to_marginals",
     "northwest_corner",
@@ -41,6 +91,10 @@ __all__ = [
 CHUNK_BYTES = 32 * 2**20
 #: Largest support of the rank-one AWR correction that is materialised.
 RANK_ONE_LIMIT = 100_000
+#: Unit roundoff of float64.
+UNIT = 2.0**-53
+#: Products below this in magnitude may have lost their exact split to underflow.
+_UNDERFLOW = 2.0**-960
 
 
 def _row_chunks(problem: TransportProblem, chunk_bytes: int = CHUNK_BYTES):
@@ -55,73 +109,165 @@ def _kern():
     return _kernels.load()
 
 
-def c_transform_rows(problem: TransportProblem, v: np.ndarray) -> np.ndarray:
-    """``u_i = min_j (C_ij - v_j)``: the best ``u`` feasible with ``v``."""
-    u = np.empty(problem.n)
-    k = _kern()
-    if k is not None:
-        k.row_ctransform(problem.x, problem.y, np.ascontiguousarray(v, dtype=np.float64), u)
+def _costs_down(xs: np.ndarray, y: np.ndarray, power: int) -> np.ndarray:
+    """Lower bounds ``c_lo <= C_ij`` of the block ``xs x y`` (error analysis, point 1)."""
+    c = pair_costs(xs[:, None, 0] - y[None, :, 0], xs[:, None, 1] - y[None, :, 1], power)
+    pos = c > 0
+    c -= c * COST_MARGIN
+    np.subtract(c, TINY_COST, out=c, where=pos)
+    return c
+
+
+def _minus_down(c: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``c - w`` rounded so that it is ``<=`` the exact difference (point 2), in place on ``c``."""
+    c -= w
+    c -= np.abs(c) * DIFF_MARGIN
+    return c
+
+
+def _transform_rows(x, y, v, power):
+    """``u_i = min_j down(c_lo_ij - v_j)`` over ``x x y`` (numba kernel, else numpy in row chunks)."""
+    u = np.empty(len(x))
+    if len(x) == 0:
         return u
-    for rows in _row_chunks(problem):
-        block = problem.cost_rows(rows)
-        block -= v[None, :]
-        u[rows] = block.min(axis=1)
+    if len(y) == 0:
+        u[:] = np.inf
+        return u
+    k = _kern()
+    v = np.ascontiguousarray(v, dtype=np.float64)
+    if k is not None:
+        k.row_ctransform(np.ascontiguousarray(x), np.ascontiguousarray(y), v, u, power)
+        return u
+    step = max(1, int(CHUNK_BYTES // (8 * len(y))))
+    for s in range(0, len(x), step):
+        u[s:s + step] = _minus_down(_costs_down(x[s:s + step], y, power), v[None, :]).min(axis=1)
     return u
 
 
-def c_transform_cols(problem: TransportProblem, u: np.ndarray) -> np.ndarray:
-    """``v_j = min_i (C_ij - u_i)``: the best ``v`` feasible with ``u``."""
-    v = np.full(problem.m, np.inf)
-    k = _kern()
-    if k is not None:
-        k.col_ctransform(problem.x, problem.y, np.ascontiguousarray(u, dtype=np.float64), v)
+def _transform_cols(x, y, u, power):
+    """``v_j = min_i down(c_lo_ij - u_i)`` over ``x x y``."""
+    v = np.full(len(y), np.inf)
+    if len(x) == 0 or len(y) == 0:
         return v
-    for rows in _row_chunks(problem):
-        block = problem.cost_rows(rows)
-        block -= u[rows, None]
-        np.minimum(v, block.min(axis=0), out=v)
+    k = _kern()
+    u = np.ascontiguousarray(u, dtype=np.float64)
+    if k is not None:
+        k.col_ctransform(np.ascontiguousarray(x), np.ascontiguousarray(y), u, v, power)
+        return v
+    step = max(1, int(CHUNK_BYTES // (8 * len(y))))
+    for s in range(0, len(x), step):
+        np.minimum(v, _minus_down(_costs_down(x[s:s + step], y, power), u[s:s + step, None]).min(axis=0), out=v)
     return v
+
+
+def c_transform_rows(problem: TransportProblem, v: np.ndarray, *, power: int = 1) -> np.ndarray:
+    """``u_i = min_j (C_ij - v_j)`` rounded down: ``u_i + v_j <= C_ij`` exactly, for every pair."""
+    return _transform_rows(problem.x, problem.y, _check_potential("v", v, problem.m), power)
+
+
+def c_transform_cols(problem: TransportProblem, u: np.ndarray, *, power: int = 1) -> np.ndarray:
+    """``v_j = min_i (C_ij - u_i)`` rounded down: ``u_i + v_j <= C_ij`` exactly, for every pair."""
+    return _transform_cols(problem.x, problem.y, _check_potential("u", u, problem.n), power)
 
 
 def _check_potential(name: str, p: Any, k: int) -> np.ndarray:
     arr = np.asarray(p, dtype=np.float64).reshape(-1)
     if arr.shape != (k,):
-        raise ValueError(f"potential {name} must have shape ({k},), got {arr.shape}")
+        raise InputError(f"potential {name} must have shape ({k},), got {arr.shape}")
     return arr
 
 
 def _inert(p: np.ndarray, cost_scale: float) -> np.ndarray:
-    """Non-finite entries set to ``min(finite) - cost_scale``: low enough to constrain nothing."""
+    """Non-finite entries set to ``min(finite) - 2 cost_scale``: low enough to constrain nothing."""
     bad = ~np.isfinite(p)
     if bad.any():
         p = p.copy()
-        p[bad] = (p[~bad].min() if (~bad).any() else 0.0) - cost_scale
+        p[bad] = (p[~bad].min() if (~bad).any() else 0.0) - 2 * cost_scale
     return p
 
 
-def feasible_potentials(problem: TransportProblem, u=None, v=None) -> tuple[np.ndarray, np.ndarray]:
-    """Feasible duals from approximate ones, by two c-transforms.
+def _centred(p: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``p`` with its ``w``-weighted mean moved to 0 (the dual value is shift-invariant)."""
+    return p - math.fsum((w * p).tolist()) / math.fsum(w.tolist())
 
-    From ``v`` (preferred when both are given): ``u = v^c`` then ``v = u^c``;
-    from ``u`` alone: ``v = u^c`` then ``u = v^c``; from neither: ``v = 0``.
-    Non-finite entries are replaced by 0 first. The second transform never
-    lowers the dual value. Non-finite entries (e.g. ``-inf`` for points a
-    solver left out) are set low enough to constrain nothing.
+
+def feasible_potentials(problem: TransportProblem, u=None, v=None, *, power: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Exactly feasible duals (``u_i + v_j <= C_ij`` for every pair) from approximate ones.
+
+    Between the points with mass: from ``v`` (preferred when both are given),
+    centred, ``u = v^c`` then ``v = u^c``; from ``u`` alone: ``v = u^c`` then
+    ``u = v^c``; from neither: ``v = 0``. Non-finite entries (e.g. ``-inf``
+    for points a solver left out) constrain nothing. Then the points of zero
+    mass get their c-transforms against those (error analysis, point 5); what
+    the caller gave for them is not used.
     """
-    if v is not None:
-        v = _inert(_check_potential("v", v, problem.m), problem.cost_scale)
-        u = c_transform_rows(problem, v)
-        return u, c_transform_cols(problem, u)
-    if u is not None:
-        u = _inert(_check_potential("u", u, problem.n), problem.cost_scale)
-        v = c_transform_cols(problem, u)
-        return c_transform_rows(problem, v), v
-    return feasible_potentials(problem, v=np.zeros(problem.m))
+    I, J = np.flatnonzero(problem.a > 0), np.flatnonzero(problem.b > 0)
+    x, y = problem.x[I], problem.y[J]
+    if v is None and u is not None:
+        uI = _centred(_inert(_check_potential("u", u, problem.n)[I], problem.cost_scale), problem.a[I])
+        vJ = _transform_cols(x, y, uI, power)
+        uI = _transform_rows(x, y, vJ, power)
+    else:
+        vJ = np.zeros(len(J)) if v is None else _check_potential("v", v, problem.m)[J]
+        vJ = _centred(_inert(vJ, problem.cost_scale), problem.b[J])
+        uI = _transform_rows(x, y, vJ, power)
+        vJ = _transform_cols(x, y, uI, power)
+    uu, vv = np.empty(problem.n), np.empty(problem.m)
+    uu[I], vv[J] = uI, vJ
+    Zc = np.flatnonzero(problem.b <= 0)
+    if len(Zc):
+        vv[Zc] = _transform_cols(x, problem.y[Zc], uI, power)
+    Zr = np.flatnonzero(problem.a <= 0)
+    if len(Zr):
+        uu[Zr] = _transform_rows(problem.x[Zr], problem.y, vv, power)
+    return uu, vv
+
+
+def _two_products(w: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """``w * p`` as exact ``hi + lo`` parts (Dekker), and how many products may have underflowed."""
+    hi = w * p
+    split = 134217729.0  # 2**27 + 1
+    cw, cp = split * w, split * p
+    wh, ph = cw - (cw - w), cp - (cp - p)
+    wl, pl = w - wh, p - ph
+    lo = ((wh * ph - hi) + wh * pl + wl * ph) + wl * pl
+    risky = int(np.count_nonzero((np.abs(hi) < _UNDERFLOW) & (w != 0) & (p != 0)))
+    return hi, lo, risky
+
+
+def _down(q: Fraction) -> float:
+    """The largest float ``<= q``."""
+    f = float(q)
+    return math.nextafter(f, -math.inf) if Fraction(f) > q else f
+
+
+def _up(q: Fraction) -> float:
+    """The smallest float ``>= q``."""
+    f = float(q)
+    return math.nextafter(f, math.inf) if Fraction(f) < q else f
 
 
 def dual_value(problem: TransportProblem, u: np.ndarray, v: np.ndarray) -> float:
-    """``sum_i a_i u_i + sum_j b_j v_j`` (compensated summation)."""
-    return math.fsum(np.concatenate([problem.a * u, problem.b * v]).tolist())
+    """A float ``<= sum_i a_i u_i + (A / B) sum_j b_j v_j`` (points with mass; error analysis, point 3).
+
+    For exactly feasible ``(u, v)`` (:func:`feasible_potentials`) this is a
+    lower bound on W. ``-inf`` when a potential of a point with mass is not finite.
+    """
+    I, J = problem.a > 0, problem.b > 0
+    a, b, uI, vJ = problem.a[I], problem.b[J], np.asarray(u, float)[I], np.asarray(v, float)[J]
+    if not (np.all(np.isfinite(uI)) and np.all(np.isfinite(vJ))):
+        return -math.inf
+    ah, al, ra = _two_products(a, uI)
+    bh, bl, rb = _two_products(b, vJ)
+    total = Fraction(math.fsum(np.concatenate([ah, al, bh, bl]).tolist()))
+    s2 = Fraction(math.fsum(np.concatenate([bh, bl]).tolist()))
+    d = Fraction(math.fsum(np.concatenate([a, -b]).tolist()))
+    big_b = Fraction(math.fsum(b.tolist()))
+    corr = d / big_b * s2
+    margin = abs(total) * Fraction(UNIT) + abs(corr) * 8 * Fraction(UNIT) + (abs(d) / big_b * abs(s2) * 2
+                                                                             * Fraction(UNIT))
+    margin += (ra + rb) * Fraction(2.0**-1070) * (1 + abs(d) / big_b)
+    return _down(total + corr - margin)
 
 
 def as_coo_parts(plan: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -137,11 +283,45 @@ def as_coo_parts(plan: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return r[keep].astype(np.int64), c[keep].astype(np.int64), d[keep]
 
 
-def plan_cost(problem: TransportProblem, plan: Any) -> float:
-    """``sum_ij pi_ij ||x_i - y_j||`` over the plan's non-zeros (compensated summation)."""
+def _residual_bound(idx: np.ndarray, d: np.ndarray, target: np.ndarray) -> Fraction:
+    """An upper bound on ``|sums - target|_1``, ``sums`` the exact sums of ``d`` grouped by ``idx``."""
+    k = len(target)
+    sums = np.bincount(idx, d, minlength=k)
+    counts = np.bincount(idx, minlength=k)
+    diff = Fraction(math.fsum(np.abs(sums - target).tolist())) * (1 + 4 * Fraction(UNIT))
+    # bincount adds in order: a sum of c entries >= 0 is within (c - 1) u (1 + 0.01) of their exact total
+    # (one entry: exact; a float addition never errs by underflow, its result is exact when subnormal)
+    summing = Fraction(math.fsum((np.maximum(counts - 1, 0) * sums).tolist())) * Fraction(UNIT) * Fraction(102, 100)
+    return diff + summing
+
+
+def _largest_cost(problem: TransportProblem, power: int) -> Fraction:
+    """An upper bound on every cost between points with mass (the bounding box's diagonal)."""
+    both = np.concatenate([problem.x[problem.a > 0], problem.y[problem.b > 0]])
+    ext = both.max(axis=0) - both.min(axis=0)
+    if not ext.any():  # every point with mass at one place: every such cost is exactly 0
+        return Fraction(0)
+    c = float(pair_costs(ext[0], ext[1], power))
+    return Fraction(c) * (1 + Fraction(COST_MARGIN)) + Fraction(TINY_COST)
+
+
+def upper_bound(problem: TransportProblem, plan: Any, *, power: int = 1) -> tuple[float, float]:
+    """``(upper, estimate)`` for any plan ``>= 0``: ``W <= upper`` (error analysis, point 4), ``estimate``
+    the plan's cost to rounding (compensated summation: an estimate, not a bound)."""
     r, c, d = as_coo_parts(plan)
-    dist = np.hypot(problem.x[r, 0] - problem.y[c, 0], problem.x[r, 1] - problem.y[c, 1])
-    return math.fsum((d * dist).tolist())
+    dx, dy = problem.x[r, 0] - problem.y[c, 0], problem.x[r, 1] - problem.y[c, 1]
+    cost = pair_costs(dx, dy, power)
+    estimate = math.fsum((d * cost).tolist())
+    hi = cost + cost * COST_MARGIN
+    hi[(cost < 2.0**-400) & ((dx != 0) | (dy != 0))] += TINY_COST
+    prod = d * hi
+    risky = int(np.count_nonzero((prod < _UNDERFLOW) & (d > 0) & (hi > 0)))
+    bound = Fraction(math.fsum(prod.tolist())) * (1 + 4 * Fraction(UNIT)) + risky * Fraction(2.0**-1070)
+    totals = abs(Fraction(math.fsum(np.concatenate([problem.a, -problem.b]).tolist()))) * (1 + Fraction(UNIT))
+    residual = _residual_bound(r, d, problem.a) + _residual_bound(c, d, problem.b) + totals
+    if residual != 0:
+        bound += 2 * _largest_cost(problem, power) * residual
+    return _up(bound), estimate
 
 
 def _marginal_sums(problem, r, c, d):
@@ -197,7 +377,7 @@ def round_to_marginals(problem: TransportProblem, plan: Any):
 
     r, c, d = as_coo_parts(plan)
     if np.any(d < 0) or not np.all(np.isfinite(d)):
-        raise ValueError("plan must be finite and >= 0")
+        raise InputError("plan must be finite and >= 0")
     rs, cs = _marginal_sums(problem, r, c, d)
     err = float(np.abs(rs - problem.a).sum() + np.abs(cs - problem.b).sum())
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -218,7 +398,7 @@ def round_to_marginals(problem: TransportProblem, plan: Any):
 
 @dataclass(frozen=True)
 class Certificate:
-    """``lower <= W <= upper`` with what proves each side."""
+    """``lower <= W <= upper`` with what proves each side, and the plan's cost to rounding (``cost``)."""
 
     lower: float
     upper: float
@@ -226,9 +406,11 @@ class Certificate:
     potentials: tuple[np.ndarray, np.ndarray] | None
     marginal_error: float
     seconds: float
+    cost: float = math.inf
 
 
-def certify(problem: TransportProblem, plan: Any = None, potentials=None, *, round_plan: bool = True) -> Certificate:
+def certify(problem: TransportProblem, plan: Any = None, potentials=None, *, round_plan: bool = True,
+            power: int = 1) -> Certificate:
     """Certified bounds from an (approximate) plan and (approximate) potentials.
 
     Parameters
@@ -238,26 +420,33 @@ def certify(problem: TransportProblem, plan: Any = None, potentials=None, *, rou
         Any non-negative plan; rounded onto the marginals first (``round_plan``).
         Without one, ``upper = inf``.
     potentials : (u, v), optional
-        Either may be ``None``; made feasible by c-transforms. Without any,
-        ``lower = -inf``.
+        Either may be ``None``; made exactly feasible by c-transforms
+        (:func:`feasible_potentials`). Without any, ``lower = -inf``.
     round_plan : bool
-        Round the plan onto the marginals (keep True unless the plan is known feasible).
+        Round the plan onto the marginals (the bound holds either way; rounding makes it tight).
+    power : int
+        1: the Euclidean cost (W1); 2: its square.
+
+    Returns
+    -------
+    Certificate
+        ``lower <= W <= upper`` as theorems in floating point (the module's error analysis).
     """
+    import scipy.sparse as sp
+
     t0 = time.perf_counter()
-    lower, upper, pots, coo, err = -math.inf, math.inf, None, None, math.nan
+    lower, upper, cost, pots, coo, err = -math.inf, math.inf, math.inf, None, None, math.nan
     if potentials is not None and (potentials[0] is not None or potentials[1] is not None):
-        pots = feasible_potentials(problem, *potentials)
-        lower = dual_value(problem, *pots)
+        pots = feasible_potentials(problem, *potentials, power=power)
+        lower = max(dual_value(problem, *pots), 0.0)  # (every cost is >= 0, so W >= 0)
     if plan is not None:
         if round_plan:
             coo, err = round_to_marginals(problem, plan)
         else:
-            import scipy.sparse as sp
-
             r, c, d = as_coo_parts(plan)
             coo, err = sp.coo_array((d, (r, c)), shape=(problem.n, problem.m)), 0.0
-        upper = plan_cost(problem, coo)
-    return Certificate(lower, upper, coo, pots, err, time.perf_counter() - t0)
+        upper, cost = upper_bound(problem, coo, power=power)
+    return Certificate(lower, upper, coo, pots, err, time.perf_counter() - t0, cost)
 
 
 def reduced_cost_violations(problem: TransportProblem, u: np.ndarray, v: np.ndarray, tol: float,

@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from .problem import TransportProblem
+from ..errors import InputError
+from .problem import TransportProblem, cost_between
 
 __all__ = ["grid_cells", "cell_members", "multiscale_arcs"]
 
@@ -63,10 +64,10 @@ def multiscale_arcs(p: TransportProblem, cells: int, max_arcs: int, power: int =
     import ot
 
     if power not in (1, 2):
-        raise ValueError(f"power must be 1 or 2, got {power!r}")
+        raise InputError(f"power must be 1 or 2, got {power!r}")
     cx, ca, lx = grid_cells(p.x, p.a, min(cells, p.n))
     cy, cb, ly = grid_cells(p.y, p.b, min(cells, p.m))
-    C = ot.dist(cx, cy) if power == 2 else np.sqrt(np.maximum(ot.dist(cx, cy), 0.0))
+    C = cost_between(cx, cy, power)
     G = ot.emd(ca, cb * (ca.sum() / cb.sum()), C, numItermax=1_000_000_000, check_marginals=False)
     cs, ct = np.nonzero(G > 0)
     order = np.argsort(-G[cs, ct], kind="stable")

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import check_choice, check_points
+from ..errors import InputError, InputTypeError
+from .problem import cost_between
 
 __all__ = ["WassersteinResult", "wasserstein", "BACKENDS", "cost_matrix", "compare_backends", "BackendMismatch"]
 
@@ -64,18 +66,18 @@ class WassersteinResult:
 
 def cost_matrix(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Euclidean distances ``||x_i - y_j||``, shape ``(len(x), len(y))``."""
-    return np.hypot(x[:, None, 0] - y[None, :, 0], x[:, None, 1] - y[None, :, 1])
+    return cost_between(x, y)
 
 
 def _check_masses(name: str, m: object, n: int) -> np.ndarray:
     try:
         arr = np.asarray(m, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be an array of numbers: {exc}") from None
+        raise InputTypeError(f"{name} must be an array of numbers: {exc}") from None
     if arr.shape != (n,):
-        raise ValueError(f"{name} must have {n} entries (one per point), got {arr.size}")
+        raise InputError(f"{name} must have {n} entries (one per point), got {arr.size}")
     if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise ValueError(f"{name} must be finite and >= 0")
+        raise InputError(f"{name} must be finite and >= 0")
     return arr
 
 
@@ -178,7 +180,7 @@ def wasserstein(
     b = _check_masses("b", b, len(y))
     sa, sb = a.sum(), b.sum()
     if abs(sa - sb) > 1e-9 * max(sa, sb, 1e-300):
-        raise ValueError(f"a and b must have equal totals, got {sa!r} and {sb!r}")
+        raise InputError(f"a and b must have equal totals, got {sa!r} and {sb!r}")
     t0 = time.perf_counter()
     C = cost_matrix(x, y)
     value, plan, status, message = _IMPL[backend](C, a, b, return_plan, float(time_limit))

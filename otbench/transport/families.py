@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import check_choice, check_int
+from ..errors import InputError
 
 __all__ = [
     "FamilyInstance", "FAMILIES", "INLOOP_READINGS", "DOTMARK_CLASSES", "CLOUD_DOMAIN",
@@ -144,12 +145,12 @@ def _check_inloop(steps, readings, agent, sc) -> tuple[list[int], tuple[str, ...
     """``steps`` (sorted, distinct), ``readings`` and ``agent`` checked against the scenario ``sc``."""
     steps = sorted({check_int("steps (each)", t, low=1) for t in steps})
     if not steps:
-        raise ValueError("steps must hold at least one step t >= 1")
+        raise InputError("steps must hold at least one step t >= 1")
     readings = tuple(readings)
     for r in readings:
         check_choice("readings (each)", r, INLOOP_READINGS)
     if not readings or len(set(readings)) != len(readings):
-        raise ValueError(f"readings must be distinct names among {', '.join(INLOOP_READINGS)}; got {list(readings)}")
+        raise InputError(f"readings must be distinct names among {', '.join(INLOOP_READINGS)}; got {list(readings)}")
     agent = check_int("agent", agent, low=0, high=sc.n_agents - 1)
     return steps, readings, agent
 
@@ -189,7 +190,7 @@ def _capture_inloop(sc, steps: list[int], readings: tuple[str, ...], agent: int)
         pass
     if pending:
         taken = len(obs.paths[agent]) - 1
-        raise ValueError(f"steps: agent {agent} took only {taken} steps in this run; got steps up to {max(steps)}")
+        raise InputError(f"steps: agent {agent} took only {taken} steps in this run; got steps up to {max(steps)}")
     return out
 
 

@@ -14,6 +14,8 @@ import math
 
 import numpy as np
 
+from ..provenance import provenance_text
+
 __all__ = ["html_report", "figures"]
 
 _FLOOR = 1e-16
@@ -132,7 +134,7 @@ def html_report(table, fastest, profiles, *, notes: str | None = None,
         parts.append(fig.to_html(full_html=False, include_plotlyjs=k == 0, div_id=f"fig{k}",
                                  config={"responsive": True}))
     machine = html.escape(f"{first['cpu']}, affinity CPU {first['cpu_affinity']}, Python {first['python']}, "
-                          f"POT {first['pot']}, numpy {first['numpy']}, git {first['git_commit']}; "
+                          f"POT {first['pot']}, numpy {first['numpy']}, {provenance_text(first)}; "
                           f"run {first['run_id']} at {first['timestamp']}; command: {first['command']}")
     notes_html = f"<h2>Notes</h2><pre>{html.escape(notes)}</pre>" if notes else ""
     style = ("body{font-family:sans-serif;margin:1.5em;max-width:1500px}table{border-collapse:collapse}"

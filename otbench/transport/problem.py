@@ -5,7 +5,11 @@
     W(\\mu, \\nu) = \\min_{\\pi \\ge 0} \\sum_{i,j} \\pi_{ij} \\lVert x_i - y_j \\rVert
     \\quad \\text{s.t.} \\quad \\sum_j \\pi_{ij} = a_i,\\ \\sum_i \\pi_{ij} = b_j
 
-The cost is always the Euclidean distance (Wasserstein-1).
+The cost is always the Euclidean distance (Wasserstein-1), computed everywhere (numpy, the
+numba kernels, the certificates) by one formula, :func:`pair_costs`:
+``sqrt(dx * dx + dy * dy)`` with ``dx = x_0 - y_0``, ``dy = x_1 - y_1``. Coordinates are
+limited to ``|x| <= 1e150`` (:data:`COORD_LIMIT`) so that ``dx * dx`` cannot overflow;
+the certificates (:mod:`otbench.transport.certificate`) bound the formula's rounding.
 """
 
 from __future__ import annotations
@@ -14,21 +18,57 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["TransportProblem", "TOTAL_RTOL"]
+from ..errors import InputError, InputTypeError
+
+__all__ = ["TransportProblem", "TOTAL_RTOL", "COORD_LIMIT", "MASS_LIMIT", "COST_MARGIN", "DIFF_MARGIN", "TINY_COST",
+           "pair_costs", "cost_between"]
 
 #: Totals of ``a`` and ``b`` may differ by this much (relative) and no more.
 TOTAL_RTOL = 1e-9
+#: Largest accepted ``|coordinate|``: squares of differences stay below the float range.
+COORD_LIMIT = 1e150
+#: Largest accepted mass: the certificates' exact products of masses and potentials stay in range.
+MASS_LIMIT = 1e150
+#: The certificates' margins on :func:`pair_costs` (error analysis of :mod:`otbench.transport.certificate`,
+#: points 1-2), shared by its numpy code and its numba kernels: the relative margin of a cost bound (16 u:
+#: covers the 3.01 u of the formula and the margin's own rounding), that of a difference rounded down (4 u),
+#: and the absolute margin of a cost whose squares may have underflowed.
+COST_MARGIN = 2.0**-49
+DIFF_MARGIN = 2.0**-51
+TINY_COST = 2.0**-500
+
+
+def pair_costs(dx, dy, power: int = 1):
+    """The cost of a pair from its coordinate differences: ``sqrt(dx*dx + dy*dy)`` (``power = 1``) or
+    ``dx*dx + dy*dy`` (``power = 2``), elementwise.
+
+    The one formula of the project's transport costs: the numba kernels
+    (:mod:`otbench.transport._kernels`) evaluate the same operations in the same
+    order, so both give the same bits. Within ``4 u`` relative of the true
+    cost (``u = 2**-53``) when no square underflows; an absolute ``2**-500``
+    covers the underflow (the certificates' margins).
+    """
+    s = dx * dx + dy * dy
+    return np.sqrt(s) if power == 1 else s
+
+
+def cost_between(x: np.ndarray, y: np.ndarray, power: int = 1) -> np.ndarray:
+    """The dense cost matrix ``pair_costs(x_i - y_j)`` between point sets ``x`` (k, 2) and ``y`` (l, 2)."""
+    return pair_costs(x[:, None, 0] - y[None, :, 0], x[:, None, 1] - y[None, :, 1], power)
 
 
 def _points(name: str, value: object) -> np.ndarray:
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be an array of numbers of shape (k, 2): {exc}") from None
+        raise InputTypeError(f"{name} must be an array of numbers of shape (k, 2): {exc}") from None
     if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 1:
-        raise ValueError(f"{name} must have shape (k, 2) with k >= 1, got shape {arr.shape}")
+        raise InputError(f"{name} must have shape (k, 2) with k >= 1, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite (no NaN or inf)")
+        raise InputError(f"{name} must be finite (no NaN or inf)")
+    if np.any(np.abs(arr) > COORD_LIMIT):
+        raise InputError(f"{name} must have coordinates within [-{COORD_LIMIT:g}, {COORD_LIMIT:g}], "
+                         f"got {float(np.abs(arr).max())!r}")
     return np.ascontiguousarray(arr)
 
 
@@ -36,14 +76,22 @@ def _masses(name: str, value: object, k: int, points: str) -> np.ndarray:
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be an array of numbers: {exc}") from None
+        raise InputTypeError(f"{name} must be an array of numbers: {exc}") from None
     if arr.shape != (k,):
-        raise ValueError(f"{name} must have shape ({k},) (one mass per point of {points}), got shape {arr.shape}")
+        raise InputError(f"{name} must have shape ({k},) (one mass per point of {points}), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite (no NaN or inf)")
+        raise InputError(f"{name} must be finite (no NaN or inf)")
     if np.any(arr < 0):
-        raise ValueError(f"{name} must be >= 0, got a minimum of {arr.min()!r}")
+        raise InputError(f"{name} must be >= 0, got a minimum of {arr.min()!r}")
+    if np.any(arr > MASS_LIMIT):
+        raise InputError(f"{name} must be in [0, {MASS_LIMIT:g}], got a maximum of {arr.max()!r}")
     return arr
+
+
+def _massive_box(x, a, y, b) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper corners of the bounding box of the points with positive mass."""
+    both = np.concatenate([x[a > 0], y[b > 0]])
+    return both.min(axis=0), both.max(axis=0)
 
 
 def _readonly(arr: np.ndarray) -> np.ndarray:
@@ -78,9 +126,18 @@ class TransportProblem:
     Notes
     -----
     Arrays are copied and made read-only. ``cost_scale`` is the diagonal of the
-    bounding box of all points: an upper bound on every cost ``||x_i - y_j||``
-    (1.0 when all points coincide); entropic solvers take ``epsilon`` relative
-    to it.
+    bounding box of the points that carry mass: an upper bound on every cost
+    ``||x_i - y_j||`` between them (1.0 when they all coincide); points of zero
+    mass do not count (a far point of zero mass changes neither W nor the
+    scale). Entropic solvers take ``epsilon`` relative to it. Coordinates must
+    lie within ``[-1e150, 1e150]`` (:data:`COORD_LIMIT`), masses within
+    ``[0, 1e150]`` (:data:`MASS_LIMIT`).
+
+    W is defined exactly, as a real number: with ``A = sum(a)`` and ``B =
+    sum(b)`` summed exactly, ``W = A * OT(a / A, b / B)``; when the stored
+    totals agree to the last bit this is the LP above, and otherwise it is that
+    LP with the columns' marginals ``b * A / B`` (a rounding-level change that
+    the certificates account for).
     """
 
     x: np.ndarray
@@ -96,16 +153,16 @@ class TransportProblem:
         b = _masses("b", self.b, len(y), "y")
         sa, sb = float(a.sum()), float(b.sum())
         if not sa > 0 or not sb > 0:
-            raise ValueError(f"the totals of a and b must be > 0, got {sa!r} and {sb!r}")
+            raise InputError(f"the totals of a and b must be > 0, got {sa!r} and {sb!r}")
         if abs(sa - sb) > TOTAL_RTOL * max(sa, sb):
-            raise ValueError(
+            raise InputError(
                 f"a and b must have equal totals (to a relative {TOTAL_RTOL:g}), got {sa!r} and {sb!r} "
                 f"(relative difference {abs(sa - sb) / max(sa, sb):.3g}); rescale them yourself if intended"
             )
         if sa != sb:
             b = b * (sa / sb)
-        both = np.concatenate([x, y])
-        diam = float(np.hypot(*(both.max(axis=0) - both.min(axis=0))))
+        lo, hi = _massive_box(x, a, y, b)
+        diam = float(pair_costs(hi[0] - lo[0], hi[1] - lo[1]))
         for name, arr in (("x", x), ("a", a), ("y", y), ("b", b)):
             object.__setattr__(self, name, _readonly(arr))
         object.__setattr__(self, "cost_scale", diam if diam > 0 else 1.0)
@@ -135,9 +192,8 @@ class TransportProblem:
         return float(self.a.sum())
 
     def cost_rows(self, rows: slice | np.ndarray = slice(None)) -> np.ndarray:
-        """Distances from ``x[rows]`` to every ``y``: shape ``(len(rows), m)``."""
-        xs = self.x[rows]
-        return np.hypot(xs[:, None, 0] - self.y[None, :, 0], xs[:, None, 1] - self.y[None, :, 1])
+        """Distances from ``x[rows]`` to every ``y`` (:func:`pair_costs`): shape ``(len(rows), m)``."""
+        return cost_between(self.x[rows], self.y)
 
     def cost_matrix(self) -> np.ndarray:
         """The dense cost matrix ``C_ij = ||x_i - y_j||`` (``8 n m`` bytes)."""
@@ -146,13 +202,13 @@ class TransportProblem:
     def normalized(self) -> TransportProblem:
         """The same problem in units where ``cost_scale = 1`` and ``total = 1``.
 
-        Points are shifted to the bounding box's corner and divided by
+        Points are shifted to the corner of the bounding box of the points with mass and divided by
         ``cost_scale``, masses divided by ``total``: solvers with absolute
         tolerances (POT's network simplex among them) then behave the same at
         every scale. A plan of the normalized problem times ``total``, and its
         potentials times ``cost_scale``, answer this one.
         """
-        lo = np.minimum(self.x.min(axis=0), self.y.min(axis=0))
+        lo, _ = _massive_box(self.x, self.a, self.y, self.b)
         s, t = self.cost_scale, self.total
         return TransportProblem((self.x - lo) / s, self.a / t, (self.y - lo) / s, self.b / t)
 

@@ -23,6 +23,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["time_to_target", "performance_ratios", "performance_profile"]
 
 
@@ -58,10 +60,10 @@ def time_to_target(
     import pandas as pd
 
     if not np.isfinite(target) or target < 0:
-        raise ValueError(f"target must be a finite number >= 0, got {target!r}")
+        raise InputError(f"target must be a finite number >= 0, got {target!r}")
     missing = [c for c in (error, time, instance, solver) if c not in table.columns]
     if missing:
-        raise ValueError(f"table lacks the column(s) {', '.join(missing)}")
+        raise InputError(f"table lacks the column(s) {', '.join(missing)}")
     err = pd.to_numeric(table[error], errors="coerce").to_numpy(dtype=float)
     sec = pd.to_numeric(table[time], errors="coerce").to_numpy(dtype=float)
     good = np.isfinite(err) & np.isfinite(sec) & (err <= target)
@@ -120,7 +122,7 @@ def performance_profile(times, taus: Sequence[float] | None = None):
         taus = np.unique(np.concatenate([[1.0], finite]))
     taus = np.asarray(sorted(float(x) for x in taus), dtype=float)
     if len(taus) and (not np.all(np.isfinite(taus)) or taus[0] < 1.0):
-        raise ValueError(f"taus must be finite and >= 1, got {taus.tolist()}")
+        raise InputError(f"taus must be finite and >= 1, got {taus.tolist()}")
     n = len(ratios)
     rows = []
     for j, s in enumerate(ratios.columns):

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..bench.report import _machine_md, _md_table, format_seconds, slopes_table, write_table
+from ..errors import InputError
 from .bench import SIZE_CLASSES, TARGETS, TRANSPORT_OK, bench_transport
 from .hits import EXACT_RTOL, hits_frame
 from .profiles import performance_profile, time_to_target
@@ -57,7 +58,7 @@ def combine_runs(tables: Sequence[Any]):
     import pandas as pd
 
     if not tables:
-        raise ValueError("combine_runs needs at least one table")
+        raise InputError("combine_runs needs at least one table")
     from ..bench.runner import _frame
     from .bench import TRANSPORT_COLUMNS, _attach_reference
 
@@ -87,7 +88,7 @@ def read_transport_table(folder: str | os.PathLike):
         return pd.read_parquet(folder / "transport.parquet")
     if (folder / "transport.csv").is_file():
         return pd.read_csv(folder / "transport.csv", keep_default_na=False, na_values=[""])
-    raise ValueError(f"{str(folder)!r} holds no transport table (transport.parquet or transport.csv)")
+    raise InputError(f"{str(folder)!r} holds no transport table (transport.parquet or transport.csv)")
 
 
 def _target_value(target: float) -> float:

@@ -8,24 +8,28 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["TransportResult", "STATUSES", "OPTIMAL_RTOL", "gap_tolerance"]
 
 #: What a solve can end as.
 STATUSES = ("optimal", "approximate", "failed", "timeout")
 
-#: An interval with ``upper - lower <= OPTIMAL_RTOL * max(|upper|, floor)`` certifies the optimum.
+#: An interval with ``upper - lower <= OPTIMAL_RTOL * max(lower, TINY)`` certifies the optimum.
 OPTIMAL_RTOL = 1e-9
+#: The floor of :func:`gap_tolerance`: the smallest positive normal float (W = 0 needs a gap of 0).
+TINY = float(np.finfo(float).tiny)
 
 
-def gap_tolerance(upper: float, total: float, cost_scale: float) -> float:
-    """The largest gap ``upper - lower`` that still certifies an optimum.
+def gap_tolerance(lower: float) -> float:
+    """The largest gap ``upper - lower`` that still certifies an optimum: ``1e-9 * max(lower, TINY)``.
 
-    ``1e-9 * max(|upper|, floor)`` with ``floor = 1e-6 * total * cost_scale``:
-    relative to W, except when W is a millionth of the trivial bound
-    ``total * cost_scale`` or less (W = 0, identical measures), where the
-    rounding of the potentials is no longer small against W itself.
+    Relative to the certified lower bound, so that ``status == "optimal"``
+    implies ``|value - W| <= 1e-9 W`` for every ``value`` in the interval;
+    no absolute floor tied to the cost scale (W = 0, identical measures, is
+    "optimal" only with a gap of 0).
     """
-    return OPTIMAL_RTOL * max(abs(upper), 1e-6 * total * cost_scale)
+    return OPTIMAL_RTOL * max(lower, TINY)
 
 
 @dataclass(frozen=True, eq=False)
@@ -35,17 +39,22 @@ class TransportResult:
     Attributes
     ----------
     value : float
-        Best estimate of W; for an exact solver the certified optimum (the plan's cost).
+        Best estimate of W, within ``[lower, upper]``: the cost of the
+        certified plan (to rounding); ``inf`` without a plan.
     lower : float
-        ``sum_i a_i u_i + sum_j b_j v_j`` for dual potentials made feasible by
-        c-transforms (``u_i + v_j <= C_ij`` for every pair); ``-inf`` if none.
+        A float ``<= W``: weak duality with dual potentials made exactly
+        feasible by c-transforms, the dual value rounded down
+        (:mod:`otbench.transport.certificate`); ``-inf`` if none.
     upper : float
-        Cost of a feasible plan on the marginals (an approximate plan is first
-        rounded onto them, Altschuler-Weed-Rigollet); ``inf`` if none.
+        A float ``>= W``: the cost of the plan (an approximate plan is first
+        rounded onto the marginals, Altschuler-Weed-Rigollet), rounded up, plus
+        what its remaining marginal error can cost; ``inf`` if none.
     status : str
         ``"optimal"`` (the certificate proves ``upper - lower`` within
-        :func:`gap_tolerance`), ``"approximate"`` (a valid interval, not tight),
-        ``"failed"`` or ``"timeout"``.
+        :func:`gap_tolerance`: ``value`` is within ``1e-9 W`` of W),
+        ``"approximate"`` (a valid interval, not tight), ``"failed"`` (no
+        answer, or a certificate that contradicts itself) or ``"timeout"``.
+        The interval ``[lower, upper]`` contains W whatever the status.
     solver : str
         Registry name of the solver.
     iterations : int or None
@@ -86,7 +95,7 @@ class TransportResult:
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
-            raise ValueError(f"status must be one of {', '.join(STATUSES)}, got {self.status!r}")
+            raise InputError(f"status must be one of {', '.join(STATUSES)}, got {self.status!r}")
 
     @property
     def gap(self) -> float:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..errors import InputError, InputTypeError
 from .base import DEFAULT_MEMORY_BYTES, TransportSolver, check_problem, finish  # noqa: F401  (the contract lived here first)
 from .problem import TransportProblem
 from .result import TransportResult
@@ -28,10 +29,10 @@ def _instance(solver, params) -> TransportSolver:
     if isinstance(solver, TransportSolver):
         return solver
     if not isinstance(solver, str):
-        raise TypeError(f"solver must be a transport solver name or a TransportSolver, got {type(solver).__name__}")
+        raise InputTypeError(f"solver must be a transport solver name or a TransportSolver, got {type(solver).__name__}")
     obj = get_solver(solver)
     if not isinstance(obj, TransportSolver):
-        raise ValueError(f"solver {solver!r} solves the per-step LP, not a transport problem; "
+        raise InputError(f"solver {solver!r} solves the per-step LP, not a transport problem; "
                          f"transport solvers: {', '.join(i.name for i in transport_solvers() if i.available)}")
     return obj
 
@@ -44,7 +45,7 @@ def pick_exact(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY_B
     return "emd" if ok else "emd-shortlist"
 
 
-def solve(problem: TransportProblem, solver: str | TransportSolver = "exact", *,
+def solve(problem: TransportProblem, solver: str | TransportSolver = "exact", /, *,
           memory_bytes: float = DEFAULT_MEMORY_BYTES, **params: Any) -> TransportResult:
     """W (eq. 1) of ``problem`` with a certified interval.
 
@@ -58,7 +59,9 @@ def solve(problem: TransportProblem, solver: str | TransportSolver = "exact", *,
     memory_bytes : float
         Memory budget for ``"exact"``'s choice.
     **params
-        The solver's parameters (see ``otbench solvers``), e.g. ``potentials_init``.
+        The solver's parameters (see ``otbench solvers``), e.g. ``potentials_init``. ``problem`` and
+        ``solver`` are positional-only, so that a solver's own parameter may be named ``solver``
+        (``highs-ot``'s HiGHS method).
 
     Returns
     -------

@@ -27,6 +27,8 @@ import math
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["TEAM_READINGS", "team_masses", "tree_w1", "grid_w1", "routing_cost", "ROUTINGS", "team_bound",
            "QUADTREE_LEVELS", "QUADTREE_SHIFTS"]
 
@@ -58,11 +60,11 @@ def team_masses(reading: str, steps: np.ndarray, M: int) -> tuple[float, np.ndar
         The robot points each agent is given (the paper's energy budget).
     """
     if reading not in TEAM_READINGS:
-        raise ValueError(f"reading must be one of {', '.join(TEAM_READINGS)}, got {reading!r}")
+        raise InputError(f"reading must be one of {', '.join(TEAM_READINGS)}, got {reading!r}")
     steps = np.asarray(steps, dtype=np.int64)
     placed = int(steps.sum())
     if placed < 1 or np.any(steps < 0) or np.any(steps > M):
-        raise ValueError(f"steps must be in [0, M = {M}] with at least one > 0, got {steps.tolist()}")
+        raise InputError(f"steps must be in [0, M = {M}] with at least one > 0, got {steps.tolist()}")
     n_agents = len(steps)
     if reading == "empirical":
         return 1.0 / placed, np.zeros(n_agents)
@@ -97,9 +99,9 @@ def tree_w1(points: np.ndarray, net: np.ndarray, *, origin, side: float, levels:
     """
     p = (np.asarray(points, dtype=np.float64) - np.asarray(origin, dtype=np.float64)) / side
     if np.any(p < 0) or np.any(p >= 1):
-        raise ValueError("every point must lie inside the root cell [origin, origin + side)")
+        raise InputError("every point must lie inside the root cell [origin, origin + side)")
     if not 1 <= levels <= 24:
-        raise ValueError(f"levels must be in [1, 24], got {levels!r}")
+        raise InputError(f"levels must be in [1, 24], got {levels!r}")
     net = np.asarray(net, dtype=np.float64)
     scale = 2**levels
     cell = np.floor(p * scale).astype(np.int64)
@@ -210,7 +212,7 @@ def routing_cost(samples: np.ndarray, supplied: np.ndarray, sources: np.ndarray,
     "tree"`` prices the quadtrees alone (O(N log N)).
     """
     if routing not in ROUTINGS:
-        raise ValueError(f"routing must be one of {', '.join(ROUTINGS)}, got {routing!r}")
+        raise InputError(f"routing must be one of {', '.join(ROUTINGS)}, got {routing!r}")
     N = len(samples)
     excess = supplied - 1.0 / N
     deficit = np.maximum(-excess, 0.0)

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import check_choice, check_int
+from ..errors import InputError
 from .carry import CarriedCertificate
 from .problem import TransportProblem
 from .team import TEAM_READINGS, team_bound, team_masses
@@ -330,7 +331,7 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
 def check_rtol(field: str, value) -> float:
     """``value`` as a float, or a ``ValueError`` naming ``field`` unless it is a number in ``[0, 1)``."""
     if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value < 1):
-        raise ValueError(f"{field} must be a number in [0, 1), got {value!r}")
+        raise InputError(f"{field} must be a number in [0, 1), got {value!r}")
     return float(value)
 
 
@@ -340,9 +341,9 @@ def check_exact_solver(name: str, field: str = "solver") -> None:
 
     infos = {i.name: i for i in list_solvers(problem=None) if i.problem == "transport" and i.exact}
     if name not in infos:
-        raise ValueError(f"{field} must be an exact transport solver, one of {', '.join(sorted(infos))}; got {name!r}")
+        raise InputError(f"{field} must be an exact transport solver, one of {', '.join(sorted(infos))}; got {name!r}")
     if not infos[name].available:
-        raise ValueError(f"{field}: {name!r} is unavailable here ({infos[name].reason})")
+        raise InputError(f"{field}: {name!r} is unavailable here ({infos[name].reason})")
 
 
 def _selected(n: int, every: int) -> int:
@@ -439,7 +440,7 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     check_rtol("team_rtol", team_rtol)
     check_exact_solver(solver)
     if explore_kw.get("w_ub_every", 1) != 1:
-        raise ValueError(f"w_ub_every must be 1 for a trace (W_UB at every step), got {explore_kw['w_ub_every']!r}")
+        raise InputError(f"w_ub_every must be 1 for a trace (W_UB at every step), got {explore_kw['w_ub_every']!r}")
     explore_kw["w_ub_every"] = 1
     Y = np.asarray(draw_samples(scenario) if samples is None else samples, dtype=np.float64)
     rec = Recorder.for_scenario(scenario)

@@ -82,22 +82,20 @@ def runs_equal(a, b) -> bool:
 def numpy_reference():
     """Run the body on the pure numpy reference: no engine kernels, and none cached by the solvers.
 
-    ``otbench.engine._kernels.load`` returns ``None`` inside, and the greedy solver
-    and ``check_plan`` see ``steplp.NUMPY_ONLY`` set, so nothing compiled runs.
+    ``otbench.engine._kernels.load`` returns ``None`` inside, so a run takes the
+    reference path with no kernel module, and its step problems say
+    ``StepProblem.kernels=False``: the greedy solver and ``check_plan`` run their
+    numpy code, so nothing compiled runs.
     """
     kernels = pytest.importorskip("otbench.engine._kernels")
     if kernels.load() is None:
         pytest.skip("numba kernels not available here")
-    from otbench import steplp
-
     original = kernels.load
     kernels.load = lambda: None
-    token = steplp.NUMPY_ONLY.set(True)
     try:
         yield
     finally:
         kernels.load = original
-        steplp.NUMPY_ONLY.reset(token)
 
 
 class Checker:
@@ -844,7 +842,7 @@ def test_compile_time_is_reported_apart_from_the_loop():
     assert {"contact_seconds", "turn_seconds", "bound_seconds", "observe_seconds"} <= set(r.timings)
 
 
-def test_the_warm_up_never_calls_the_callers_solver():
+def test_the_warm_up_never_calls_the_callers_solver(monkeypatch):
     """The engine's kernel warm-up runs the registry's greedy: a solver instance sees exactly the run's calls."""
     _need_kernels()  # (the warm-up and path="compiled" need them)
     from otbench.engine import loop
@@ -860,13 +858,9 @@ def test_the_warm_up_never_calls_the_callers_solver():
             self.calls += 1
             return super().solve(problem)
 
-    saved = set(loop._WARM)
-    loop._WARM.clear()  # (so that this run warms up, whatever ran before)
-    try:
-        s = Counting()
-        r = explore(small_scenario(2, 6, 30, 1), solver=s, path="compiled")  # (named: auto could run it on numpy)
-    finally:
-        loop._WARM.update(saved)
+    monkeypatch.setattr(loop.kernel_cache, "loaded", lambda key: False)  # (so that this run warms up)
+    s = Counting()
+    r = explore(small_scenario(2, 6, 30, 1), solver=s, path="compiled")  # (named: auto could run it on numpy)
     assert s.calls == sum(r.steps_per_agent)
 
 

@@ -1,4 +1,4 @@
-"""Tests of path="auto"'s choice (otbench.engine.paths.auto_path) and of the kernel-cache marks (kernel_cache)."""
+"""Tests of path="auto"'s choice (otbench.engine.paths.auto_path) and of the kernels' state (kernel_cache)."""
 
 import json
 import os
@@ -9,11 +9,12 @@ import pytest
 
 from otbench import paper_scenario
 from otbench.engine.paths import (COMPILE_SECONDS, LOAD_SECONDS, PATHS, REFERENCE_COST, CompiledViews, IndexedViews,
-                                  auto_path, reference_seconds, tiny_run)
+                                  ReferenceViews, auto_path, reference_seconds)
 from otbench.scenario import PRESETS
 
 #: The paper preset's per-step table hash (tests/engine/test_engine.py pins it, measured on c7a0841).
 PAPER_HASH = "9dc58941976db8bf8739eabdb3d660828f655fbbdd346919d269b2d6e8304c38"
+KEY = "indexed|knn|True|False|auto|paper"
 
 _HASH = """
 import hashlib, json, numpy as np, sys
@@ -23,9 +24,10 @@ r = explore(paper_scenario())
 h = hashlib.sha256()
 for c in ("step", "agent", "x", "y", "goal", "handed_units"):
     h.update(np.ascontiguousarray(r.steps[c]).tobytes())
-compiled = sorted(n for n, d in kernel_cache._dispatchers().items() if d.signatures)
+compiled = sorted(n for n, d in kernel_cache._dispatchers().items() if d.signatures) if "numba" in sys.modules else []
 print(json.dumps({"path": r.path, "reason": r.path_reason, "hash": h.hexdigest(), "compiled": compiled,
-                  "compile_seconds": r.timings["compile_seconds"], "rent": kernel_cache._read().get("rent", {})}))
+                  "compile_seconds": r.timings["compile_seconds"], "numba": "numba" in sys.modules,
+                  "state": kernel_cache.state("indexed|knn|True|False|auto|paper")}))
 """
 
 
@@ -44,18 +46,27 @@ def _run(code: str, **env) -> dict:
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
-def test_auto_takes_the_fast_path_when_its_kernels_need_no_compiling():
-    """Kernels compiled in this process or in numba's cache: auto runs the fastest path, whatever the run's size."""
-    sc = paper_scenario().replace(M=10, N=20)
-    for warm, cached in ((True, False), (False, True)):
-        c = auto_path(IndexedViews, sc, warm=warm, cached=cached, rent=0.0, reference_ok=True)
-        assert c.cls is IndexedViews and not c.numpy_only
+def test_auto_takes_the_fast_path_when_its_kernels_are_loaded():
+    """Kernels loaded in this process: auto runs the fastest path, whatever the run's size."""
+    for sc in (paper_scenario().replace(M=10, N=20), paper_scenario()):
+        c = auto_path(IndexedViews, sc, cache="loaded", reference_ok=True)
+        assert c.cls is IndexedViews and not c.numpy_only and c.reason == "kernels loaded"
 
 
-def test_auto_runs_a_small_run_on_numpy_while_the_kernels_are_not_compiled():
-    """The paper preset with no kernel compiled: about 2 s on numpy against about 8 s compiling, so numpy only."""
-    c = auto_path(IndexedViews, paper_scenario(), warm=False, cached=False, rent=0.0, reference_ok=True)
-    assert c.cls is PATHS["reference"] and c.numpy_only and "numpy only" in c.reason
+def test_auto_loads_cached_kernels_unless_the_run_is_below_the_load_time():
+    """Kernels in numba's cache: the paper preset loads them; a run estimated under LOAD_SECONDS stays on numpy."""
+    c = auto_path(IndexedViews, paper_scenario(), cache="cached", reference_ok=True)
+    assert c.cls is IndexedViews and not c.numpy_only and c.reason == "kernels cached"
+    tiny = paper_scenario().replace(M=60, N=80)
+    assert reference_seconds(tiny) < LOAD_SECONDS < reference_seconds(paper_scenario())
+    c = auto_path(IndexedViews, tiny, cache="cached", reference_ok=True)
+    assert c.cls is PATHS["reference"] and c.numpy_only
+
+
+def test_auto_runs_a_small_run_on_numpy_while_the_kernels_are_absent():
+    """The paper preset with no kernel compiled: about 2 s on numpy against about 19 s compiling, so numpy only."""
+    c = auto_path(IndexedViews, paper_scenario(), cache="absent", reference_ok=True)
+    assert c.cls is PATHS["reference"] and c.numpy_only and "warmup" in c.reason
     assert reference_seconds(paper_scenario()) < COMPILE_SECONDS["indexed"]
 
 
@@ -64,24 +75,27 @@ def test_large_runs_compile_the_kernels():
     large = PRESETS["large"]()
     assert reference_seconds(large) > 100 * COMPILE_SECONDS["indexed"]
     for fast in (IndexedViews, CompiledViews):
-        c = auto_path(fast, large, warm=False, cached=False, rent=0.0, reference_ok=True)
+        c = auto_path(fast, large, cache="absent", reference_ok=True)
         assert c.cls is fast and not c.numpy_only and "compiling" in c.reason
 
 
-def test_the_rent_paid_on_numpy_ends_in_compiling():
-    """Once the numpy runs so far plus this one would reach the compile time, auto compiles (ski rental)."""
-    sc = paper_scenario()
-    est = reference_seconds(sc)
-    below = COMPILE_SECONDS["indexed"] - est - 0.01
-    assert auto_path(IndexedViews, sc, warm=False, cached=False, rent=below, reference_ok=True).numpy_only
-    c = auto_path(IndexedViews, sc, warm=False, cached=False, rent=below + 0.02, reference_ok=True)
-    assert c.cls is IndexedViews and not c.numpy_only
+def test_auto_is_a_pure_function_of_its_arguments():
+    """The same scenario, choices and cache state give the same choice, however often and in whatever order."""
+    cases = [(f, sc, st, ok) for f in (IndexedViews, CompiledViews, ReferenceViews)
+             for sc in (paper_scenario(), paper_scenario().replace(M=60, N=80), PRESETS["large"]())
+             for st in ("loaded", "cached", "absent") for ok in (True, False)]
+    first = [auto_path(f, sc, cache=st, reference_ok=ok) for f, sc, st, ok in cases]
+    again = [auto_path(f, sc, cache=st, reference_ok=ok) for f, sc, st, ok in reversed(cases)][::-1]
+    assert first == again
+    with pytest.raises(ValueError, match="cache"):
+        auto_path(IndexedViews, paper_scenario(), cache="warm", reference_ok=True)
 
 
 def test_no_numpy_choice_where_the_numpy_path_cannot_run():
     """A strategy without the reference path, or h beyond REFERENCE_MAX_H: auto compiles even a tiny run."""
-    c = auto_path(IndexedViews, paper_scenario().replace(M=5), warm=False, cached=False, rent=0.0, reference_ok=False)
-    assert c.cls is IndexedViews and not c.numpy_only
+    for st in ("cached", "absent"):
+        c = auto_path(IndexedViews, paper_scenario().replace(M=5), cache=st, reference_ok=False)
+        assert c.cls is IndexedViews and not c.numpy_only
 
 
 def test_the_cost_model_is_per_agent_step_and_grows_with_N():
@@ -92,54 +106,47 @@ def test_the_cost_model_is_per_agent_step_and_grows_with_N():
     assert reference_seconds(sc.replace(N=10 * sc.N)) > reference_seconds(sc)
 
 
-def test_a_first_run_with_an_empty_cache_compiles_nothing_and_is_the_same_run(tmp_path):
-    """Fresh NUMBA_CACHE_DIR: the paper preset runs on numpy only, compiles no kernel, and hashes as pinned."""
+def test_a_run_with_an_empty_cache_compiles_nothing_the_same_path_every_time(tmp_path):
+    """Fresh NUMBA_CACHE_DIR: the paper preset runs on numpy only, never imports numba, hashes as pinned; the
+    second and third runs (fresh processes) take the same path: nothing of the first run is kept."""
     pytest.importorskip("numba")
-    r = _run(_HASH, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
-    assert r["path"] == "reference (numpy only)" and r["compiled"] == [] and r["compile_seconds"] == 0.0
-    assert r["hash"] == PAPER_HASH
-    assert list(r["rent"]) == ["indexed|knn|True|False|auto|paper"] and r["rent"]["indexed|knn|True|False|auto|paper"] > 0
+    runs = [_run(_HASH, NUMBA_CACHE_DIR=str(tmp_path / "numba")) for _ in range(3)]
+    for r in runs:
+        assert r["path"] == "reference (numpy only)" and r["compile_seconds"] == 0.0 and not r["numba"]
+        assert r["hash"] == PAPER_HASH and r["state"] == "absent"
+    assert not (tmp_path / "numba").exists() or not list((tmp_path / "numba").rglob("*"))
 
 
-def test_a_run_after_the_kernels_were_cached_takes_the_indexed_path(tmp_path):
-    """Once a process compiled the indexed kernels (this session's warm-up did), a new process loads them: same run."""
+def test_after_warmup_the_paper_preset_takes_the_indexed_path(tmp_path):
+    """otbench.warmup() in one process: the kernels read as cached in the next, which loads them; same run."""
     _need_kernels()
-    from otbench import explore
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    w = _run("import json, otbench; print(json.dumps(otbench.warmup(progress=None)))", **env)
+    assert set(w) == {"indexed", "compiled"}
+    r = _run(_HASH, **env)
+    assert r["path"] == "indexed" and r["reason"] == "kernels cached" and r["hash"] == PAPER_HASH
+
+
+def test_a_touched_source_or_a_deleted_index_reads_as_absent(tmp_path, monkeypatch):
+    """The manifest names index files; one deleted, or a kernel source newer than it, reads as absent."""
+    _need_kernels()
     from otbench.engine import kernel_cache
 
-    explore(paper_scenario().replace(M=3, N=5, starts=((0.0, 0.0), (1.0, 1.0))), path="indexed")  # (warm, or cached)
-    assert kernel_cache.cached("indexed|knn|True|False|auto|paper")
-    r = _run(_HASH)
-    assert r["path"] == "indexed" and "numba's cache" in r["reason"] and r["hash"] == PAPER_HASH
-
-
-def test_a_stale_mark_reads_as_not_cached(tmp_path):
-    """A mark naming a kernel that numba's cache does not hold, or from another numba, is not taken for cached."""
-    pytest.importorskip("numba")
-    code = """
-import json, os
-from otbench.engine import _kernels, kernel_cache
-d = kernel_cache.cache_folder(); os.makedirs(d, exist_ok=True)
-path = os.path.join(d, kernel_cache.MARKER)
-json.dump({"numba": _kernels.numba.__version__, "warm": {"k": ["_kernels.grid_nearest"]}}, open(path, "w"))
-a = kernel_cache.cached("k")
-json.dump({"numba": "0.0", "warm": {"k": []}}, open(path, "w"))
-print(json.dumps({"a": a, "b": kernel_cache.cached("k"), "rent": kernel_cache.rent("k")}))
-"""
-    r = _run(code, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
-    assert r == {"a": False, "b": False, "rent": 0.0}
-
-
-def test_a_tiny_run_takes_numpy_unless_the_kernels_are_loaded_or_the_rent_is_paid():
-    """Below LOAD_SECONDS on numpy: numpy only; not when warm in this process, above it, or once the rent reaches compiling."""
-    tiny = paper_scenario().replace(M=60, N=80)
-    assert reference_seconds(tiny) < LOAD_SECONDS < reference_seconds(paper_scenario())
-    c = tiny_run(tiny, IndexedViews, warm=False, rent=0.0, reference_ok=True)
-    assert c.cls is PATHS["reference"] and c.numpy_only and c.tiny
-    assert tiny_run(tiny, IndexedViews, warm=True, rent=0.0, reference_ok=True) is None
-    assert tiny_run(paper_scenario(), IndexedViews, warm=False, rent=0.0, reference_ok=True) is None
-    assert tiny_run(tiny, IndexedViews, warm=False, rent=COMPILE_SECONDS["indexed"], reference_ok=True) is None
-    assert tiny_run(tiny, IndexedViews, warm=False, rent=0.0, reference_ok=False) is None
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    folder = tmp_path / "numba" / "x"
+    folder.mkdir(parents=True)
+    index = folder / "a.nbi"
+    index.write_bytes(b"")
+    monkeypatch.setattr(kernel_cache, "cache_folders", lambda: [folder])
+    kernel_cache._write(folder / kernel_cache.MANIFEST, {"format": 1, "sources": kernel_cache.source_digest(),
+                                                        "keys": {"k": {"kernels": ["_kernels.x"],
+                                                                       "index": [str(index)]}}})
+    assert kernel_cache.state("k") == "cached" and kernel_cache.manifest_folder() == folder
+    os.utime(index, (1, 1))  # (older than every kernel source: numba would recompile)
+    assert kernel_cache.state("k") == "absent"
+    index.unlink()
+    assert kernel_cache.state("k") == "absent"
+    assert kernel_cache.state("another key") == "absent"
 
 
 def test_a_tiny_run_never_imports_numba_and_is_the_same_run():
@@ -161,3 +168,19 @@ print(json.dumps({"numba": "numba" in sys.modules, "path": r.path, "x": r.steps[
     assert r["numba"] is False and r["path"] == "reference (numpy only)" and r["T"] == ref.T
     assert np.array_equal(r["x"], ref.steps["x"]) and r["goal"] == ref.steps["goal"].tolist()
     assert r["units"] == ref.steps["handed_units"].tolist()
+
+
+def test_a_batch_warms_up_first_where_its_numpy_seconds_reach_the_compile_time(monkeypatch):
+    """warm_up_batch: auto's rule over the batch's summed estimate; kernels not absent, or a small batch: nothing."""
+    pytest.importorskip("numba")
+    from otbench.engine import kernel_cache, loop, warmup
+
+    calls = []
+    monkeypatch.setattr(loop, "explore", lambda sc, **kw: calls.append(kw["path"]))
+    monkeypatch.setattr(kernel_cache, "state", lambda key: "absent")
+    sc = paper_scenario()
+    n = int(COMPILE_SECONDS["indexed"] // reference_seconds(sc))
+    assert not warmup.warm_up_batch([sc] * n) and calls == []
+    assert warmup.warm_up_batch([sc] * (n + 1)) and calls == ["indexed"]
+    monkeypatch.setattr(kernel_cache, "state", lambda key: "cached")
+    assert not warmup.warm_up_batch([sc] * 100) and calls == ["indexed"]

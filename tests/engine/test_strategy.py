@@ -89,18 +89,6 @@ def test_the_base_strategy_cannot_run_unfinished():
         Bare().start(None, None, None, "auto")
 
 
-@pytest.mark.parametrize("name", ["planner", "contact", "spatial", "neighbours", "motion", "_kernels", "_plan_kernels"])
-def test_moved_modules_keep_a_warning_alias(name):
-    """otbench.<stage> still imports (with a DeprecationWarning) and is the very module otbench.engine.<stage>."""
-    import importlib
-    import sys
-
-    sys.modules.pop(f"otbench.{name}", None)
-    with pytest.warns(DeprecationWarning, match=f"otbench.engine.{name}"):
-        old = importlib.import_module(f"otbench.{name}")
-    assert old is importlib.import_module(f"otbench.engine.{name}")
-
-
 class _Teleport(BaseStrategy):
     """Jumps to a random sample each turn, far beyond u_max * dt (it does not declare bounded_moves)."""
 
