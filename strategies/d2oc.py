@@ -11,7 +11,8 @@ last one partly), their weighted centroid as the goal, a move towards it of at
 most ``u_max * dt`` (first-order robot, in place of D2OC's linear MPC on a
 double integrator), and the engine's hand-out (LP 7, Proposition 1's greedy,
 which is D2OC's update) and view merging (eq. 9, in place of D2OC's
-timestamped log exchange). Ties of the ranking go to the lower sample index.
+timestamped log exchange). Ties of the ranking go to the lower sample index. The centroid is
+summed exactly (``math.fsum``), so the run is the same on every machine.
 
 Parameters
 ----------
@@ -19,6 +20,8 @@ none
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -62,4 +65,7 @@ def d2oc_goal(Y: np.ndarray, view: np.ndarray, x, mass: int):
     part = take[:n].astype(np.float64)
     part[-1] -= max(0, int(cum[n - 1]) - mass)
     idx = pos[order[:n]]
-    return (float(part @ Y[idx, 0] / part.sum()), float(part @ Y[idx, 1] / part.sum())), n
+    # (exactly rounded sums, math.fsum: the goal is the same float on every machine; a BLAS dot, ``part @ Y``,
+    # adds in an order that OpenBLAS picks for the CPU, and one last bit sends the run elsewhere)
+    total = math.fsum(part)
+    return (math.fsum(part * Y[idx, 0]) / total, math.fsum(part * Y[idx, 1]) / total), n

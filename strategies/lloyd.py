@@ -26,6 +26,8 @@ density : {"map", "view"}, default "map"
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from otbench.compare.turns import clamp_step, hand_out_turn, known_group
@@ -65,7 +67,8 @@ def cell_centroid(Y: np.ndarray, P: np.ndarray, i: int, weights=None):
     d2 = (Y[:, None, 0] - P[None, :, 0]) ** 2 + (Y[:, None, 1] - P[None, :, 1]) ** 2
     mine = np.argmin(d2, axis=1) == i  # (argmin: ties to the lower index)
     w = mine.astype(np.float64) if weights is None else np.where(mine, weights, 0).astype(np.float64)
-    total = w.sum()
+    total = math.fsum(w)
     if total <= 0:
         return None
-    return (float(w @ Y[:, 0] / total), float(w @ Y[:, 1] / total))
+    # (exactly rounded sums: the same centroid on every machine, where a BLAS dot adds in the CPU's own order)
+    return (math.fsum(w * Y[:, 0]) / total, math.fsum(w * Y[:, 1]) / total)
