@@ -23,7 +23,7 @@ def main(argv=None) -> int:
     ap.add_argument("--init", default="knn", choices=["knn", "multiscale", "multilevel"])
     args = ap.parse_args(argv)
     from otbench.registry import get_solver
-    from otbench.transport.families import cloud_instance
+    from otbench.bench.transport.families import cloud_instance
 
     t0 = time.perf_counter()
     inst = cloud_instance(args.family, args.n, seed=0)

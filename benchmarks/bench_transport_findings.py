@@ -5,7 +5,7 @@ Usage::
     python benchmarks/bench_transport_findings.py [results/bench_transport] > results/bench_transport/findings.txt
 
 Every number printed here is computed from the committed table (the main run combined with the
-supplementary runs under runs/, :func:`otbench.transport.report.read_combined`); nothing is measured anew.
+supplementary runs under runs/, :func:`otbench.bench.transport.report.read_combined`); nothing is measured anew.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from otbench.transport.report import hits_frame, read_combined
+from otbench.bench.transport.report import hits_frame, read_combined
 
 
 def _fmt(x: float) -> str:

@@ -161,7 +161,7 @@ def cells(tmp: Path, quick: bool, repeats: int, uniform_budget: float, multiscal
               rng.random((10_000, 2)) * dom, np.full(10_000, 1e-4))
     rows += _shortlists("uniform-1e4", f, 1, multiscale)
     if multiscale:  # two different Gaussian mixtures (the transport bench's gmm family): the plan crosses clusters
-        from otbench.transport.families import cloud_instance
+        from otbench.bench.transport.families import cloud_instance
 
         for n in (1600, 10_000):
             q = cloud_instance("gmm", n, seed=0).problem

@@ -17,7 +17,7 @@ from .result import ExplorationResult
 
 __all__ = [
     "AGENT_COLOURS", "default_snapshots", "figure_paper", "render_png", "plot_T_distribution", "plot_bound_records", "save_figure",
-    "plot_bench_times", "plot_bench_panels",
+    "plot_bench_times", "plot_bench_panels", "bench_colours", "pyplot_module",
 ]
 
 #: The paper's colours: agent 0 (start (1000, 200)) is red, 1 blue, 2 black; ten in all (agent k takes
@@ -28,7 +28,13 @@ AGENT_COLOURS = ("tab:red", "tab:blue", "black", "tab:purple", "tab:orange", "ta
 PAPER_SNAPSHOTS = (0, 600, 800, 1000)
 
 
-def _pyplot():
+def pyplot_module():
+    """``matplotlib.pyplot``, on the Agg backend unless ``MPLBACKEND`` names another.
+
+    Returns
+    -------
+    module
+    """
     import matplotlib
 
     if not os.environ.get("MPLBACKEND"):
@@ -239,7 +245,7 @@ def plot_T_distribution(T_values: Sequence[int], *, M: int, n_agents: int, paper
 
     Returns the matplotlib ``Figure``.
     """
-    plt = _pyplot()
+    plt = pyplot_module()
     if ax is None:
         fig, ax = plt.subplots(figsize=(7, 3.6))
     else:
@@ -284,7 +290,7 @@ def plot_bound_records(records, *, title: str = ""):
     matplotlib.figure.Figure
         Solid lines: ``W_UB``; dots: the exact ``W``; violations ringed in red.
     """
-    plt = _pyplot()
+    plt = pyplot_module()
     fig, ax = plt.subplots(figsize=(7, 3.8))
     for k, g in records.groupby("agent"):
         ax.plot(g["step"], g["w_ub"], "-", color=_colour(int(k)), lw=1.2, label=f"$W_{{UB}}$ agent {k}")
@@ -311,9 +317,20 @@ def plot_bound_records(records, *, title: str = ""):
 _FAILED = ("failed", "infeasible", "solver_failed")
 
 
-def _bench_colours(names: Sequence[str]) -> dict[str, object]:
-    """One fixed colour per name (sorted), the same in every figure of a table."""
-    plt = _pyplot()
+def bench_colours(names: Sequence[str]) -> dict[str, object]:
+    """One fixed colour per name (sorted), the same in every figure of a table.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Solver (or other line) names.
+
+    Returns
+    -------
+    dict of str to colour
+        From ``tab10`` (up to ten names) or ``tab20``.
+    """
+    plt = pyplot_module()
     cmap = plt.get_cmap("tab10" if len(names) <= 10 else "tab20")
     return {n: cmap(i % cmap.N) for i, n in enumerate(sorted(names))}
 
@@ -355,7 +372,7 @@ def _failed_marks(ax, g, ok, timeout_sizes: list, x: str, y: str, colour) -> boo
 def _bench_line(ax, g, name: str, colour, *, x: str, y: str, slope: float, limit: float, timeout_y,
                 dodge: dict) -> tuple[bool, bool]:
     """Draw one line's rows (median and band, timeouts, all-failed sizes); whether timeouts, failures were drawn."""
-    from .bench.runner import OK_STATUSES
+    from .bench.harness import OK_STATUSES
 
     ok = g[g["status"].isin(OK_STATUSES) & np.isfinite(g[y].astype(float))]
     timeout_sizes = sorted(set(g.loc[g["status"] == "timeout", x]))
@@ -420,9 +437,9 @@ def plot_bench_times(table, *, x: str = "size", y: str = "seconds", by: str = "s
         an open triangle at the time limit (the time is only known to exceed
         it); a size where every call failed is a cross at their median time.
     """
-    from .bench.runner import fit_slopes
+    from .bench.slopes import fit_slopes
 
-    plt = _pyplot()
+    plt = pyplot_module()
     if ax is None:
         fig, ax = plt.subplots(figsize=(7.5, 4.8))
     else:
@@ -431,7 +448,7 @@ def plot_bench_times(table, *, x: str = "size", y: str = "seconds", by: str = "s
         slopes = fit_slopes(table, by=by, x=x, y=y)
     slope_of = {r[by]: r["slope"] for _, r in slopes.iterrows()} if len(slopes) else {}
     names = sorted(table[by].unique())
-    colours = colours or _bench_colours(names)
+    colours = colours or bench_colours(names)
     limit = float(table["time_limit"].max()) if "time_limit" in table and len(table) else float("nan")
     shown_timeout = shown_failed = False
     dodge = {}  # timeouts of several solvers at one size: spread the triangles a little
@@ -466,13 +483,13 @@ def plot_bench_panels(
     -------
     matplotlib.figure.Figure
     """
-    from .bench.runner import fit_slopes
+    from .bench.slopes import fit_slopes
 
-    plt = _pyplot()
+    plt = pyplot_module()
     values = list(dict.fromkeys(table[facet]))
     nrows = math.ceil(len(values) / ncols) or 1
     fig, axes = plt.subplots(nrows, ncols, figsize=(6.2 * ncols, 4.3 * nrows), squeeze=False, sharex=True, sharey=True)
-    colours = _bench_colours(sorted(table[by].unique()))
+    colours = bench_colours(sorted(table[by].unique()))
     for ax, v in zip(axes.ravel(), values):
         sub = table[table[facet] == v]
         plot_bench_times(sub, x=x, y=y, by=by, slopes=fit_slopes(sub, by=by, x=x, y=y), ax=ax,

@@ -34,13 +34,13 @@ Grid keys (a key may appear once; ``seeds`` is accepted for ``seed``):
   (default 100): one strategy on one map measured as ``otbench compare`` does
   (``docs/compare.md``).
 * ``transport`` only: ``family`` (one of
-  :data:`otbench.transport.families.FAMILIES`, default ``"uniform"``), ``size``
+  :data:`otbench.bench.transport.families.FAMILIES`, default ``"uniform"``), ``size``
   (the generator's size: n = m for clouds, the step for in-loop families, the
   resolution for dotmark; default 1000), ``solver`` (a transport solver, default
   ``"emd-shortlist"``), ``seed`` (the clouds' and images' seed, and the base
   scenario's for in-loop families), ``repeats`` (default 1) and ``time_limit``
   (seconds one solver call may take, default 600): one cell of
-  ``otbench bench transport`` (:func:`otbench.transport.bench.bench_transport`,
+  ``otbench bench transport`` (:func:`otbench.bench.transport.bench.bench_transport`,
   each call in its own child process, peak RSS measured there).
 
 Limits: a sweep of more than :data:`DEFAULT_MAX_TASKS` tasks (or the file's
@@ -575,7 +575,7 @@ def _transport_row(sc, params: Mapping[str, Any]) -> dict:
     """One ``otbench bench transport`` cell (family x size x solver x seed), summarised in one row."""
     import statistics
 
-    from .transport.bench import bench_transport
+    from .bench.transport.bench import bench_transport
 
     family, solver = params.get("family", "uniform"), params.get("solver", "emd-shortlist")
     group = "inloop" if family.startswith("inloop-") else family

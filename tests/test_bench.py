@@ -14,7 +14,6 @@ import pytest
 from otbench import bench, registry
 from otbench.bench import (
     STEPLP_INSTANCES,
-    bench_exact,
     bench_explore,
     bench_steplp,
     capture_problems,
@@ -25,6 +24,8 @@ from otbench.bench import (
     steplp_instances,
     table_columns,
 )
+from otbench.bench.transport.bench import TRANSPORT_COLUMNS
+from otbench.bench.transport.presets import bench_exact, exact_solvers
 from otbench.registry import get_solver, list_solvers
 from otbench.scenario import paper_scenario
 from otbench.steplp import check_plan
@@ -220,14 +221,16 @@ def test_bench_explore_compares_runs_with_greedy(fake_dir):
     assert r["status"] == "failed" and "boom" in r["message"] and pd.isna(r["identical_to_greedy"])
 
 
-def test_bench_exact_backends_agree_with_pot():
-    """Exact W: one row per backend x size x repeat, size = m*n, values within 1e-9 of POT's."""
-    t = bench_exact([(20, 30), 25], backends=["pot", "highs"], repeats=2, progress=False)
-    check_schema(t, "exact")
-    assert len(t) == 2 * 2 * 2 and (t["size"] == t["m"] * t["n"]).all()
-    assert (t["status"] == "optimal").all()
-    assert (t["rel_diff_to_pot"] < 1e-9).all()
-    assert (t.loc[t.solver == "pot", "rel_diff_to_pot"] == 0).all()
+def test_bench_exact_is_the_transport_bench_on_uniform_clouds():
+    """`bench_exact` (otbench bench exact) is a preset of the transport bench: the exact solvers on uniform clouds,
+    one row per solver x size x repeat, every value certified and equal to W* (the first exact answer)."""
+    t = bench_exact([20, 25], solvers=["emd", "highs-ot"], repeats=2, progress=False)
+    assert list(t.columns) == list(TRANSPORT_COLUMNS)
+    assert len(t) == 2 * 2 * 2 and set(t["family"]) == {"uniform"} and (t["n"] == t["m"]).all()
+    assert (t["bench"] == "transport").all() and t["exact"].all()
+    assert (t["status"] == "optimal").all() and t["interval_ok"].all()
+    assert (t["rel_error"] < 1e-9).all()
+    assert set(exact_solvers()) >= {"emd", "highs-ot", "clarabel-ot"}
 
 
 def test_checkpoint_sees_every_cell_and_the_rows_before_an_interrupt():
@@ -240,10 +243,10 @@ def test_checkpoint_sees_every_cell_and_the_rows_before_an_interrupt():
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        bench_exact([10, 12], backends=["pot"], repeats=1, progress=False, checkpoint=checkpoint)
+        bench_exact([10, 12], solvers=["emd"], repeats=1, progress=False, checkpoint=checkpoint)
     assert [len(f) for f in frames] == [1, 2, 2]
     frames.clear()
-    bench_exact([10], backends=["pot", "highs"], repeats=1, progress=False, checkpoint=frames.append)
+    bench_exact([10], solvers=["emd", "highs-ot"], repeats=1, progress=False, checkpoint=frames.append)
     assert [len(f) for f in frames] == [1, 2]
 
 
@@ -256,8 +259,8 @@ def test_checkpoint_sees_every_cell_and_the_rows_before_an_interrupt():
         (lambda: bench_steplp([10], cell_budget=0.0), "cell_budget"),
         (lambda: bench_steplp([10], solvers=["no-such-solver"]), "no-such-solver"),
         (lambda: bench_steplp([10], instances=("nope",)), "instances"),
-        (lambda: bench_exact([(10, 0)]), "sizes"),
-        (lambda: bench_exact([10], backends=["nope"]), "backends"),
+        (lambda: bench_exact([10, 0]), "sizes"),
+        (lambda: bench_exact([10], solvers=["sinkhorn-log"]), "solvers"),
         (lambda: bench_explore([10], repeats=-2), "repeats"),
         (lambda: fit_slopes(pd.DataFrame({"x": [1]})), "column"),
     ],

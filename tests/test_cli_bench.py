@@ -53,7 +53,8 @@ def test_quick_steplp_writes_table_report_and_plots(tmp_path):
         (["steplp", "--time-limit", "-1"], "--time-limit"),
         (["explore", "--cell-budget", "0"], "--cell-budget"),
         (["steplp", "--solvers", "no-such-solver"], "no-such-solver"),
-        (["exact", "--solvers", "greedy"], "backend"),
+        (["exact", "--solvers", "greedy"], "exact transport solver"),
+        (["exact", "--sizes", "30x20"], "--sizes"),
         (["all", "--sizes", "100"], "--sizes"),
         (["nope"], "steplp"),
         (["report"], "report"),
@@ -69,9 +70,9 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, args, text):
 
 
 def test_parse_sizes_forms():
-    """--sizes takes N values, MxN or K (= KxK) for exact, and N or NxM for explore."""
+    """--sizes takes N values for steplp and exact (n = m points a side), and N or NxM for explore."""
     assert parse_sizes("steplp", "100, 1e3,10_000") == [100, 1000, 10000]
-    assert parse_sizes("exact", "1000,3300x1600") == [(1000, 1000), (3300, 1600)]
+    assert parse_sizes("exact", "1000,3300") == [1000, 3300]
     assert parse_sizes("explore", "1600,6400x500") == [(1600, 3000), (6400, 500)]
 
 
@@ -82,5 +83,18 @@ def test_each_bench_sub_command_has_its_own_help_page(capsys):
         assert main(["bench", sub, "--help"]) == 0
         pages[sub] = " ".join(capsys.readouterr().out.split())
     assert len(set(pages.values())) == len(pages)
-    assert "3300x1600" in pages["exact"] and "6400x3000" in pages["explore"] and "inloop=1000" in pages["transport"]
+    assert "1000,3300" in pages["exact"] and "6400x3000" in pages["explore"] and "inloop=1000" in pages["transport"]
     assert "--sizes" not in pages["report"]
+
+
+def test_bench_exact_is_a_transport_preset_with_its_report(tmp_path):
+    """`otbench bench exact` runs the transport bench on uniform clouds with the exact solvers and writes its report."""
+    out = tmp_path / "e"
+    p = run_cli("bench", "exact", "--sizes", "20,30", "--solvers", "emd,highs-ot", "--repeats", "1", "--no-progress",
+                "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    t = pd.read_parquet(out / "transport.parquet")
+    assert set(t["family"]) == {"uniform"} and sorted(t["solver"].unique()) == ["emd", "highs-ot"]
+    assert sorted(t["n"].unique()) == [20, 30] and (t["status"] == "optimal").all()
+    assert t["command"].iloc[0].startswith("otbench bench exact --out")
+    assert (out / "report.md").is_file() and (out / "report.html").is_file()

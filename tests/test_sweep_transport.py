@@ -46,7 +46,7 @@ def test_transport_sweep_on_cluster_matches_a_direct_solve_and_resumes(tmp_path:
     from dask.distributed import LocalCluster
 
     from otbench.transport import solve
-    from otbench.transport.families import cloud_instance
+    from otbench.bench.transport.families import cloud_instance
 
     path = tmp_path / "sweep.toml"
     path.write_text(TEXT, encoding="utf-8")

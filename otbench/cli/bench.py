@@ -9,11 +9,13 @@ Forms::
                                     (transport solvers: accuracy against time; see otbench.cli.bench_transport)
 
 ``--sizes`` is a comma-separated list: ``N`` values for ``steplp`` (``100,1000,10000``),
-``MxN`` or ``K`` (= ``KxK``) for ``exact`` (``1000,3300x1600``), ``N`` or
+``N`` (points a side, ``n = m``) for ``exact`` (``1000,3300``), ``N`` or
 ``NxM`` for ``explore`` (``1600,6400x3000``). ``--solvers`` names registered
-solvers (``otbench solvers``), or for ``exact`` the backends ``pot``,
-``highs``, ``clarabel``. With ``all``, ``--sizes`` and ``--solvers`` are refused
-(each bench has its own).
+solvers (``otbench solvers``), for ``exact`` exact transport solvers. ``exact``
+is a preset of the transport bench (:mod:`otbench.bench.transport.presets`):
+the exact transport solvers on uniform clouds, written as a transport report.
+``all`` runs ``steplp`` and ``explore``; with ``all``, ``--sizes`` and
+``--solvers`` are refused (each bench has its own).
 """
 
 from __future__ import annotations
@@ -37,17 +39,20 @@ _VERBS = {
                "a tidy table (parquet + CSV), report.md and log-log plots of time against N with fitted slopes. "
                "--quick (the CI size) took 66 s here (results/cli_verbs.txt).",
                "comma-separated N values (sample points of one step problem), e.g. 100,1000,10000"),
-    "exact": ("time the exact-W backends (POT, HiGHS, Clarabel) on random transport instances",
-              "Time the exact Wasserstein backends (pot, highs, clarabel) on random point sets of growing size and "
-              "write the table, report.md and plots. A size MxN is M robot points against N samples.",
-              "comma-separated MxN (robot points x samples) or K (= KxK) values, e.g. 1000,3300x1600"),
+    "exact": ("time the exact transport solvers on uniform clouds (a preset of bench transport)",
+              "Time every exact transport solver (emd, emd-shortlist, highs-ot, clarabel-ot, assignment, or "
+              "--solvers) on two uniform clouds of N points each in the paper's 1500 x 1800 domain, at growing N, "
+              "and write the transport bench's table, report.md, report.html and plots: `otbench bench transport` "
+              "with the uniform family and the exact solvers only.",
+              "comma-separated N values (points a side, n = m), e.g. 1000,3300"),
     "explore": ("time whole explorations (Algorithm 1) against N and M",
                 "Time whole runs of Algorithm 1 on the paper's map at growing N (samples) and M (robot points per "
                 "agent) and write the table, report.md and plots of the seconds per agent-step.",
                 "comma-separated N or NxM values (samples, or samples x robot points per agent), e.g. 1600,6400x3000"),
-    "all": ("steplp, exact and explore in one report",
-            "Run the steplp, exact and explore benches with their default sizes and solvers into one --out folder "
-            "(--sizes and --solvers belong to one bench and are refused here).", None),
+    "all": ("steplp and explore in one report",
+            "Run the steplp and explore benches with their default sizes and solvers into one --out folder "
+            "(--sizes and --solvers belong to one bench and are refused here; the exact solvers have "
+            "`otbench bench exact`).", None),
     "transport": ("accuracy against time of every transport solver on instance families",
                   "Run every available transport solver (or --solvers) on the instance families (--families: "
                   "uniform and GMM clouds, DOTmark-style images, in-loop measures of a run), each answer certified, "
@@ -92,12 +97,13 @@ def register(subparsers) -> None:
 
 def _add_common(v, sizes: str | None) -> None:
     """The options every bench sub-command but ``report`` takes."""
-    v.add_argument("--out", type=Path, help="output folder (default out/bench, transport: out/bench_transport)")
+    v.add_argument("--out", type=Path, help="output folder (default out/bench, transport: out/bench_transport, "
+                                            "exact: out/bench_exact)")
     v.add_argument("--quick", action="store_true", help="the small version (for CI): few sizes, repeats, short limits")
     v.add_argument("--repeats", type=int, help="timed calls per instance (default: 5 steplp, 3 exact, 3 explore)")
     v.add_argument("--sizes", help=sizes or "refused here: each bench has its own sizes")
-    v.add_argument("--solvers", help="comma-separated solver names (`otbench solvers`; exact: the backends "
-                                     "pot, highs, clarabel)")
+    v.add_argument("--solvers", help="comma-separated solver names (`otbench solvers`; exact: exact transport "
+                                     "solvers)")
     v.add_argument("--time-limit", type=float, metavar="S", help="seconds one call (or run) may take")
     v.add_argument("--cell-budget", type=float, metavar="S", help="seconds one solver at one size may take")
     v.add_argument("--warmup", type=int, default=1, help="untimed calls per solver and size first (default 1)")
@@ -108,11 +114,11 @@ def _add_common(v, sizes: str | None) -> None:
 
 
 def parse_sizes(bench: str, text: str) -> list:
-    """``--sizes`` text as the sizes of ``bench``: ints (steplp) or pairs (exact: ``(m, n)``, explore: ``(N, M)``).
+    """``--sizes`` text as the sizes of ``bench``: ints (steplp, exact: ``n = m``) or pairs (explore: ``(N, M)``).
 
     Raises ``ValueError`` naming ``--sizes`` and the expected form.
     """
-    form = {"steplp": "N values, e.g. 100,1000,10000", "exact": "MxN or K values, e.g. 1000,3300x1600",
+    form = {"steplp": "N values, e.g. 100,1000,10000", "exact": "N values (n = m points a side), e.g. 1000,3300",
             "explore": "N or NxM values, e.g. 1600,6400x3000"}[bench]
     out = []
     for tok in (t.strip().lower().replace("_", "") for t in text.split(",")):
@@ -122,14 +128,14 @@ def parse_sizes(bench: str, text: str) -> list:
             parts = [int(float(p)) if "e" in p else int(p) for p in tok.split("x")]
         except ValueError:
             raise InputError(f"--sizes must be comma-separated {form}; got {tok!r}") from None
-        if len(parts) > 2 or (bench == "steplp" and len(parts) != 1):
+        if len(parts) > 2 or (bench in ("steplp", "exact") and len(parts) != 1):
             raise InputError(f"--sizes must be comma-separated {form}; got {tok!r}")
         if any(p < 1 for p in parts):
             raise InputError(f"--sizes: every size must be >= 1, got {tok!r}")
-        if bench == "steplp":
+        if bench in ("steplp", "exact"):
             out.append(parts[0])
         elif len(parts) == 1:
-            out.append((parts[0], parts[0]) if bench == "exact" else (parts[0], 3000))
+            out.append((parts[0], 3000))
         else:
             out.append(tuple(parts))
     if not out:
@@ -165,7 +171,7 @@ def _options(args: argparse.Namespace, bench: str | None) -> dict:
         opts["seed"] = check_int("--seed", args.seed, low=0)
     if bench is None:
         if args.sizes is not None or args.solvers is not None:
-            raise InputError("--sizes and --solvers apply to one bench (steplp, exact or explore), not to all")
+            raise InputError("--sizes and --solvers apply to one bench (steplp or explore), not to all")
         return opts
     if args.sizes is not None:
         opts["sizes"] = parse_sizes(bench, args.sizes)
@@ -180,27 +186,27 @@ def _options(args: argparse.Namespace, bench: str | None) -> dict:
 
 def _check_solver_names(bench: str, names: list[str]) -> None:
     if bench == "exact":
-        from ..transport.exact import BACKENDS
+        from ..bench.transport.presets import exact_solvers
 
-        known = BACKENDS
+        known = exact_solvers()
     else:
         from ..registry import list_solvers
 
         known = tuple(i.name for i in list_solvers())
     unknown = [n for n in names if n not in known]
     if unknown:
-        raise InputError(f"--solvers: unknown {'backend' if bench == 'exact' else 'solver'}(s) "
+        raise InputError(f"--solvers: unknown {'exact transport solver' if bench == 'exact' else 'solver'}(s) "
                          f"{', '.join(map(repr, unknown))}; known: {', '.join(sorted(known))}")
 
 
 def _headline(tables) -> str:
-    from ..bench.report import _pivot, _slopes_md
+    from ..bench.markdown import pivot_markdown, slopes_markdown
 
     parts = []
     for b, t in tables.items():
         parts += [f"{b}: median time per call" if b != "explore" else f"{b}: median wall per run",
-                  _pivot(t, b), "", f"{b}: fitted slopes", _slopes_md(t, "seconds_per_agent_step" if b == "explore"
-                                                                        else "seconds"), ""]
+                  pivot_markdown(t, b), "", f"{b}: fitted slopes",
+                  slopes_markdown(t, "seconds_per_agent_step" if b == "explore" else "seconds"), ""]
     return "\n".join(parts)
 
 
@@ -214,12 +220,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from .bench_transport import cmd_transport
 
         return cmd_transport(args)
+    if args.target == "exact":
+        return _cmd_exact(args)
     if args.target == "report":
         folder = args.dir or args.out
         if folder is None:
             raise InputError("bench report needs the folder of a bench table: otbench bench report DIR")
         if (Path(folder) / "transport.parquet").is_file():  # the transport bench's folder
-            from ..transport.report import write_report as _transport_report
+            from ..bench.transport.report import write_report as _transport_report
 
             written = _transport_report(folder)
             print(f"wrote {', '.join(str(p) for p in written.values())}")
@@ -240,3 +248,18 @@ def cmd_bench(args: argparse.Namespace) -> int:
     print(f"wrote {written['report']} (and {len(written) - 1} more files in {args.out})")
     return 0
 
+
+
+def _cmd_exact(args: argparse.Namespace) -> int:
+    """``otbench bench exact``: the exact preset of the transport bench into ``--out`` (default ``out/bench_exact``)."""
+    from ..bench.transport.presets import run_exact
+    from ..bench.transport.report import answer_table, fastest_markdown
+
+    if args.dir is not None:
+        raise InputError(f"unexpected argument {str(args.dir)!r}; the output folder is given with --out")
+    if args.out is None:
+        args.out = Path("out/bench_exact")
+    table, written = run_exact(args.out, **_options(args, "exact"))
+    print(fastest_markdown(answer_table(table)))
+    print(f"wrote {written['report']} (and {len(written) - 1} more files in {args.out})")
+    return 0

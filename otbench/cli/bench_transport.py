@@ -6,7 +6,7 @@ Form::
                   [--repeats R] [--time-limit S] [--cell-budget S] [--run-cap S] [--total-budget S]
                   [--warmup W] [--seed S] [--progress | --no-progress]
 
-``--families`` names families of :data:`otbench.transport.families.FAMILIES`;
+``--families`` names families of :data:`otbench.bench.transport.families.FAMILIES`;
 ``--solvers`` transport solvers (``otbench solvers``); ``--sizes`` is a
 comma-separated list of ``GROUP=SIZE`` (groups ``inloop`` (step t), ``uniform``,
 ``gmm`` (n = m), ``dotmark`` (resolution r)) or plain ``SIZE`` (= both cloud
@@ -85,20 +85,20 @@ def _command(args: argparse.Namespace) -> str:
 
 def _options(args: argparse.Namespace) -> dict:
     from .._checks import check_float, check_int
-    from ..transport.bench import _check_families, _solver_infos
+    from ..bench.transport.bench import check_families, solver_infos
 
     opts: dict = {"quick": args.quick, "warmup": check_int("--warmup", args.warmup, low=0),
                   "progress": args.progress, "command": _command(args)}
     families = _names("--families", args.families)
     if families is not None:
         try:
-            opts["families"] = _check_families(families)
+            opts["families"] = check_families(families)
         except ValueError as exc:
             raise InputError(f"--families: {exc}") from None
     solvers = _names("--solvers", args.solvers)
     if solvers is not None:
         try:
-            _solver_infos(solvers)
+            solver_infos(solvers)
         except ValueError as exc:
             raise InputError(f"--{exc}") from None
         opts["solvers"] = solvers
@@ -118,12 +118,12 @@ def _options(args: argparse.Namespace) -> dict:
 
 def cmd_transport(args: argparse.Namespace) -> int:
     """Run the transport bench into ``--out`` (default ``out/bench_transport``) and print the one-table answer."""
-    from ..transport.report import _fastest_md, answer_table, run_and_write
+    from ..bench.transport.report import answer_table, fastest_markdown, run_and_write
 
     if args.dir is not None:
         raise InputError(f"unexpected argument {str(args.dir)!r}; the output folder is given with --out")
     args.out = Path("out/bench_transport") if args.out is None else args.out
     table, written = run_and_write(args.out, **_options(args))
-    print(_fastest_md(answer_table(table)))
+    print(fastest_markdown(answer_table(table)))
     print(f"wrote {written['report']} (and {len(written) - 1} more files in {args.out})")
     return 0

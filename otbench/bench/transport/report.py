@@ -2,7 +2,7 @@
 
 Layout of ``otbench bench transport --out DIR``::
 
-    DIR/transport.parquet, DIR/transport.csv   the tidy table (:func:`otbench.transport.bench.bench_transport`)
+    DIR/transport.parquet, DIR/transport.csv   the tidy table (:func:`otbench.bench.transport.bench.bench_transport`)
     DIR/transport_fastest.csv                  the one-table answer (:func:`fastest_table`)
     DIR/transport_error_time.png               relative error against time, one panel per family
     DIR/transport_profiles.png                 Dolan-Moré profiles at each target
@@ -24,14 +24,14 @@ from typing import Any
 
 import numpy as np
 
-from ..bench.report import _machine_md, _md_table, format_seconds, slopes_table, write_table
-from ..errors import InputError
+from ...errors import InputError
+from ..tables import format_seconds, machine_md, md_table, slopes_table, write_table
 from .bench import SIZE_CLASSES, TARGETS, TRANSPORT_OK, bench_transport
 from .hits import EXACT_RTOL, hits_frame
 from .profiles import performance_profile, time_to_target
 
 __all__ = ["read_combined", "combine_runs", "target_label", "hits_frame", "fastest_table", "answer_table", "profiles", "report_markdown", "write_report",
-           "run_and_write", "read_transport_table", "EXACT_RTOL"]
+           "run_and_write", "read_transport_table", "EXACT_RTOL", "fastest_markdown"]
 
 def read_combined(folder: str | os.PathLike):
     """The table of ``folder`` combined (:func:`combine_runs`) with the supplementary runs in ``folder/runs/*/``.
@@ -59,8 +59,8 @@ def combine_runs(tables: Sequence[Any]):
 
     if not tables:
         raise InputError("combine_runs needs at least one table")
-    from ..bench.runner import _frame
-    from .bench import TRANSPORT_COLUMNS, _attach_reference
+    from ..harness import frame
+    from .bench import TRANSPORT_COLUMNS, attach_reference
 
     out = tables[0]
     for t in tables[1:]:
@@ -70,8 +70,8 @@ def combine_runs(tables: Sequence[Any]):
     if len(tables) == 1:
         return out
     rows = out.to_dict("records")
-    _attach_reference(rows)  # W* from the certified exact answers of every run
-    return _frame("transport", rows, TRANSPORT_COLUMNS)
+    attach_reference(rows)  # W* from the certified exact answers of every run
+    return frame(rows, TRANSPORT_COLUMNS)
 
 
 def target_label(target: float) -> str:
@@ -127,7 +127,7 @@ def fastest_table(table, classes=None):
     of such a run; memory is the largest peak RSS of those runs.
 
     The cells are the table's ``size_class`` labels (paper, 1e4:
-    :data:`~otbench.transport.bench.SIZE_CLASSES`); ``classes``, a mapping of
+    :data:`~otbench.bench.transport.bench.SIZE_CLASSES`); ``classes``, a mapping of
     label to a ``(low, high)`` range of ``max(n, m)``, replaces them.
 
     Returns
@@ -191,7 +191,8 @@ def _mem(b: float) -> str:
     return f"{b / 2**20:.0f} MiB" if b < 2**30 else f"{b / 2**30:.2f} GiB"
 
 
-def _fastest_md(fast) -> str:
+def fastest_markdown(fast) -> str:
+    """The one-table answer (:func:`answer_table`) as markdown: per family and size, the fastest solver to each target."""
     rows = []
     for (fam, cls), g in fast.groupby(["family", "size_class"], sort=False):
         cells = []
@@ -209,7 +210,7 @@ def _fastest_md(fast) -> str:
         rows.append([fam, f"{cls} ({g['sizes'].iloc[0]}, {int(g['instances'].iloc[0])} inst.)", *cells])
     if not rows:
         return "(No instance of this run falls in a size class.)"
-    return _md_table(["family", "size (n×m, instances)", "fastest to 1e-2", "fastest to 1e-4", "fastest to exact",
+    return md_table(["family", "size (n×m, instances)", "fastest to 1e-2", "fastest to 1e-4", "fastest to exact",
                       "fastest approximate solver to 1e-2"], rows, align="llllll")
 
 
@@ -250,7 +251,7 @@ def _profiles_md(profs) -> str:
     header = ["solver"] + [f"{h} {lab}" for lab in profs for h in ("ρ(1)", "ρ(∞)")]
     note = ", ".join(f"{lab}: {p.attrs.get('problems', 0)} instances ({p.attrs.get('unsolved', 0)} reached by no solver)"
                      for lab, p in profs.items())
-    return _md_table(header, rows) + f"\n\nρ(1): share of instances on which the solver is fastest; ρ(∞): share it " \
+    return md_table(header, rows) + f"\n\nρ(1): share of instances on which the solver is fastest; ρ(∞): share it " \
                                      f"reaches at all. {note}."
 
 
@@ -269,7 +270,7 @@ def _slopes_section(table) -> str:
                          int(r["n_sizes"]), f"{r['r2']:.3f}" if np.isfinite(r["r2"]) else "-"])
     if not rows:
         return "Fewer than three sizes per family and solver: no slope."
-    return _md_table(["family", "solver", "slope", "sizes (max(n, m))", "n", "r²"], rows, align="llrlrr")
+    return md_table(["family", "solver", "slope", "sizes (max(n, m))", "n", "r²"], rows, align="llrlrr")
 
 
 def report_markdown(table, *, notes: str | None = None, figure_prefix: str = "") -> str:
@@ -282,7 +283,7 @@ def report_markdown(table, *, notes: str | None = None, figure_prefix: str = "")
         "# Transport solvers: accuracy against time", "",
         f"Measured {str(first['timestamp'])[:10]} ({len(runs)} run(s): "
         + ", ".join(f"`{rid}`" for rid in t["run_id"].unique()) + ").", "",
-        _machine_md(runs), "",
+        machine_md(runs), "",
         "Each approximate solver is run once per point of its `sampling` schedule (ε relative to the cost scale × "
         "iteration budget); exact solvers are timed per instance (median of repeats). Relative error is "
         "|Ŵ − W*| / W* with W* the certified exact value of the instance. Timings come from one run on a shared "
@@ -296,7 +297,7 @@ def report_markdown(table, *, notes: str | None = None, figure_prefix: str = "")
         "A solver counts when it reaches the target on every instance of the cell; time "
         "is the median over instances of its cheapest run that does, memory the largest peak RSS of those runs "
         "(the whole child process, about 250 MiB of it Python, numpy, scipy and POT).", "",
-        _fastest_md(fast), "",
+        fastest_markdown(fast), "",
         "## Performance profiles (Dolan–Moré, over every instance)", "", _profiles_md(profiles(t)), "",
         "## Exact solvers: fitted slopes of time against size", "",
         "Least squares of log10(median time) on log10(max(n, m)), per family, over the sizes where the solver "
@@ -313,7 +314,7 @@ def report_markdown(table, *, notes: str | None = None, figure_prefix: str = "")
 
 
 def _figures(table, out: Path) -> dict[str, Path]:
-    from ..plotting import plot_bench_panels, save_figure
+    from ...plotting import plot_bench_panels, save_figure
     from .plots import plot_error_time, plot_profiles
 
     written = {}
@@ -340,7 +341,7 @@ def write_report(out_dir: str | os.PathLike, table=None, *, figures: bool = True
     runs (:func:`read_combined`); when there are any, the combined table is
     also written as ``transport_all.parquet`` / ``.csv``.
     """
-    from ..io import write_atomic
+    from ...io import write_atomic
     from .html_report import html_report
 
     out = Path(out_dir)
@@ -367,7 +368,7 @@ def write_report(out_dir: str | os.PathLike, table=None, *, figures: bool = True
 
 
 def run_and_write(out_dir: str | os.PathLike, *, report: bool = True, **options: Any):
-    """Run :func:`~otbench.transport.bench.bench_transport` into ``out_dir`` (checkpointed) and write the report.
+    """Run :func:`~otbench.bench.transport.bench.bench_transport` into ``out_dir`` (checkpointed) and write the report.
 
     Returns
     -------

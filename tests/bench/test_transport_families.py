@@ -1,4 +1,4 @@
-"""Tests of otbench.transport.families: seeded, documented problem generators."""
+"""Tests of otbench.bench.transport.families: seeded, documented problem generators."""
 
 import numpy as np
 import ot
@@ -7,7 +7,7 @@ import pytest
 import otbench
 from otbench.transport.bound import BoundObserver
 from otbench.transport import TransportProblem
-from otbench.transport.families import (
+from otbench.bench.transport.families import (
     DOTMARK_CLASSES,
     FAMILIES,
     cloud_instance,

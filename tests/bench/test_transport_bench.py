@@ -1,4 +1,4 @@
-"""Tests of otbench.transport.bench and .report: a --quick transport bench end to end on tiny sizes."""
+"""Tests of otbench.bench.transport.bench and .report: a --quick transport bench end to end on tiny sizes."""
 
 import json
 
@@ -7,8 +7,8 @@ import pandas as pd
 import pytest
 
 import otbench
-from otbench.transport.bench import REFERENCE_ORDER, TRANSPORT_COLUMNS, bench_transport, schedule
-from otbench.transport.report import fastest_table, hits_frame, read_transport_table, run_and_write
+from otbench.bench.transport.bench import REFERENCE_ORDER, TRANSPORT_COLUMNS, bench_transport, schedule
+from otbench.bench.transport.report import fastest_table, hits_frame, read_transport_table, run_and_write
 from otbench.transport.solve import transport_solvers
 
 APPROX = [i.name for i in transport_solvers() if not i.exact and i.available][:1]
@@ -120,7 +120,7 @@ def test_cli_runs_the_quick_bench_and_refuses_bad_input(tmp_path, capsys):
 
 def test_size_classes_follow_the_generator_sizes():
     """paper: in-loop of the paper's run, n = 1600, 32²; 1e4: n = 10^4, 128²; anything else has no class."""
-    from otbench.transport.bench import size_class
+    from otbench.bench.transport.bench import size_class
 
     assert size_class("inloop-team", 1000, {"N": 1600, "M": 3000}) == "paper"
     assert size_class("inloop-team", 1000, {"N": 120, "M": 60}) == ""
@@ -130,7 +130,7 @@ def test_size_classes_follow_the_generator_sizes():
 
 def test_combine_runs_lets_a_later_run_replace_pairs(bench):
     """A supplementary run's rows replace the main run's rows of the same (solver, instance), nothing else."""
-    from otbench.transport.report import combine_runs
+    from otbench.bench.transport.report import combine_runs
 
     _, table, _ = bench
     inst = table["instance"].iloc[0]

@@ -2,7 +2,7 @@
 
 :func:`bench_transport` runs every registered transport solver
 (``solvers/transport_*.py``) on the problem families of
-:mod:`otbench.transport.families` and returns one tidy table (a pandas
+:mod:`otbench.bench.transport.families` and returns one tidy table (a pandas
 ``DataFrame``, one row per solver x instance x budget (or repeat), the machine
 and the package versions on every row).
 
@@ -41,7 +41,7 @@ fresh child process with the child-process runner of :mod:`otbench.bench`
 ``warmup``, statuses and checkpointing; a call that times out skips that
 solver on every later cell at least as large, ``max(n, m)``, in any family).
 Solvers whose ``fits`` refuses an instance (memory) get ``"skipped"`` rows.
-The numerics stay in this module; :mod:`otbench.transport.report` writes files.
+The numerics stay in this module; :mod:`otbench.bench.transport.report` writes files.
 """
 
 from __future__ import annotations
@@ -56,15 +56,17 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_float, check_int
-from ..bench.runner import COMMON_COLUMNS, MACHINE_COLUMNS, _Cell, _check_common, _frame, _guard, _Run
-from ..errors import InputError, InputTypeError
-from .base import DEFAULT_MEMORY_BYTES
+from ..._checks import check_float, check_int
+from ...errors import InputError, InputTypeError
+from ...transport.base import DEFAULT_MEMORY_BYTES
+from ..harness import COMMON_COLUMNS, Cell, Run, check_common, frame, guard
+from ..machine import MACHINE_COLUMNS
 from .families import FAMILIES, make_instances
+from .worker import WORKER_KIND
 
 __all__ = [
     "TRANSPORT_COLUMNS", "TRANSPORT_OK", "REFERENCE_ORDER", "SIZE_CLASSES", "TARGETS", "default_settings",
-    "schedule", "bench_transport", "size_class",
+    "schedule", "bench_transport", "size_class", "solver_infos", "check_families", "attach_reference", "cpu_note",
 ]
 
 _S, _F, _I, _NI, _B, _NB = "str", "float64", "int64", "Int64", "bool", "boolean"
@@ -73,7 +75,7 @@ _S, _F, _I, _NI, _B, _NB = "str", "float64", "int64", "Int64", "bool", "boolean"
 TRANSPORT_COLUMNS = {
     **COMMON_COLUMNS,
     "role": _S,  # "solver" (a measured solver) or "reference" (the extra W* solve)
-    "family": _S,  # one of otbench.transport.families.FAMILIES
+    "family": _S,  # one of otbench.bench.transport.families.FAMILIES
     "n": _I, "m": _I,  # source and target points
     "gen_size": _I,  # the generator's size argument: step t (in-loop), n (clouds), resolution r (dotmark)
     "size_class": _S,  # "paper", "1e4" or "" (SIZE_CLASSES)
@@ -187,156 +189,21 @@ def schedule(sampling: Mapping[str, Sequence]) -> list[dict[str, Any]]:
 
 
 # ---------------------------------------------------------------------------
-# The child process (its class is named to otbench.bench's runner as "module:Class")
-
-
-def _status_kb(field_: str) -> int:
-    with open("/proc/self/status", encoding="ascii") as fh:
-        for line in fh:
-            if line.startswith(field_ + ":"):
-                return int(line.split()[1]) * 1024
-    return -1
-
-
-def _reset_peak() -> bool:
-    try:
-        with open("/proc/self/clear_refs", "w", encoding="ascii") as fh:
-            fh.write("5")
-        return True
-    except OSError:
-        return False
-
-
-class _TransportWorker:
-    """One cell: a solver on a set of problems, each at each schedule point (or repeat)."""
-
-    def __init__(self, p: dict) -> None:
-        import importlib
-
-        from ..registry import get_solver
-        from .problem import TransportProblem
-
-        self.solver = get_solver(p["solver"]) if p["solver"] != "exact" else None
-        if self.solver is not None:
-            for mod in type(self.solver).requirements:
-                importlib.import_module(mod)
-        self.problems = {k: TransportProblem(*arrs) for k, arrs in p["problems"].items()}
-        self.points = p["points"]  # sample index -> params
-        self.budget_key = p["budget_key"]
-        self.solver_time_limit = p["solver_time_limit"]
-        self.run_cap = p["run_cap"]
-        self.n_warm = p["warmup"]
-        self.stopped: dict[tuple, str] = {}  # (instance, other params) -> why the larger budgets are skipped
-        self.history: dict[tuple, list] = {}  # (instance, other params) -> [(budget, seconds), ...]
-        self.time_limit = p["time_limit"]
-        rng = np.random.default_rng(5)
-        self.warm = TransportProblem(rng.random((10, 2)), np.full(10, 0.1), rng.random((12, 2)), np.full(12, 1 / 12))
-
-    def _call(self, problem, params: dict):
-        from .solve import solve
-
-        if self.solver is None:
-            return solve(problem, "exact", **params)
-        return self.solver.solve(problem, **params)
-
-    def warmup(self) -> dict:
-        info = {"warmup_seconds": float("nan")}
-        params = dict(self.points[0]) if self.points else {}
-        for i in range(self.n_warm):
-            t0 = time.perf_counter()
-            self._call(self.warm, params)
-            if i == 0:
-                info["warmup_seconds"] = time.perf_counter() - t0
-        return info
-
-    def _too_long(self, group, budget, seconds: float, nxt) -> str:
-        """Why the next budget is not run, predicted from the runs so far ("" to run it).
-
-        With two runs or more: a straight line through the first and the last
-        (a fixed cost plus a cost per unit of budget) must stay under
-        ``run_cap``. After the first run only: the time scaled by the budget
-        ratio must stay under 80 % of ``time_limit`` (so that the child is not killed).
-        """
-        seen = self.history.setdefault(group, [])
-        seen.append((float(budget), seconds))
-        if nxt is None or not budget:
-            return ""
-        if len(seen) >= 2:
-            (b0, t0), (b1, t1) = seen[0], seen[-1]
-            pred = t1 + max(t1 - t0, 0.0) / (b1 - b0) * (nxt - b1) if b1 > b0 else t1
-            limit, what = self.run_cap, f"run_cap {self.run_cap:g} s"
-        else:
-            pred = seconds * nxt / budget
-            limit, what = 0.8 * self.time_limit, f"80 % of the time limit {self.time_limit:g} s"
-        if pred > limit:
-            return f"not run: budget {nxt:g} would take about {pred:.3g} s (extrapolated) > {what}"
-        return ""
-
-    def _next_budget(self, sample: int):
-        """The budget of the next schedule point if it only differs from ``sample``'s in its budget."""
-        if sample + 1 >= len(self.points):
-            return None
-        a, b = dict(self.points[sample]), dict(self.points[sample + 1])
-        ba, bb = a.pop(self.budget_key, None), b.pop(self.budget_key, None)
-        return bb if a == b and isinstance(ba, int | float) and isinstance(bb, int | float) and bb > ba else None
-
-    def measure(self, key) -> dict:
-        (inst, sample), _rep = key
-        params = dict(self.points[sample])
-        group = (inst, tuple((k, v) for k, v in params.items() if k != self.budget_key))
-        if group in self.stopped:
-            return {"status": "skipped", "message": self.stopped[group]}
-        if self.solver_time_limit and "time_limit" not in params:
-            params["time_limit"] = float(self.run_cap)
-        before = _status_kb("VmRSS")
-        reset = _reset_peak()
-        t0 = time.perf_counter()
-        r = self._call(self.problems[inst], params)
-        seconds = time.perf_counter() - t0
-        peak = _status_kb("VmHWM") if reset else float("nan")
-        if self.budget_key is not None:
-            budget = params.get(self.budget_key)
-            nxt = self._next_budget(sample)
-            if r.status in ("failed", "timeout"):
-                self.stopped[group] = f"not run: the smaller budget ended {r.status}"
-            elif seconds > self.run_cap:
-                self.stopped[group] = f"not run: the smaller budget took {seconds:.3g} s > run_cap {self.run_cap:g} s"
-            elif self.budget_key == "max_iter" and r.iterations is not None and budget is not None \
-                    and r.iterations < budget - 1:  # (tolerates a count that stops one short of the budget)
-                self.stopped[group] = f"not run: converged in {r.iterations} < {budget} iterations"
-            else:
-                why = self._too_long(group, budget, seconds, nxt)
-                if why:
-                    self.stopped[group] = why
-        return {
-            "seconds": seconds, "status": r.status, "message": str(r.message)[:500], "value": float(r.value),
-            "lower": float(r.lower), "upper": float(r.upper), "certified": r.status == "optimal",
-            "rel_gap": float(r.relative_gap), "marginal_error": float(r.marginal_error),
-            "iterations": None if r.iterations is None else int(r.iterations), "solver_seconds": float(r.seconds),
-            "certificate_seconds": float(r.certificate_seconds), "rss_peak": float(peak),
-            "rss_delta": float(peak - before) if reset else float("nan"),
-        }
-
-
-_WORKER_KIND = f"{__name__}:_TransportWorker"
-
-
-# ---------------------------------------------------------------------------
 # The run
 
 
-class _TransportRun(_Run):
-    """:class:`otbench.bench._Run` with the transport table's columns and a skip rule per solver x family."""
+class _TransportRun(Run):
+    """:class:`otbench.bench.harness.Run` with the transport table's columns and a skip rule per solver x family."""
 
     total_budget = math.inf
     started = 0.0
 
-    def _skip(self, cell: _Cell, message: str) -> None:
+    def _skip(self, cell: Cell, message: str) -> None:
         self.not_run(cell.base, cell.keys, cell.per_instance, "skipped", message)
         if self.checkpoint is not None:
             self.checkpoint(self.frame())
 
-    def cell(self, cell: _Cell, info) -> None:
+    def cell(self, cell: Cell, info) -> None:
         hit = self.timed_out_at.get(cell.solver)
         used = time.monotonic() - self.started
         if cell.base.get("role") == "solver" and (info is None or info.available) and used > self.total_budget:
@@ -361,11 +228,27 @@ class _TransportRun(_Run):
             if isinstance(inst, tuple):
                 r["instance"], r["sample"] = inst
             rows.append(r)
-        return _frame("transport", rows, TRANSPORT_COLUMNS)
+        return frame(rows, TRANSPORT_COLUMNS)
 
 
-def _solver_infos(solvers: Sequence[str] | None) -> list:
-    from .solve import transport_solvers
+def solver_infos(solvers: Sequence[str] | None) -> list:
+    """The registered transport solvers asked for, checked.
+
+    Parameters
+    ----------
+    solvers : sequence of str, str or None
+        Transport solver names; ``None`` is every registered one (available or not).
+
+    Returns
+    -------
+    list of SolverInfo
+
+    Raises
+    ------
+    InputError
+        On an unknown name, an empty list or a repeated name.
+    """
+    from ...transport.solve import transport_solvers
 
     infos = transport_solvers()
     by_name = {i.name: i for i in infos}
@@ -381,7 +264,14 @@ def _solver_infos(solvers: Sequence[str] | None) -> list:
     return [by_name[s] for s in solvers]
 
 
-def _check_families(families: Sequence[str] | None) -> tuple[str, ...]:
+def check_families(families: Sequence[str] | None) -> tuple[str, ...]:
+    """The family names asked for (``None``: every one of :data:`~otbench.bench.transport.families.FAMILIES`), checked.
+
+    Raises
+    ------
+    InputError
+        On an unknown or repeated name, or none.
+    """
     if families is None:
         return FAMILIES
     families = (families,) if isinstance(families, str) else tuple(families)
@@ -445,7 +335,7 @@ def _payload_problem(inst) -> tuple:
 
 def _cell_for(info, cls, family: str, size: int, insts: list, gen_seconds: float, gen_size: int, klass: str, *,
               repeats: int, warmup: int,
-              run_cap: float, memory_bytes: float, time_limit: float, role: str = "solver") -> tuple[_Cell, list[tuple]]:
+              run_cap: float, memory_bytes: float, time_limit: float, role: str = "solver") -> tuple[Cell, list[tuple]]:
     """The cell of one solver on one group, and the (instance, sample) keys its ``fits`` refused."""
     sampling = {} if cls is None or cls.exact else dict(cls.sampling)
     points = schedule(sampling)
@@ -453,7 +343,7 @@ def _cell_for(info, cls, family: str, size: int, insts: list, gen_seconds: float
     params = {} if cls is None else dict(cls.parameters)
     obj = None
     if cls is not None and info.available:
-        from ..registry import get_solver
+        from ...registry import get_solver
 
         obj = get_solver(info.name)
     keys, refused, per_instance, problems = [], [], {}, {}
@@ -483,14 +373,14 @@ def _cell_for(info, cls, family: str, size: int, insts: list, gen_seconds: float
                "solver_time_limit": "time_limit" in params and not (info is None or info.exact),  # (approximate only)
                "run_cap": float(run_cap), "warmup": warmup,
                "time_limit": float(time_limit)}
-    cell = _Cell(_WORKER_KIND, name, size, keys, payload, base, per_instance)
+    cell = Cell(WORKER_KIND, name, size, keys, payload, base, per_instance)
     return cell, refused
 
 
 def _checked_options(d: dict, families, sizes, repeats, warmup: int, time_limit, cell_budget, run_cap,
                      total_budget, memory_bytes: float, seed: int) -> dict[str, Any]:
     """The bench's options checked one after another (``d``'s defaults where None), by name."""
-    families = _check_families(families)
+    families = check_families(families)
     sizes = _check_sizes(sizes, d["sizes"])
     repeats = d["repeats"] if repeats is None else repeats
     time_limit = d["time_limit"] if time_limit is None else time_limit
@@ -498,7 +388,7 @@ def _checked_options(d: dict, families, sizes, repeats, warmup: int, time_limit,
     run_cap = d["run_cap"] if run_cap is None else check_float("run_cap", run_cap, low=0.0, low_open=True)
     total_budget = d["total_budget"] if total_budget is None else check_float("total_budget", total_budget, low=0.0,
                                                                               low_open=True)
-    _check_common(repeats, warmup, time_limit, cell_budget)
+    check_common(repeats, warmup, time_limit, cell_budget)
     check_float("memory_bytes", memory_bytes, low=0.0, low_open=True)
     seed = check_int("seed", seed, low=0)
     return dict(families=families, sizes=sizes, repeats=repeats, warmup=warmup, time_limit=time_limit,
@@ -509,7 +399,7 @@ def _checked_options(d: dict, families, sizes, repeats, warmup: int, time_limit,
 def _bench_scenario(scenario, quick: bool):
     """The in-loop families' scenario: ``scenario``, else (quick) the paper's map with :data:`_QUICK_SCENARIO`."""
     if scenario is None and quick:
-        from ..scenario import paper_scenario
+        from ...scenario import paper_scenario
 
         scenario = paper_scenario().replace(**_QUICK_SCENARIO)
     return scenario
@@ -517,7 +407,7 @@ def _bench_scenario(scenario, quick: bool):
 
 def _transport_cells(run: _TransportRun, infos: list, scenario, o: dict[str, Any]) -> None:
     """Run every solver (exact ones first: W* early) on every instance group, then the W* reference cells."""
-    from ..registry import solver_class
+    from ...registry import solver_class
 
     classes = {i.name: _class_or_none(solver_class, i.name) for i in infos}
     order = sorted(infos, key=lambda i: (not i.exact, i.name))
@@ -533,7 +423,7 @@ def _transport_cells(run: _TransportRun, infos: list, scenario, o: dict[str, Any
             if cell.keys or not info.available:
                 run.cell(cell, info)
     _reference_cells(run, groups, opts)
-    _attach_reference(run.rows)
+    attach_reference(run.rows)
 
 
 def bench_transport(families: Sequence[str] | None = None, *, sizes: Mapping[str, Sequence[int]] | None = None,
@@ -547,7 +437,7 @@ def bench_transport(families: Sequence[str] | None = None, *, sizes: Mapping[str
     Parameters
     ----------
     families : sequence of str, optional
-        Any of :data:`~otbench.transport.families.FAMILIES` (default all).
+        Any of :data:`~otbench.bench.transport.families.FAMILIES` (default all).
     sizes : mapping, optional
         Per family group, overriding :func:`default_settings`: ``"inloop"``
         (steps t of agent 0), ``"uniform"``, ``"gmm"`` (n = m), ``"dotmark"``
@@ -589,12 +479,12 @@ def bench_transport(families: Sequence[str] | None = None, *, sizes: Mapping[str
     """
     o = _checked_options(default_settings(quick), families, sizes, repeats, warmup, time_limit, cell_budget, run_cap,
                          total_budget, memory_bytes, seed)
-    infos = _solver_infos(solvers)
+    infos = solver_infos(solvers)
     scenario = _bench_scenario(scenario, quick)
-    run = _TransportRun("transport", time_limit=o["time_limit"], cell_budget=o["cell_budget"], warmup=warmup,
+    run = _TransportRun("transport", columns=TRANSPORT_COLUMNS, time_limit=o["time_limit"], cell_budget=o["cell_budget"], warmup=warmup,
                         command=command, checkpoint=checkpoint, progress=progress, total=0)
     run.total_budget = o["total_budget"]
-    return _guard(run, lambda: _transport_cells(run, infos, scenario, o))
+    return guard(run, lambda: _transport_cells(run, infos, scenario, o))
 
 
 def _class_or_none(solver_class, name: str):
@@ -604,7 +494,7 @@ def _class_or_none(solver_class, name: str):
         return None
 
 
-def _add_refused(run: _Run, cell: _Cell, refused: list[tuple]) -> None:
+def _add_refused(run: Run, cell: Cell, refused: list[tuple]) -> None:
     for k, why in refused:
         run.rows.append({**cell.base, **cell.per_instance[k], "instance": k, "repeat": 0, "status": "skipped",
                          "message": f"not run: {why}"})
@@ -625,7 +515,7 @@ def _certified_value(rows: list[dict]) -> dict[str, tuple[float, str]]:
     return out
 
 
-def _reference_cells(run: _Run, groups, opts) -> None:
+def _reference_cells(run: Run, groups, opts) -> None:
     """Solve, with ``solve(..., "exact")``, the instances no exact solver of the bench certified."""
     have = _certified_value(run.rows)
     for family, size, insts, secs, gen_size, klass in groups:
@@ -639,7 +529,12 @@ def _reference_cells(run: _Run, groups, opts) -> None:
         run.cell(cell, None)
 
 
-def _attach_reference(rows: list[dict]) -> None:
+def attach_reference(rows: list[dict]) -> None:
+    """Set each row's ``w_star``, ``w_star_solver``, ``rel_error``, ``rel_error_upper`` and ``interval_ok``, in place.
+
+    ``W*`` of an instance is the certified exact answer of its rows, by
+    :data:`REFERENCE_ORDER`; rows whose instance has none are left as they are.
+    """
     ref = _certified_value(rows)
     for r in rows:
         inst = r["instance"][0] if isinstance(r["instance"], tuple) else r["instance"]

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ..provenance import provenance_text
+from ...provenance import provenance_text
 
 __all__ = ["html_report", "figures"]
 
@@ -105,7 +105,7 @@ def figures(table, profiles):
 
 
 def _table_html(fast) -> str:
-    from ..bench.report import format_seconds
+    from ..tables import format_seconds
 
     head = "<tr><th>family</th><th>size</th><th>target</th><th>fastest</th><th>time</th><th>peak RSS</th>" \
            "<th>runner-up</th><th>fastest approximate</th><th>its time</th></tr>"
@@ -124,8 +124,8 @@ def html_report(table, fastest, profiles, *, notes: str | None = None,
                 title: str = "otbench: transport solvers") -> str:
     """The whole report as one self-contained HTML page (plotly.js inlined once).
 
-    ``fastest`` and ``profiles`` are :func:`otbench.transport.report.answer_table`
-    and :func:`~otbench.transport.report.profiles` of ``table``: this module only
+    ``fastest`` and ``profiles`` are :func:`otbench.bench.transport.report.answer_table`
+    and :func:`~otbench.bench.transport.report.profiles` of ``table``: this module only
     renders what the report computed.
     """
     first = table.iloc[0]

@@ -37,8 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_choice, check_int
-from ..errors import InputError
+from ..._checks import check_choice, check_int
+from ...errors import InputError
 
 __all__ = [
     "FamilyInstance", "FAMILIES", "INLOOP_READINGS", "DOTMARK_CLASSES", "CLOUD_DOMAIN",
@@ -99,7 +99,7 @@ class FamilyInstance:
 
 
 def _problem(x, a, y, b):
-    from .problem import TransportProblem
+    from ...transport.problem import TransportProblem
 
     return TransportProblem(x=np.asarray(x, np.float64), a=np.asarray(a, np.float64),
                             y=np.asarray(y, np.float64), b=np.asarray(b, np.float64))
@@ -123,7 +123,7 @@ def _reading_measures(obs, state, definition: str):
     Returns ``(x, a, b)`` with ``a`` restricted to its positive entries (as the
     bound check does) and ``b`` on all ``N`` samples.
     """
-    from .bound import share_measures
+    from otbench.transport.bound import share_measures
 
     k = state.agent
     if definition == "share":
@@ -157,9 +157,9 @@ def _check_inloop(steps, readings, agent, sc) -> tuple[list[int], tuple[str, ...
 
 def _capture_inloop(sc, steps: list[int], readings: tuple[str, ...], agent: int) -> list[FamilyInstance]:
     """Run the exploration, keeping each reading's LP after agent ``agent``'s steps ``steps``, then stopping."""
-    from .bound import BoundObserver
-    from ..engine import explore
-    from ..scenario import draw_samples
+    from otbench.transport.bound import BoundObserver
+    from ...engine import explore
+    from ...scenario import draw_samples
 
     samples = draw_samples(sc)
     obs = BoundObserver.for_scenario(sc, samples, every=10**12)  # bookkeeping only: never solves
@@ -239,7 +239,7 @@ def inloop_instances(steps: Sequence[int] = (250, 500, 1000), *, readings: Seque
         Bad ``steps``, ``readings`` or ``agent``, or the agent finished before
         the largest step (the message gives how many steps it took).
     """
-    from ..scenario import paper_scenario
+    from ...scenario import paper_scenario
 
     sc = paper_scenario() if scenario is None else scenario
     steps, readings, agent = _check_inloop(steps, readings, agent, sc)

@@ -1,4 +1,4 @@
-"""Tests of otbench.transport.html_report: the self-contained HTML report renders in headless Chromium."""
+"""Tests of otbench.bench.transport.html_report: the self-contained HTML report renders in headless Chromium."""
 
 import os
 import re
@@ -7,9 +7,9 @@ import subprocess
 
 import pytest
 
-from otbench.transport.bench import bench_transport
-from otbench.transport.html_report import html_report
-from otbench.transport.report import answer_table, profiles
+from otbench.bench.transport.bench import bench_transport
+from otbench.bench.transport.html_report import html_report
+from otbench.bench.transport.report import answer_table, profiles
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 

@@ -13,9 +13,9 @@ ERROR_FLOOR = 1e-16
 
 
 def _colours(names):
-    from ..plotting import _bench_colours
+    from ...plotting import bench_colours
 
-    return _bench_colours(sorted(names))
+    return bench_colours(sorted(names))
 
 
 def plot_error_time(table, *, ncols: int = 3):
@@ -29,10 +29,10 @@ def plot_error_time(table, *, ncols: int = 3):
     -------
     matplotlib.figure.Figure
     """
-    from ..plotting import _pyplot
+    from ...plotting import pyplot_module
     from .hits import hits_frame
 
-    plt = _pyplot()
+    plt = pyplot_module()
     hits = hits_frame(table)
     fams = list(dict.fromkeys(hits["family"])) or ["(no runs)"]
     nrows = math.ceil(len(fams) / ncols)
@@ -67,15 +67,15 @@ def plot_error_time(table, *, ncols: int = 3):
 
 
 def plot_profiles(profiles):
-    """Dolan-Moré profiles, one panel per target (``{label: frame}`` of :func:`~otbench.transport.report.profiles`).
+    """Dolan-Moré profiles, one panel per target (``{label: frame}`` of :func:`~otbench.bench.transport.report.profiles`).
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    from ..plotting import _pyplot
+    from ...plotting import pyplot_module
 
-    plt = _pyplot()
+    plt = pyplot_module()
     labels = list(profiles) or ["(none)"]
     fig, axes = plt.subplots(1, len(labels), figsize=(5.2 * len(labels), 3.9), squeeze=False)
     names = sorted({s for p in profiles.values() for s in p["solver"]})

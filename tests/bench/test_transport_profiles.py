@@ -1,10 +1,10 @@
-"""Tests of otbench.transport.profiles: Dolan--Moré profiles on hand-computed examples."""
+"""Tests of otbench.bench.transport.profiles: Dolan--Moré profiles on hand-computed examples."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from otbench.transport.profiles import performance_profile, performance_ratios, time_to_target
+from otbench.bench.transport.profiles import performance_profile, performance_ratios, time_to_target
 
 INF = np.inf
 
