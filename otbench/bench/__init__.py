@@ -3,7 +3,8 @@
 =============================  ==============================================================
 :mod:`.harness`                the subprocess harness: each cell (solver x size) in a child process
 :mod:`.machine`                the machine and versions recorded on every row
-:mod:`.benches`                the table benches by name: columns, defaults, :func:`run_bench`
+:mod:`.benches`                the table benches by name: columns, defaults
+:mod:`.run`                    :func:`run_bench`: a table bench by name
 :mod:`.instances`              the per-step LP instances (captured from a run, or random)
 :mod:`.steplp`                 the per-step LP bench
 :mod:`.explore`                the whole-exploration bench
@@ -15,11 +16,12 @@
 =============================  ==============================================================
 """
 
-from .benches import BENCH_COLUMNS, BENCHES, default_settings, run_bench, table_columns
+from .benches import BENCH_COLUMNS, BENCHES, default_settings, table_columns
 from .explore import bench_explore
 from .harness import COMMON_COLUMNS, OK_STATUSES, ROW_STATUSES
 from .instances import STEPLP_INSTANCES, StepInstance, capture_problems, greedy_objective, random_problem, steplp_instances
 from .machine import MACHINE_COLUMNS, VERSION_PACKAGES, machine_info
+from .run import run_bench
 from .slopes import fit_slopes
 from .steplp import bench_steplp
 

@@ -1,4 +1,4 @@
-"""The table benches by name (``steplp``, ``explore``): their columns, default settings and :func:`run_bench`."""
+"""The table benches by name (``steplp``, ``explore``): their columns and default settings (run: :mod:`.run`)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from ..errors import InputError
 from .harness import COMMON_COLUMNS
 from .machine import MACHINE_COLUMNS
 
-__all__ = ["BENCHES", "BENCH_COLUMNS", "default_settings", "table_columns", "solver_choice", "run_bench"]
+__all__ = ["BENCHES", "BENCH_COLUMNS", "default_settings", "table_columns", "solver_choice", "check_bench"]
 
 #: The table benches, in the order ``otbench bench all`` runs them.
 BENCHES = ("steplp", "explore")
@@ -79,17 +79,18 @@ def default_settings(bench: str, quick: bool = False) -> dict[str, Any]:
     dict
         ``sizes`` is a tuple of ``N`` (steplp) or of ``(N, M)`` (explore).
     """
-    _check_bench(bench)
+    check_bench(bench)
     return dict(_DEFAULTS[bench]["quick" if quick else "full"])
 
 
 def table_columns(bench: str) -> dict[str, str]:
     """Every column of a bench's table, in order, with its pandas dtype."""
-    _check_bench(bench)
+    check_bench(bench)
     return {**COMMON_COLUMNS, **BENCH_COLUMNS[bench], **MACHINE_COLUMNS}
 
 
-def _check_bench(bench: str) -> None:
+def check_bench(bench: str) -> None:
+    """``InputError`` unless ``bench`` is one of :data:`BENCHES`."""
     if bench not in BENCHES:
         raise InputError(f"bench must be one of {', '.join(BENCHES)}; got {bench!r}")
 
@@ -129,20 +130,3 @@ def solver_choice(solvers: Sequence[str] | None, *, exact_only: bool) -> list:
                          f"known: {', '.join(sorted(by_name))}" if unknown else
                          f"solvers must be a non-empty list of distinct names, got {solvers!r}")
     return [by_name[s] for s in solvers]
-
-
-def run_bench(bench: str, **options: Any):
-    """Run the bench called ``bench`` (``"steplp"`` or ``"explore"``) with ``options``.
-
-    The transport solvers (and the exact-W preset, ``otbench bench exact``) have
-    their own bench, :func:`otbench.bench.transport.bench.bench_transport`.
-
-    Returns
-    -------
-    pandas.DataFrame
-    """
-    from .explore import bench_explore
-    from .steplp import bench_steplp
-
-    _check_bench(bench)
-    return {"steplp": bench_steplp, "explore": bench_explore}[bench](**options)

@@ -272,10 +272,8 @@ def run_cell(cell: Cell, *, time_limit: float, cell_budget: float, on_row: Calla
     Parameters
     ----------
     cell : Cell
-    time_limit : float
-        Seconds allowed to each call (warm-up or measurement): the child is killed after that.
-    cell_budget : float
-        Seconds after which no further measurement of the cell starts.
+    time_limit, cell_budget : float
+        Seconds allowed to each call (then the child is killed) and to the cell (then no further call starts).
     on_row : callable
         Called once per row (progress).
 
@@ -345,12 +343,18 @@ def run_cell(cell: Cell, *, time_limit: float, cell_budget: float, on_row: Calla
             proc.kill()
         proc.wait()
         os.close(chan.fd)
+    for _ in range(len(cell.keys) - ticked):
+        on_row()
+    return _cell_rows(cell, results, warm, filler), timed_out
+
+
+def _cell_rows(cell: Cell, results: dict[int, dict], warm: dict, filler: tuple[int, str, str] | None) -> list[dict]:
+    """The rows of a cell: the results received, the rest filled in from ``filler`` (first row not run, status,
+    message), each with the cell's columns and the warm-up's."""
     if filler is not None:
         start, status, message = filler
         for i in range(start, len(cell.keys)):
             results.setdefault(i, {"status": status, "message": message})
-    for _ in range(len(cell.keys) - ticked):
-        on_row()
     warm_error = warm.pop("warmup_error", "")
     rows = []
     for i, (inst, rep) in enumerate(cell.keys):
@@ -358,7 +362,7 @@ def run_cell(cell: Cell, *, time_limit: float, cell_budget: float, on_row: Calla
         if warm_error and fields.get("status") not in OK_STATUSES and "warm-up" not in fields.get("message", ""):
             fields["message"] = f"{fields.get('message', '')} (warm-up: {warm_error})".strip()
         rows.append({**cell.base, **cell.per_instance.get(inst, {}), "instance": inst, "repeat": rep, **warm, **fields})
-    return rows, timed_out
+    return rows
 
 
 def check_common(repeats: int, warmup: int, time_limit: float, cell_budget: float) -> None:

@@ -26,7 +26,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .benches import BENCHES, run_bench
+from .benches import BENCHES
+from .run import run_bench
 from .markdown import agent_steps, report_markdown
 from .tables import load_tables, summary_table, write_table
 
