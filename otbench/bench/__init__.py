@@ -19,7 +19,8 @@
 from .benches import BENCH_COLUMNS, BENCHES, default_settings, table_columns
 from .explore import bench_explore
 from .harness import COMMON_COLUMNS, OK_STATUSES, ROW_STATUSES
-from .instances import STEPLP_INSTANCES, StepInstance, capture_problems, greedy_objective, random_problem, steplp_instances
+from .instances import (STEPLP_INSTANCES, StepInstance, capture_problems, greedy_objective, random_problem,
+                        steplp_instances)
 from .machine import MACHINE_COLUMNS, VERSION_PACKAGES, machine_info
 from .run import run_bench
 from .slopes import fit_slopes

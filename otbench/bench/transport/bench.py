@@ -36,7 +36,7 @@ W*`` and ``interval_ok`` (``lower <= W* <= upper`` to 1e-9 relative: the
 certificate checked against an independently computed optimum).
 
 Each cell (one solver on one family at one size, all its instances) runs in a
-fresh child process with the child-process runner of :mod:`otbench.bench`
+fresh child process on the harness of :mod:`otbench.bench.harness` (worker: :mod:`.worker`)
 (the same per-call ``time_limit``, ``cell_budget`` (here per instance),
 ``warmup``, statuses and checkpointing; a call that times out skips that
 solver on every later cell at least as large, ``max(n, m)``, in any family).
