@@ -277,7 +277,7 @@ def plot_bound_records(records, *, title: str = ""):
     Parameters
     ----------
     records : DataFrame
-        :meth:`otbench.transport.bound.BoundObserver.frame` output.
+        :meth:`otbench.bound.observer.BoundObserver.frame` output.
 
     Returns
     -------
@@ -488,7 +488,7 @@ def plot_bench_panels(
 def plot_bound_trace(frame, *, title: str = ""):
     """Theorem 1 at every step: per agent ``W_UB`` and the literal ``W``; the team's ``W`` and its bound.
 
-    ``frame`` is :attr:`otbench.transport.trace.BoundTrace.frame`. The true W is
+    ``frame`` is :attr:`otbench.bound.trace.BoundTrace.frame`. The true W is
     drawn as its certified interval (a line where the interval is narrow);
     steps with a merge (contact) are marked along the bottom of each panel.
     Returns a matplotlib ``Figure`` (Agg canvas, no pyplot).

@@ -24,11 +24,12 @@ Grid keys (a key may appear once; ``seeds`` is accepted for ``seed``):
   than it has is an error of that task);
 * ``explore`` only: ``solver`` (default ``"greedy"``);
 * ``validate-bound`` only: ``definition`` (default ``"share"``), ``every``
-  (default 1), ``backend`` (default ``"pot"``);
+  (default 1); ``solver`` there is the exact transport solver of each W
+  (default ``"exact"``, :func:`otbench.transport.solve`);
 * ``bound-trace`` only: ``every`` (default 1), ``rtol`` (default 2e-3),
   ``team_rtol`` (default 1e-2) and ``series`` (comma-separated names of
-  :data:`otbench.transport.trace.SERIES`, default all) of
-  :func:`otbench.transport.trace.bound_trace`.
+  :data:`otbench.bound.trace.SERIES`, default all) of
+  :func:`otbench.bound.trace.bound_trace`.
 * ``compare`` only: ``strategy`` (default ``"paper"``; see ``strategies/``),
   ``every`` (the W1 grid, default 25), ``radius`` (default 50), ``eps``
   (default 100): one strategy on one map measured as ``otbench compare`` does
@@ -82,7 +83,7 @@ Rows
 grid, written as comma-separated text). ``explore``: :data:`EXPLORE_COLUMNS` (``T``, ``steps_per_agent``,
 ``first_contact_t``, ``final_w_ub_mean``, ``wall_seconds``, and ``M``,
 ``n_agents``, ``run_status`` for the summary). ``validate-bound``: the fields of
-:func:`otbench.experiments.bound_row` (``instance`` is the task's index in the
+:func:`otbench.bound.validate.bound_row` (``instance`` is the task's index in the
 grid, ``kind`` is ``"sweep"``). ``bound-trace``: per run, the literal reading's
 steps, violations (certified), agents failing, largest excess and first
 violation, and the steps and violations on the grid alone (``literal_grid_*``:
@@ -150,13 +151,13 @@ EXIT_DONE, EXIT_USAGE, EXIT_TASKS_FAILED = 0, 2, 3
 
 _INT_KEYS = ("seed", "N", "M", "h", "max_candidates", "n_agents", "every", "size", "repeats")
 _FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm", "rtol", "team_rtol", "radius", "eps", "time_limit")
-_STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "backend", "strategy", "family",
+_STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "strategy", "family",
              "series")
 _BOOL_KEYS = ("finished_agents_communicate",)
 _POINTS_KEYS = ("starts",)
-_ONLY = {"solver": ("explore", "transport"), "family": ("transport",), "size": ("transport",),
+_ONLY = {"solver": ("explore", "validate-bound", "transport"), "family": ("transport",), "size": ("transport",),
          "repeats": ("transport",), "time_limit": ("transport",), "definition": ("validate-bound",),
-         "every": ("validate-bound", "bound-trace", "compare"), "backend": ("validate-bound",),
+         "every": ("validate-bound", "bound-trace", "compare"),
          "rtol": ("bound-trace",), "team_rtol": ("bound-trace",), "series": ("bound-trace",),
          "strategy": ("compare",), "radius": ("compare",), "eps": ("compare",)}
 
@@ -282,7 +283,7 @@ def _norm_value(key: str, i: int, v: Any) -> Any:
 
 
 def _check_series(name: str, value: str) -> None:
-    from .transport.trace import SERIES
+    from .bound.trace import SERIES
 
     names = [x.strip() for x in value.split(",")]
     if not names or any(x not in SERIES for x in names) or len(set(names)) < len(names):
@@ -500,15 +501,15 @@ def _execute(task: Mapping[str, Any]) -> dict:
         return _compare_row(sc, params)
     if task["kind"] == "transport":
         return _transport_row(sc, params)
-    from .transport.bound import BoundObserver
+    from .bound.observer import BoundObserver
+    from .bound.validate import bound_row
     from .engine import explore
-    from .experiments import bound_row
     from .scenario import draw_samples
 
     definition = params.get("definition", "share")
     samples = draw_samples(sc)
     obs = BoundObserver.for_scenario(sc, samples, definition=definition, every=params.get("every", 1),
-                                     backend=params.get("backend", "pot"))
+                                     solver=params.get("solver", "exact"))
     result = explore(sc, samples, observers=[obs])
     row = bound_row(task["index"], "sweep", definition, sc, result, obs.frame())
     return {k: (v.item() if hasattr(v, "item") else v) for k, v in row.items()}
@@ -516,7 +517,7 @@ def _execute(task: Mapping[str, Any]) -> dict:
 
 def _bound_trace_row(sc, params: Mapping[str, Any]) -> dict:
     """A ``bound-trace`` task's row: the literal reading's failures and the team bound's tightness."""
-    from .transport.trace import bound_trace
+    from .bound.trace import bound_trace
 
     series = [x.strip() for x in params["series"].split(",")] if "series" in params else None
     every = int(params.get("every", 1))
@@ -691,7 +692,7 @@ def _summary_tail(kind: str, rows: Sequence[Mapping[str, Any]]) -> str:
     """The cells after ``pending`` of a configuration's summary row (``rows``: its finished tasks' rows)."""
     import statistics
 
-    from .experiments import what_a_zero_shows
+    from .bound.validate import what_a_zero_shows
 
     if kind == "bound-trace":
         return _trace_tail(rows)
@@ -718,7 +719,7 @@ def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping
     median, max) and the share of runs with ``T < 1.5 M / n_agents``.
     ``validate-bound``: instances, steps checked, violations, instances with a
     violation, the largest ``W - W_UB`` and what zero violations there show
-    (:func:`otbench.experiments.what_a_zero_shows`: Theorem 1, or a
+    (:func:`otbench.bound.validate.what_a_zero_shows`: Theorem 1, or a
     consistency check that holds by construction). ``bound-trace``: runs and
     share of sampled literal steps where Theorem 1 fails, the largest excess,
     the team bound's median ratio to W. ``compare``: the team's exact W1 at
@@ -754,10 +755,10 @@ def _transport_tail(rows) -> str:
 
 
 def _trace_tail(rows) -> str:
-    """The bound-trace cells of :func:`summary_markdown`, from :func:`otbench.transport.trace.sweep_statistics`."""
+    """The bound-trace cells of :func:`summary_markdown`, from :func:`otbench.bound.trace.sweep_statistics`."""
     import pandas as pd
 
-    from .transport.trace import sweep_statistics
+    from .bound.trace import sweep_statistics
 
     if not rows:
         return " - | - | - | - |"

@@ -145,11 +145,28 @@ GONE = {
     "_kernels": "otbench.engine._kernels",
     "_plan_kernels": "otbench.engine._plan_kernels",
     "wasserstein": "otbench.transport.exact",
-    "bound": "otbench.transport.bound",
     "bench_report": "otbench.bench.report",
     "cli_sweep": "otbench.cli.sweep",
     "cli_bench": "otbench.cli.bench",
 }
+
+
+#: modules that moved inside the package (issue 23: the bound checks above the engine), and their new homes
+MOVED = {
+    "otbench.transport.bound": "otbench.bound.observer",
+    "otbench.transport.team": "otbench.bound.team",
+    "otbench.transport.trace": "otbench.bound.trace",
+}
+
+
+@pytest.mark.parametrize("old", sorted(MOVED))
+def test_moved_modules_live_only_at_their_new_home(old, monkeypatch):
+    """The old path does not import (no alias module left behind); the new one does."""
+    monkeypatch.delitem(sys.modules, old, raising=False)
+    with pytest.raises(ModuleNotFoundError) as err:
+        importlib.import_module(old)
+    assert err.value.name == old
+    assert importlib.import_module(MOVED[old]).__name__ == MOVED[old]
 
 
 @pytest.mark.parametrize("name", sorted(GONE))

@@ -136,7 +136,9 @@ def test_validate_bound_output_labels_consistency_checks_and_the_median(tmp_path
     assert "team: 0 violations (consistency check (holds by construction))" in out
 
 
-@pytest.mark.parametrize("args", [["--instances", "-1"], ["--agents", "0"], ["--paper-size", "3"], ["--every", "0"]])
+@pytest.mark.parametrize("args", [["--instances", "-1"], ["--agents", "0"], ["--paper-size", "3"], ["--every", "0"],
+                                  ["--solver", "sinkhorn-log"], ["--solver", "nope"], ["--param", "nope=1"],
+                                  ["--solver", "emd", "--param", "max_iter=0"]])
 def test_validate_bound_bad_input_exits_2(tmp_path, args):
     """Bad validate-bound options exit 2 with a message, no traceback."""
     p = run_cli("validate-bound", *args, "--no-progress", "--out", str(tmp_path / "o"))

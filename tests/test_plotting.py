@@ -114,7 +114,7 @@ def test_plot_bound_trace_draws_one_panel_per_agent_and_one_for_the_team():
     """The trace figure has a panel per agent (W_UB, literal W, failures in the title) and one for the team."""
     import otbench
     from otbench.plotting import plot_bound_trace
-    from otbench.transport.trace import bound_trace
+    from otbench.bound.trace import bound_trace
 
     sc = otbench.paper_scenario().replace(M=60, N=50, seed=4, r_comm=500.0)
     frame = bound_trace(sc).frame

@@ -5,7 +5,7 @@ import ot
 import pytest
 
 import otbench
-from otbench.transport.bound import BoundObserver
+from otbench.bound import BoundObserver
 from otbench.transport import TransportProblem
 from otbench.transport.families import (
     DOTMARK_CLASSES,

@@ -1,8 +1,11 @@
 """Checking Theorem 1's bound ``W_UB`` against the true Wasserstein distance, inside the loop.
 
 :class:`BoundObserver` plugs into :func:`otbench.explore` and, every ``every``
-steps, builds the true ``W^k(t)`` of the acting agent with an exact backend
-(:mod:`otbench.transport.exact`) and records it beside ``W_UB^k(t)``.
+steps, builds the true ``W^k(t)`` of the acting agent as a
+:class:`~otbench.transport.TransportProblem`, solves it with a registered exact
+transport solver through :func:`otbench.transport.solve` and records its
+certified interval ``w_lower <= W^k(t) <= w_upper`` (and the value ``w``)
+beside ``W_UB^k(t)``.
 
 Which LP is ``W^k(t)``? For one agent the paper is precise (Assumption 1):
 the past robot points ``x_1..x_t`` with ``1/M`` each plus the unspent mass
@@ -30,40 +33,150 @@ several agents it is not; ``definition`` names the reading (derivations in
     group, which ``Readings(bound="component")`` reports); by subadditivity of
     ``W`` the bound holds, again by construction (a consistency check). The
     team's literal W and a bound on it that holds after merges are
-    :mod:`otbench.transport.team` and :mod:`otbench.transport.trace`.
+    :mod:`otbench.bound.team` and :mod:`otbench.bound.trace`.
 
 Masses are taken in exact integer units (``1/(M*N)`` of the total) and
-converted to floats only for the backend.
+converted to floats only for the solver.
+
+A violation is *certified*: ``w_lower > W_UB + tol * max(1, |W_UB|)``; a step
+whose interval straddles that threshold is recorded as ``decided = False``
+(rare: an exact solver's closed interval is at most ``1e-9 W`` wide).
 """
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._checks import check_choice, check_int
 from ..engine import StepState
-from .exact import BACKENDS, wasserstein
+from ..errors import InputError, InputTypeError
 
-__all__ = ["BoundObserver", "BoundRecord", "DEFINITIONS", "share_measures"]
+__all__ = ["BoundObserver", "BoundRecord", "RECORD_COLUMNS", "DEFINITIONS", "DEFAULT_SOLVER", "share_measures", "check_solver",
+           "check_exact_solver", "verdict"]
 
 DEFINITIONS = ("share", "trajectory", "team")
+
+#: The transport solver of the bound checks by default: :func:`otbench.transport.solve`'s ``"exact"``
+#: (``"emd"`` when its dense matrices fit the memory budget, else ``"emd-shortlist"``), as ``otbench wasserstein``.
+DEFAULT_SOLVER = "exact"
+
+
+def check_solver(solver, params=None, field: str = "solver") -> dict:
+    """Check a bound check's transport solver and its parameters before any run; return the parameters.
+
+    Parameters
+    ----------
+    solver : str
+        ``"exact"`` or a registered, available, exact transport solver (``otbench solvers``).
+    params : mapping, optional
+        The solver's parameters (for ``"exact"``: valid for both ``"emd"`` and ``"emd-shortlist"``).
+    field : str
+        The name the error messages give the solver (``"--solver"`` on the command line).
+
+    Returns
+    -------
+    dict
+        ``params`` as a new dict.
+
+    Raises
+    ------
+    InputError
+        ``solver`` not an available exact transport solver (naming ``field`` and the choices), or a
+        parameter unknown to it or outside its declared range (naming the parameter and the range).
+    """
+    from ..registry import get_solver
+
+    if not isinstance(solver, str):
+        raise InputTypeError(f"{field} must be a transport solver name, got {type(solver).__name__}")
+    if params is None:
+        params = {}
+    elif not isinstance(params, dict) or not all(isinstance(k, str) for k in params):
+        raise InputTypeError(f"{field} parameters must be a dict of name -> value, got {params!r}")
+    names = ("emd", "emd-shortlist") if solver == "exact" else (solver,)
+    for name in names:
+        check_exact_solver(name, field)
+        obj = get_solver(name, **params)  # unknown parameters: InputError naming them and the allowed ones
+        obj.check_schema(obj.params)
+        obj.check(obj.params)
+    return dict(params)
+
+
+def check_exact_solver(name: str, field: str = "solver") -> None:
+    """``InputError`` naming ``field`` unless ``name`` is a registered, available, exact transport solver."""
+    from ..registry import list_solvers
+
+    infos = {i.name: i for i in list_solvers(problem=None) if i.problem == "transport" and i.exact}
+    if name not in infos:
+        raise InputError(f"{field} must be an exact transport solver, one of {', '.join(sorted(infos))}; got {name!r}")
+    if not infos[name].available:
+        raise InputError(f"{field}: {name!r} is unavailable here ({infos[name].reason})")
+
+
+def verdict(lower: float, upper: float, bound: float, tol: float) -> tuple[bool, bool]:
+    """``(decided, violation)`` of ``W <= bound`` from a certified interval ``lower <= W <= upper``.
+
+    Decided when the interval lies on one side of ``bound + tol * max(1, |bound|)``;
+    a violation is certified (``lower`` above it), never read from a rounded value.
+    """
+    slack = tol * max(1.0, abs(bound))
+    if upper <= bound + slack:
+        return True, False
+    if lower > bound + slack:
+        return True, True
+    return False, False
 
 
 @dataclass(frozen=True)
 class BoundRecord:
-    """One check: ``W^k(t)`` next to ``W_UB^k(t)``."""
+    """One check: ``W^k(t)``, certified, next to ``W_UB^k(t)``.
+
+    Attributes
+    ----------
+    step, agent : int
+        The step and the agent that acted.
+    w : float
+        The solver's value of ``W^k(t)`` (within ``[w_lower, w_upper]``).
+    w_lower, w_upper : float
+        The certified interval ``w_lower <= W^k(t) <= w_upper``
+        (:class:`~otbench.transport.TransportResult`).
+    status : str
+        The solve's status (``"optimal"``: the interval is ``1e-9 W`` wide).
+    w_ub : float
+        ``W_UB^k(t)`` (eq. 7), or the group's bound for ``"team"``.
+    gap : float
+        ``W_UB - w``.
+    ratio : float
+        ``W_UB / w`` (``inf`` when ``w = 0 < W_UB``, 1 when both are 0).
+    violation : bool
+        Certified: ``w_lower > W_UB + tol * max(1, |W_UB|)``.
+    decided : bool
+        Whether the interval decides ``W <= W_UB`` (:func:`verdict`).
+    solver : str
+        The transport solver that solved it (``"exact"`` resolved).
+    seconds : float
+        Time spent in the solve (certificate included).
+    """
 
     step: int
     agent: int
     w: float
+    w_lower: float
+    w_upper: float
+    status: str
     w_ub: float
-    gap: float  # W_UB - W
-    ratio: float  # W_UB / W (inf when W = 0 < W_UB)
-    violation: bool  # W > W_UB + tol
-    seconds: float  # time spent in the exact solver
+    gap: float
+    ratio: float
+    violation: bool
+    decided: bool
+    solver: str
+    seconds: float
+
+
+#: Columns of :meth:`BoundObserver.frame`, the fields of :class:`BoundRecord`.
+RECORD_COLUMNS = ("step", "agent", "w", "w_lower", "w_upper", "status", "w_ub", "gap", "ratio", "violation",
+                  "decided", "solver", "seconds")
 
 
 def share_measures(
@@ -116,22 +229,35 @@ class BoundObserver:
         Which LP ``W^k(t)`` is (module docstring).
     every : int
         Check every ``every``-th step of each agent (1: all).
-    backend : str
-        Exact backend of :func:`otbench.transport.exact.wasserstein`.
+    solver : str
+        The exact transport solver of :func:`otbench.transport.solve` (default
+        :data:`DEFAULT_SOLVER`, ``"exact"``; see :func:`check_solver`).
+    params : dict, optional
+        That solver's parameters (``otbench solvers``).
     tol : float
-        A violation is ``W > W_UB + tol * max(1, W_UB)`` (mass x distance).
+        A violation is ``w_lower > W_UB + tol * max(1, |W_UB|)`` (mass x distance), in ``[0, 1)``.
+
+    Raises
+    ------
+    InputError
+        A field outside its range, naming it: ``M``, ``N``, ``every`` (integers ``>= 1``),
+        ``definition``, ``solver`` or its parameters, ``tol``.
 
     Attributes
     ----------
     records : list of BoundRecord
     """
 
-    def __init__(self, *, M, N, samples, starts, definition="share", every=1, backend="pot", tol=1e-9):
+    def __init__(self, *, M, N, samples, starts, definition="share", every=1, solver=DEFAULT_SOLVER, params=None,
+                 tol=1e-9):
         self.M = check_int("M", M)
         self.N = check_int("N", N)
         self.definition = check_choice("definition", definition, DEFINITIONS)
         self.every = check_int("every", every)
-        self.backend = check_choice("backend", backend, BACKENDS)
+        self.params = check_solver(solver, params)
+        self.solver = solver
+        if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0 <= tol < 1:
+            raise InputError(f"tol must be a number in [0, 1), got {tol!r}")
         self.tol = float(tol)
         self.samples = np.asarray(samples, dtype=np.float64)
         starts = np.asarray(starts, dtype=np.float64)
@@ -168,33 +294,35 @@ class BoundObserver:
             x, a, _ = share_measures(pts, np.asarray(state.views[k]), self.handed[k], self.N)
             a[-1] = self.M * self.N - int(a[:-1].sum())
             b = np.full(self.N, self.M, dtype=np.int64)
-        keep = a > 0
-        t0 = time.perf_counter()
-        res = wasserstein(x[keep], a[keep] * unit, self.samples, b * unit, backend=self.backend)
-        seconds = time.perf_counter() - t0
-        if res.status != "optimal":
-            raise RuntimeError(f"exact backend {self.backend!r} failed at step {state.step}: {res.message}")
+        res = self._solve(x, a, b, unit, state.step)
         w, ub = res.value, state.w_ub
         if self.definition == "team":  # the group's bound: each member's own W_UB, summed (eq. 7 over N_k)
             ub = sum(
                 state.cum_w_tilde[q] + float(np.dot(state.views[q], state.distances[q])) * unit for q in state.group
             )
+        decided, violation = verdict(res.lower, res.upper, ub, self.tol)
         self.records.append(
             BoundRecord(
-                step=state.step,
-                agent=k,
-                w=w,
-                w_ub=ub,
-                gap=ub - w,
-                ratio=ub / w if w > 0 else (1.0 if ub == 0 else float("inf")),
-                violation=w > ub + self.tol * max(1.0, abs(ub)),
-                seconds=seconds,
+                step=state.step, agent=k, w=w, w_lower=res.lower, w_upper=res.upper, status=res.status, w_ub=ub,
+                gap=ub - w, ratio=ub / w if w > 0 else (1.0 if ub == 0 else float("inf")),
+                violation=violation, decided=decided, solver=res.solver, seconds=res.seconds,
             )
         )
 
+    def _solve(self, x, a, b, unit: float, step: int):
+        """The certified W of robot masses ``a`` (units) at ``x`` against sample masses ``b`` (units)."""
+        from ..transport import TransportProblem, solve
+
+        keep = a > 0
+        problem = TransportProblem(x[keep], a[keep] * unit, self.samples, b * unit)
+        res = solve(problem, self.solver, **self.params)
+        if res.status in ("failed", "timeout"):
+            raise RuntimeError(f"transport solver {res.solver!r} gave no certified W at step {step} "
+                               f"({res.status}): {res.message}")
+        return res
+
     def frame(self):
-        """The records as a pandas DataFrame."""
+        """The records as a pandas DataFrame with the columns :data:`RECORD_COLUMNS`."""
         import pandas as pd
 
-        cols = ["step", "agent", "w", "w_ub", "gap", "ratio", "violation", "seconds"]
-        return pd.DataFrame([r.__dict__ for r in self.records], columns=cols)
+        return pd.DataFrame([r.__dict__ for r in self.records], columns=list(RECORD_COLUMNS))

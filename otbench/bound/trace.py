@@ -9,8 +9,8 @@ then, step after step, certifies the true W of each series (``docs/bound.md``):
     engine's ``W_UB^k(t)`` (eq. 7). It holds until a merge removes from the view
     what others covered; the trace counts where it fails.
 ``"assumption1"`` and ``"empirical"`` (the team, ``agent = -1``, after every agent's turn of step ``t``)
-    The team's measures of :data:`otbench.transport.team.TEAM_READINGS` against
-    the reference; the bound is :func:`otbench.transport.team.team_bound`.
+    The team's measures of :data:`otbench.bound.team.TEAM_READINGS` against
+    the reference; the bound is :func:`otbench.bound.team.team_bound`.
 
 Each step's W is first bounded by the interval the last exact solve carries
 (:class:`otbench.transport.carry.CarriedCertificate`); a solve (any registered
@@ -30,12 +30,13 @@ import numpy as np
 
 from .._checks import check_choice, check_int
 from ..errors import InputError
-from .carry import CarriedCertificate
-from .problem import TransportProblem
+from ..transport.carry import CarriedCertificate
+from ..transport.problem import TransportProblem
+from .observer import check_exact_solver, verdict
 from .team import TEAM_READINGS, team_bound, team_masses
 
 __all__ = ["Recorder", "BoundTrace", "bound_trace", "agent_series", "team_series", "team_bound_table",
-           "check_exact_solver", "check_rtol", "certify_series", "sweep_statistics", "SERIES", "COLUMNS"]
+           "check_rtol", "certify_series", "sweep_statistics", "SERIES", "COLUMNS"]
 
 #: Every series a trace can hold: the per-agent literal reading and the team's two.
 SERIES = ("literal",) + TEAM_READINGS
@@ -219,7 +220,7 @@ def team_bound_table(rec: Recorder, samples, M: int, reading: str = "empirical",
         Which team measure the bound is for.
     every : int
     routing : {"best", "tree"}
-        :func:`otbench.transport.team.routing_cost`'s choice: ``"tree"`` is the
+        :func:`otbench.bound.team.routing_cost`'s choice: ``"tree"`` is the
         quadtree alone (O(N log N) per step), ``"best"`` also tries the grids and
         the exact routing of the unspent masses.
 
@@ -237,16 +238,6 @@ def team_bound_table(rec: Recorder, samples, M: int, reading: str = "empirical",
     return pd.DataFrame(rows, columns=["step", "bound", "routing", "contact"])
 
 
-def _verdict(lower: float, upper: float, bound: float, tol: float) -> tuple[bool, bool]:
-    """``(decided, violation)``: the interval decides ``W <= bound`` when it lies on one side of it."""
-    slack = tol * max(1.0, abs(bound))
-    if upper <= bound + slack:
-        return True, False
-    if lower > bound + slack:
-        return True, True
-    return False, False
-
-
 #: Parameters of the one-round re-solve tried before a full exact solve (solvers with ``max_rounds``).
 #: Measured on the paper preset (CPU, the first 300-500 steps of a series, one core shared): ``k = 10``
 #: settles 149 of 150 undecided ``assumption1`` steps at half the cost of full solves (8-10 s against
@@ -262,13 +253,14 @@ def _solve(problem, solver, carried, quick: bool = False):
     ``quick``: one round of a shortlist solver (:data:`QUICK`) on the carried plan's support plus
     few new arcs: a certified interval, not necessarily closed.
     """
-    from . import solve
     from ..registry import get_solver
 
     accepts = get_solver(solver).parameters
     params = {k: v for k, v in QUICK.items() if k in accepts} if quick else {}
     if "plan_init" in accepts and carried.ready:
         params["plan_init"] = carried.plan_init(problem)
+    from ..transport import solve
+
     res = solve(problem, solver, **params)
     if res.plan is None or res.potentials is None:
         raise RuntimeError(f"solver {solver!r} returned no plan or potentials to carry: {res.message}")
@@ -286,7 +278,7 @@ def _row(it, w, lower, upper, decided, violation, solved, refined, seconds) -> d
 
 def _settled(lower, upper, bound, tol, rtol) -> tuple[bool, bool, bool]:
     """``(done, decided, violation)``: done when the verdict is decided and the interval is narrow enough."""
-    decided, violation = _verdict(lower, upper, bound, tol)
+    decided, violation = verdict(lower, upper, bound, tol)
     return decided and upper - lower <= rtol * abs(upper), decided, violation
 
 
@@ -321,7 +313,7 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
             if not res.certified:
                 raise RuntimeError(f"exact solver {solver!r} did not certify step {it.step}: {res.message}")
             w, lower, upper, solved = res.value, max(lower, res.lower), min(upper, res.upper), True
-            decided, violation = _verdict(lower, upper, it.bound, tol)
+            decided, violation = verdict(lower, upper, it.bound, tol)
         out.append(_row(it, w, lower, upper, decided, violation, solved, refined, time.perf_counter() - t0))
         if on_row is not None:
             on_row(out[-1])
@@ -333,17 +325,6 @@ def check_rtol(field: str, value) -> float:
     if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value < 1):
         raise InputError(f"{field} must be a number in [0, 1), got {value!r}")
     return float(value)
-
-
-def check_exact_solver(name: str, field: str = "solver") -> None:
-    """``ValueError`` naming ``field`` unless ``name`` is a registered, available, exact transport solver."""
-    from ..registry import list_solvers
-
-    infos = {i.name: i for i in list_solvers(problem=None) if i.problem == "transport" and i.exact}
-    if name not in infos:
-        raise InputError(f"{field} must be an exact transport solver, one of {', '.join(sorted(infos))}; got {name!r}")
-    if not infos[name].available:
-        raise InputError(f"{field}: {name!r} is unavailable here ({infos[name].reason})")
 
 
 def _selected(n: int, every: int) -> int:

@@ -1,7 +1,7 @@
 """``otbench bound-trace``: Theorem 1 checked literally at every step of one run, per agent and for the team.
 
 Writes ``trace.parquet`` (one row per series and step, columns
-:data:`otbench.transport.trace.COLUMNS`), ``summary.json`` (per series: exact
+:data:`otbench.bound.trace.COLUMNS`), ``summary.json`` (per series: exact
 solves, literal violations and the largest excess, tightness), ``figure.png``
 and ``manifest.json`` into ``--out``.
 """
@@ -20,7 +20,7 @@ __all__ = ["register", "cmd_bound_trace"]
 def register(sub) -> None:
     """Add the ``bound-trace`` sub-command to ``otbench``'s sub-parsers."""
     from ..scenario import PRESETS
-    from ..transport.trace import SERIES
+    from ..bound.trace import SERIES
 
     b = sub.add_parser(
         "bound-trace", help="the true W beside W_UB at every step of one run, per agent and for the team",
@@ -54,7 +54,8 @@ def register(sub) -> None:
 
 def _check(args) -> None:
     from .._checks import check_int
-    from ..transport.trace import check_exact_solver, check_rtol
+    from ..bound.observer import check_exact_solver
+    from ..bound.trace import check_rtol
 
     check_int("--every", args.every, low=1)
     check_rtol("--rtol", args.rtol)
@@ -86,7 +87,7 @@ def cmd_bound_trace(args: argparse.Namespace) -> int:
     """Run ``otbench bound-trace`` (see the module docstring)."""
     from ..outdir import check_out_dir, write_run
     from ..plotting import plot_bound_trace, render_png
-    from ..transport.trace import SERIES, bound_trace
+    from ..bound.trace import SERIES, bound_trace
     from ._scenario import scenario_from_args
 
     _check(args)

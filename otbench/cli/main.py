@@ -39,6 +39,7 @@ from .wasserstein import cmd_wasserstein as _cmd_wasserstein
 from ._scenario import scenario_from_args
 from .bound_trace import cmd_bound_trace as _cmd_bound_trace
 from .bound_trace import register as _register_bound_trace
+from .wasserstein import _param as _solver_param
 from .wasserstein import register as _register_wasserstein
 from . import warmup as _warmup
 
@@ -203,7 +204,11 @@ def _add_validate_bound(sub) -> None:
     v.add_argument("--paper-size", type=_size_pair, action="append",
                    help="also the paper preset at N x M, e.g. 160x150 (the default); 0x0 for none")
     v.add_argument("--every", type=int, default=1, help="check every k-th step of each agent (default 1)")
-    v.add_argument("--backend", choices=("pot", "highs", "clarabel"), default="pot", help="exact W backend")
+    v.add_argument("--solver", default="exact",
+                   help="exact transport solver of each W (see `otbench solvers`); default exact: emd if the dense "
+                        "matrix fits, else emd-shortlist")
+    v.add_argument("--param", type=_solver_param, action="append", default=[], metavar="KEY=VALUE",
+                   help="parameter of --solver, e.g. max_iter=1000000 (repeatable)")
     v.add_argument("--first-seed", type=int, default=0, help="seed of the first random instance")
     v.add_argument("--plot", type=int, action="append", help="instance(s) to plot W and W_UB for (default 0)")
     v.add_argument("--out", type=Path, default=Path("out/bound"), help="output folder (default out/bound)")
@@ -340,8 +345,9 @@ def _write_explore(args: argparse.Namespace, result) -> int:
 VALIDATE_LIMITS = {"instances": 100_000, "size": 5_000, "agents": 100}
 
 
-def _check_validate_args(args: argparse.Namespace) -> tuple[list, tuple, list]:
+def _check_validate_args(args: argparse.Namespace) -> tuple[list, tuple, list, dict]:
     from .._checks import check_int
+    from ..bound.observer import check_solver
 
     lim = VALIDATE_LIMITS
     check_int("--instances", args.instances, low=0, high=lim["instances"])
@@ -360,14 +366,15 @@ def _check_validate_args(args: argparse.Namespace) -> tuple[list, tuple, list]:
     for i in plots:
         if n_inst:
             check_int("--plot", i, low=0, high=n_inst - 1)
-    return paper, tuple(args.definition or ("share",)), [i for i in plots if i < n_inst]
+    params = check_solver(args.solver, dict(args.param), "--solver")
+    return paper, tuple(args.definition or ("share",)), [i for i in plots if i < n_inst], params
 
 
 def _cmd_validate_bound(args: argparse.Namespace) -> int:
-    from ..experiments import validate_bound_batch
+    from ..bound.validate import validate_bound_batch
     from ..outdir import check_out_dir
 
-    paper, definitions, plots = _check_validate_args(args)
+    paper, definitions, plots, params = _check_validate_args(args)
     every = _progress_seconds()
     check_out_dir(args.out)
     progress = sys.stderr.isatty() if args.progress is None else args.progress
@@ -383,7 +390,7 @@ def _cmd_validate_bound(args: argparse.Namespace) -> int:
 
     table, records = validate_bound_batch(
         args.instances, definitions=definitions, n_agents=args.agents, size=args.size, paper_sizes=paper,
-        every=args.every, backend=args.backend, first_seed=args.first_seed, keep_records=plots,
+        every=args.every, solver=args.solver, params=params, first_seed=args.first_seed, keep_records=plots,
         progress=progress,
     )
     return _write_validate(args.out, table, records)
@@ -403,7 +410,7 @@ def _write_validate(out: Path, table, records) -> int:
     finally:
         if "matplotlib.pyplot" in sys.modules:  # the bound plots are pyplot figures
             sys.modules["matplotlib.pyplot"].close("all")
-    from ..experiments import bound_summary
+    from ..bound.validate import bound_summary
 
     g = bound_summary(table)
     print(g.drop(columns="what_a_zero_shows").to_string())

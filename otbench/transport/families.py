@@ -123,7 +123,7 @@ def _reading_measures(obs, state, definition: str):
     Returns ``(x, a, b)`` with ``a`` restricted to its positive entries (as the
     bound check does) and ``b`` on all ``N`` samples.
     """
-    from .bound import share_measures
+    from ..bound import share_measures
 
     k = state.agent
     if definition == "share":
@@ -157,7 +157,7 @@ def _check_inloop(steps, readings, agent, sc) -> tuple[list[int], tuple[str, ...
 
 def _capture_inloop(sc, steps: list[int], readings: tuple[str, ...], agent: int) -> list[FamilyInstance]:
     """Run the exploration, keeping each reading's LP after agent ``agent``'s steps ``steps``, then stopping."""
-    from .bound import BoundObserver
+    from ..bound import BoundObserver
     from ..engine import explore
     from ..scenario import draw_samples
 

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from otbench.cli import main
-from otbench.transport.trace import COLUMNS
+from otbench.bound.trace import COLUMNS
 
 
 def test_bound_trace_writes_table_summary_and_figure(tmp_path, capsys):

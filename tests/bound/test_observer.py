@@ -1,4 +1,4 @@
-"""Tests of otbench.transport.bound: Theorem 1's W_UB against the exact W at every step."""
+"""Tests of otbench.bound.observer: Theorem 1's W_UB against the certified W at every step."""
 
 import math
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import otbench
-from otbench.transport.bound import BoundObserver, share_measures
-from otbench.experiments import check_bound, random_scenario, validate_bound_batch
+from otbench.bound.observer import RECORD_COLUMNS, BoundObserver, share_measures
+from otbench.bound.validate import check_bound, random_scenario
 
 
 @pytest.mark.parametrize("seed", range(40))
@@ -66,11 +66,53 @@ def test_every_k_steps_checks_fewer_steps():
     assert rec["step"].tolist() == list(range(5, sc.M + 1, 5))
 
 
-def test_validate_batch_table_schema_and_counts():
-    """The batch table has one row per instance and definition, with consistent counts."""
-    table, kept = validate_bound_batch(3, definitions=("share", "trajectory"), paper_sizes=((40, 30),), size=(5, 20))
-    assert len(table) == 8 and set(table["kind"]) == {"random", "paper"}
-    assert (table["violations"] <= table["steps_checked"]).all()
-    assert set(kept) == {(0, "share"), (0, "trajectory")}
-    assert (table.loc[table.definition == "share", "violations"] == 0).all()
-    assert ((table["ratio_min"] >= 1 - 1e-9) | (table["definition"] == "trajectory")).all()
+def test_records_hold_the_certified_interval_and_the_pot_value():
+    """Each record's W comes with its certified interval; the value is POT's network-simplex cost to 1e-9."""
+    import ot
+
+    from otbench.scenario import draw_samples
+    from otbench.transport.problem import cost_between
+
+    sc = random_scenario(7, n_agents=(2, 2), size=(8, 20))
+    y = draw_samples(sc)
+    obs = BoundObserver.for_scenario(sc, y, definition="trajectory", every=3)
+    seen, solve = [], obs._solve
+
+    def capture(x, a, b, unit, step):  # the LP the observer hands to the solver
+        keep = a > 0
+        seen.append((x[keep], a[keep] * unit, b * unit))
+        return solve(x, a, b, unit, step)
+
+    obs._solve = capture
+    otbench.explore(sc, y, observers=[obs])
+    rec = obs.frame()
+    assert list(rec.columns) == list(RECORD_COLUMNS) and len(rec) == len(seen) > 0
+    assert (rec["status"] == "optimal").all() and rec["decided"].all() and set(rec["solver"]) == {"emd"}
+    assert ((rec["w_lower"] <= rec["w"]) & (rec["w"] <= rec["w_upper"])).all()
+    assert ((rec["w_upper"] - rec["w_lower"]) <= 1e-9 * rec["w_lower"]).all()
+    for (x, a, b), w in zip(seen, rec["w"]):  # the old exact path: ot.emd's cost on the same masses
+        pot = ot.emd2(a, b, cost_between(x, y), numItermax=10_000_000)
+        assert w == pytest.approx(pot, rel=1e-9)
+
+
+def test_a_named_solver_and_its_params_are_used():
+    """solver= picks the registered transport solver, params= reach it; both checked before the run."""
+    sc = random_scenario(2, n_agents=(1, 1), size=(6, 12))
+    _, rec = check_bound(sc, solver="emd-shortlist", params={"k": 3})
+    _, ref = check_bound(sc)
+    assert set(rec["solver"]) == {"emd-shortlist"}
+    np.testing.assert_allclose(rec["w"], ref["w"], rtol=1e-9)
+
+
+@pytest.mark.parametrize("kw, field", [
+    ({"solver": "greedy"}, "solver"), ({"solver": "sinkhorn"}, "solver"), ({"solver": "nope"}, "solver"),
+    ({"params": {"nope": 1}}, "nope"), ({"solver": "emd", "params": {"max_iter": 0}}, "max_iter"),
+    ({"every": 0}, "every"), ({"definition": "both"}, "definition"), ({"tol": -1.0}, "tol"), ({"tol": 2}, "tol"),
+])
+def test_bad_observer_input_is_an_input_error_naming_the_field(kw, field):
+    """A bad field is an InputError naming it, before any run."""
+    from otbench.errors import InputError
+
+    sc = random_scenario(0, n_agents=(1, 1), size=(5, 5))
+    with pytest.raises(InputError, match=field):
+        BoundObserver.for_scenario(sc, np.zeros((sc.N, 2)), **kw)

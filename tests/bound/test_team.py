@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import otbench
-from otbench.transport.team import TEAM_READINGS, grid_w1, routing_cost, team_masses, tree_w1
-from otbench.transport.trace import Recorder, team_series
+from otbench.bound.team import TEAM_READINGS, grid_w1, routing_cost, team_masses, tree_w1
+from otbench.bound.trace import Recorder, team_series
 
 
 @st.composite
@@ -112,7 +112,7 @@ def test_team_bound_is_never_below_the_exact_team_w_of_a_run_with_merges(reading
 
 def test_team_bound_table_matches_the_trace_bounds_and_the_tree_routing_is_never_tighter():
     """team_bound_table gives the trace's bounds ("best"); the quadtree alone is a valid but looser routing."""
-    from otbench.transport.trace import team_bound_table
+    from otbench.bound.trace import team_bound_table
 
     sc = otbench.paper_scenario().replace(M=60, N=50, seed=4, r_comm=500.0)
     Y = otbench.draw_samples(sc)

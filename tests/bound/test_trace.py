@@ -9,7 +9,7 @@ import ot
 import pytest
 
 import otbench
-from otbench.transport.trace import SERIES, Recorder, agent_series, bound_trace, team_series
+from otbench.bound.trace import SERIES, Recorder, agent_series, bound_trace, team_series
 
 
 @pytest.fixture(scope="module")
@@ -166,7 +166,7 @@ def test_sweep_statistics_counts_runs_rows_and_the_grid_sample():
     """sweep_statistics sums the literal rows, takes the grid share apart and skips team readings not traced."""
     import pandas as pd
 
-    from otbench.transport.trace import sweep_statistics
+    from otbench.bound.trace import sweep_statistics
 
     nan = float("nan")
     runs = pd.DataFrame({
