@@ -126,6 +126,20 @@ def test_validate_bound_task_on_cluster(cluster, tmp_path):
     assert all(line.endswith("| consistency check (holds by construction) |") for line in summary[4:])
 
 
+def test_validate_bound_task_takes_a_transport_solver(tmp_path):
+    """validate-bound's ``solver`` is the exact transport solver of each W: named in the row, W unchanged; a
+    non-exact one fails that task with the error naming the solver."""
+    text = ('task = "validate-bound"\n[base]\npreset = "paper"\nN = 12\nM = 10\n'
+            '[grid]\nsolver = ["exact", "emd-shortlist", "sinkhorn-log"]\n')
+    recs = [run_task(t.payload()) for t in expand(load_sweep(_write(tmp_path, text)))]
+    assert [r["status"] for r in recs] == ["done", "done", "failed"]
+    assert [r["row"]["solver"] for r in recs[:2]] == ["emd", "emd-shortlist"]
+    a, b = recs[0]["row"], recs[1]["row"]
+    assert a["steps_checked"] == b["steps_checked"] and a["violations"] == b["violations"] == 0
+    assert b["max_w_minus_ub"] == pytest.approx(a["max_w_minus_ub"], rel=1e-9, abs=1e-12)
+    assert "solver" in recs[2]["error"] and "exact transport solver" in recs[2]["error"]
+
+
 def test_bound_trace_task_on_cluster(cluster, tmp_path):
     """A bound-trace sweep records the literal failures and the team tightness of a direct trace, and summarizes them."""
     text = ('task = "bound-trace"\n[base]\npreset = "paper"\nN = 30\nM = 45\nr_comm = 400.0\n'

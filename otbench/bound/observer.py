@@ -49,7 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import check_choice, check_int
+from .._checks import check_choice, check_int, check_points
 from ..engine import StepState
 from ..errors import InputError, InputTypeError
 
@@ -97,9 +97,12 @@ def check_solver(solver, params=None, field: str = "solver") -> dict:
     names = ("emd", "emd-shortlist") if solver == "exact" else (solver,)
     for name in names:
         check_exact_solver(name, field)
-        obj = get_solver(name, **params)  # unknown parameters: InputError naming them and the allowed ones
-        obj.check_schema(obj.params)
-        obj.check(obj.params)
+        try:
+            obj = get_solver(name, **params)  # unknown parameters: InputError naming them and the allowed ones
+            obj.check_schema(obj.params)  # a value outside its declared range: naming the parameter and the range
+            obj.check(obj.params)
+        except InputError as exc:
+            raise InputError(f"{field} parameters: {exc}") from None
     return dict(params)
 
 
@@ -241,7 +244,7 @@ class BoundObserver:
     ------
     InputError
         A field outside its range, naming it: ``M``, ``N``, ``every`` (integers ``>= 1``),
-        ``definition``, ``solver`` or its parameters, ``tol``.
+        ``samples`` (``N`` finite points), ``starts``, ``definition``, ``solver`` or its parameters, ``tol``.
 
     Attributes
     ----------
@@ -259,8 +262,8 @@ class BoundObserver:
         if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0 <= tol < 1:
             raise InputError(f"tol must be a number in [0, 1), got {tol!r}")
         self.tol = float(tol)
-        self.samples = np.asarray(samples, dtype=np.float64)
-        starts = np.asarray(starts, dtype=np.float64)
+        self.samples = check_points("samples", samples, n=self.N)
+        starts = check_points("starts", starts)
         self.paths = [[tuple(s)] for s in starts]
         self.handed = np.zeros((len(starts), self.N), dtype=np.int64)
         self.records: list[BoundRecord] = []

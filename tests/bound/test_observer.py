@@ -108,11 +108,14 @@ def test_a_named_solver_and_its_params_are_used():
     ({"solver": "greedy"}, "solver"), ({"solver": "sinkhorn"}, "solver"), ({"solver": "nope"}, "solver"),
     ({"params": {"nope": 1}}, "nope"), ({"solver": "emd", "params": {"max_iter": 0}}, "max_iter"),
     ({"every": 0}, "every"), ({"definition": "both"}, "definition"), ({"tol": -1.0}, "tol"), ({"tol": 2}, "tol"),
+    ({"samples": np.zeros((3, 2))}, "samples"), ({"samples": np.full((5, 2), np.nan)}, "samples"),
+    ({"starts": np.zeros((1, 3))}, "starts"),
 ])
 def test_bad_observer_input_is_an_input_error_naming_the_field(kw, field):
     """A bad field is an InputError naming it, before any run."""
     from otbench.errors import InputError
 
     sc = random_scenario(0, n_agents=(1, 1), size=(5, 5))
+    args = {"M": sc.M, "N": sc.N, "samples": np.zeros((sc.N, 2)), "starts": sc.starts, **kw}
     with pytest.raises(InputError, match=field):
-        BoundObserver.for_scenario(sc, np.zeros((sc.N, 2)), **kw)
+        BoundObserver(**args)
