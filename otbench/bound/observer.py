@@ -107,14 +107,24 @@ def check_solver(solver, params=None, field: str = "solver") -> dict:
 
 
 def check_exact_solver(name: str, field: str = "solver") -> None:
-    """``InputError`` naming ``field`` unless ``name`` is a registered, available, exact transport solver."""
-    from ..registry import list_solvers
+    """``InputError`` naming ``field`` unless ``name`` is a registered, available, exact transport solver.
 
+    Cheap when it holds (one look-up in the registry, no version queries): the bound checks call it once per
+    observer.
+    """
+    from ..registry import list_solvers, solver_class
+    from ..transport.base import TransportSolver
+
+    try:
+        cls = solver_class(name) if isinstance(name, str) else None
+    except InputError:
+        cls = None
+    if cls is not None and issubclass(cls, TransportSolver) and cls.exact:
+        return
     infos = {i.name: i for i in list_solvers(problem=None) if i.problem == "transport" and i.exact}
-    if name not in infos:
-        raise InputError(f"{field} must be an exact transport solver, one of {', '.join(sorted(infos))}; got {name!r}")
-    if not infos[name].available:
+    if name in infos and not infos[name].available:
         raise InputError(f"{field}: {name!r} is unavailable here ({infos[name].reason})")
+    raise InputError(f"{field} must be an exact transport solver, one of {', '.join(sorted(infos))}; got {name!r}")
 
 
 def verdict(lower: float, upper: float, bound: float, tol: float) -> tuple[bool, bool]:
