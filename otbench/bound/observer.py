@@ -111,6 +111,18 @@ def check_exact_solver(name: str, field: str = "solver") -> None:
 
     Cheap when it holds (one look-up in the registry, no version queries): the bound checks call it once per
     observer.
+
+    Parameters
+    ----------
+    name : str
+        A solver name of the registry (``otbench solvers``); ``"exact"`` is not one (see :func:`check_solver`).
+    field : str
+        What the error calls it (``"--solver"`` on the command line).
+
+    Raises
+    ------
+    InputError
+        Unknown, not a transport solver, not exact (the message lists the exact ones), or unavailable here.
     """
     from ..registry import list_solvers, solver_class
     from ..transport.base import TransportSolver
@@ -132,6 +144,20 @@ def verdict(lower: float, upper: float, bound: float, tol: float) -> tuple[bool,
 
     Decided when the interval lies on one side of ``bound + tol * max(1, |bound|)``;
     a violation is certified (``lower`` above it), never read from a rounded value.
+
+    Parameters
+    ----------
+    lower, upper : float
+        The certified interval of W (:class:`~otbench.transport.TransportResult`).
+    bound : float
+        The bound checked, e.g. ``W_UB^k(t)`` (eq. 7).
+    tol : float
+        Relative slack (mass x distance, at least absolute ``tol``).
+
+    Returns
+    -------
+    (bool, bool)
+        ``decided`` and ``violation`` (``violation`` implies ``decided``).
     """
     slack = tol * max(1.0, abs(bound))
     if upper <= bound + slack:
@@ -280,7 +306,21 @@ class BoundObserver:
 
     @classmethod
     def for_scenario(cls, scenario, samples, **kw) -> BoundObserver:
-        """An observer set up for ``scenario`` and its ``samples``."""
+        """An observer set up for ``scenario`` and its ``samples``.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            Gives ``M``, ``N`` and the starts.
+        samples : array, shape (N, 2)
+            The run's sample points.
+        **kw
+            The other parameters of :class:`BoundObserver` (``definition``, ``every``, ``solver``, ``params``, ``tol``).
+
+        Returns
+        -------
+        BoundObserver
+        """
         return cls(M=scenario.M, N=scenario.N, samples=samples, starts=scenario.starts, **kw)
 
     def _measures(self, q: int, state: StepState):

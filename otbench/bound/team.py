@@ -160,6 +160,20 @@ def grid_w1(points: np.ndarray, net: np.ndarray, cells: int) -> float:
     there with what the cell receives, and the cells' net masses are moved by
     an exact transport between the centres (``ot.emd``, at most ``cells**2``
     points a side): a feasible routing, so its cost bounds W1 from above.
+
+    Parameters
+    ----------
+    points : array, shape (n, 2)
+        Where the masses sit.
+    net : array, shape (n,)
+        Signed masses, total 0.
+    cells : int
+        Grid cells a side.
+
+    Returns
+    -------
+    float
+        The routing's cost (mass x distance), ``>= W1``.
     """
     import ot
 
@@ -210,6 +224,24 @@ def routing_cost(samples: np.ndarray, supplied: np.ndarray, sources: np.ndarray,
     cheapest part of the uncovered mass (an ``(n_star + 1) x N`` transport
     problem) and the rest the same way onto what that leaves. ``routing =
     "tree"`` prices the quadtrees alone (O(N log N)).
+
+    Parameters
+    ----------
+    samples : array, shape (N, 2)
+        The reference points (``1/N`` each).
+    supplied : array, shape (N,)
+        ``S_j``: what the team's plans have sent to each sample.
+    sources, source_mass : array, shape (s, 2) and (s,)
+        Further leftover masses (the agents' unspent ones first).
+    n_star : int
+        How many of the first sources may be routed exactly.
+    routing : {"best", "tree"}
+        Which routings to price (``InputError`` naming ``routing`` otherwise).
+
+    Returns
+    -------
+    float
+        A feasible routing's cost, ``>=`` W1 of the leftovers onto the uncovered mass.
     """
     if routing not in ROUTINGS:
         raise InputError(f"routing must be one of {', '.join(ROUTINGS)}, got {routing!r}")

@@ -52,6 +52,13 @@ class Recorder:
     (its own, or one another agent started) since its previous turn: what can
     make ``W_UB`` fall below the literal W. ``merged_after_last`` says the same
     for each agent between its last turn and the end of the run.
+
+    Parameters
+    ----------
+    starts : array, shape (n_agents, 2)
+        The agents' start positions.
+    M : int
+        Robot points per agent (``>= 1``; ``InputError`` naming ``M`` otherwise).
     """
 
     def __init__(self, starts, M: int) -> None:
@@ -116,6 +123,26 @@ def agent_series(rec: Recorder, k: int, samples: np.ndarray, M: int, every: int 
     ``final = (T, W_UB^k(T))`` (:meth:`ExplorationResult.final_w_ub`) adds the run's end: after its last
     step the agent's W no longer changes, but a merge may still lower its bound, so its last row, at
     ``T``, carries ``W_UB^k(T)`` (a row at ``T`` is added if the agent stopped earlier).
+
+    Parameters
+    ----------
+    rec : Recorder
+        The run's record.
+    k : int
+        The agent.
+    samples : array, shape (N, 2)
+        The reference (``1/N`` each).
+    M : int
+        Robot points per agent.
+    every : int
+        Keep every ``every``-th step of the agent (and its last).
+    final : (int, float), optional
+        ``(T, W_UB^k(T))`` of the run's end.
+
+    Yields
+    ------
+    _Item
+        One step's :class:`~otbench.transport.TransportProblem` and its bound ``W_UB^k(t)`` (eq. 7).
     """
     rows = [i for i, a in enumerate(rec.agent) if a == k]
     N = len(samples)
@@ -199,6 +226,24 @@ def team_series(rec: Recorder, reading: str, samples: np.ndarray, M: int, every:
 
     Rows ``0 .. n_agents-1`` are the agents' unspent masses at their positions
     (zero under ``"empirical"``), then the placed robot points in the order placed.
+
+    Parameters
+    ----------
+    rec : Recorder
+        The run's record.
+    reading : str
+        One of :data:`otbench.bound.team.TEAM_READINGS`.
+    samples : array, shape (N, 2)
+        The reference (``1/N`` each).
+    M : int
+        Robot points per agent.
+    every : int
+        Keep every ``every``-th step (and the last).
+
+    Yields
+    ------
+    _Item
+        One step's team problem and the team bound (:func:`otbench.bound.team.team_bound`).
     """
     b = np.full(len(samples), 1.0 / len(samples))
     for t, src, a, bound, part, contact in _team_steps(rec, reading, samples, M, every, "best"):
@@ -293,6 +338,26 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
 
     A row's ``w`` is the solve's value where ``solved``, else the midpoint of
     the certified interval (within ``rtol`` of W, relative to ``w_upper``).
+
+    Parameters
+    ----------
+    items : iterable of _Item
+        A series (:func:`agent_series`, :func:`team_series`).
+    solver : str
+        A registered exact transport solver (:func:`otbench.transport.solve`).
+    rtol : float
+        Largest relative width of an interval accepted without a solve.
+    tol : float
+        Slack of the verdict (:func:`otbench.bound.observer.verdict`).
+    quick : bool
+        Try the one-round re-solve (:data:`QUICK`) first.
+    on_row : callable, optional
+        Called with each row once it is certified.
+
+    Returns
+    -------
+    list of dict
+        One row per item, the columns of :data:`COLUMNS`.
     """
     from ..registry import get_solver
 
@@ -321,7 +386,19 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
 
 
 def check_rtol(field: str, value) -> float:
-    """``value`` as a float, or a ``ValueError`` naming ``field`` unless it is a number in ``[0, 1)``."""
+    """``value`` as a float, or an ``InputError`` naming ``field`` unless it is a number in ``[0, 1)``.
+
+    Parameters
+    ----------
+    field : str
+        The name the error gives it (``"--rtol"`` on the command line).
+    value : object
+        The relative tolerance given.
+
+    Returns
+    -------
+    float
+    """
     if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value < 1):
         raise InputError(f"{field} must be a number in [0, 1), got {value!r}")
     return float(value)
