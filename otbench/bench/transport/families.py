@@ -11,8 +11,8 @@ Families
     ``W^k(t)`` captured from a real exploration of the paper's map
     (:func:`otbench.explore` on :func:`otbench.paper_scenario`), at several
     steps ``t`` of one agent, under each reading of ``docs/bound.md``. The
-    marginals are built by :class:`otbench.transport.bound.BoundObserver`'s own
-    bookkeeping and :func:`otbench.transport.bound.share_measures`, as the bound check
+    marginals are built by :class:`otbench.bound.BoundObserver`'s own
+    bookkeeping and :func:`otbench.bound.share_measures`, as the bound check
     builds them.
 ``uniform``, ``gmm`` (:func:`cloud_instance`)
     Two independent clouds of ``n`` points with uniform masses: uniform in the
@@ -118,12 +118,12 @@ class _Done(Exception):
 
 
 def _reading_measures(obs, state, definition: str):
-    """The LP of ``definition`` at this agent-step, in units, as :class:`~otbench.transport.bound.BoundObserver` builds it.
+    """The LP of ``definition`` at this agent-step, in units, as :class:`~otbench.bound.BoundObserver` builds it.
 
     Returns ``(x, a, b)`` with ``a`` restricted to its positive entries (as the
     bound check does) and ``b`` on all ``N`` samples.
     """
-    from otbench.transport.bound import share_measures
+    from ...bound import share_measures
 
     k = state.agent
     if definition == "share":
@@ -157,7 +157,7 @@ def _check_inloop(steps, readings, agent, sc) -> tuple[list[int], tuple[str, ...
 
 def _capture_inloop(sc, steps: list[int], readings: tuple[str, ...], agent: int) -> list[FamilyInstance]:
     """Run the exploration, keeping each reading's LP after agent ``agent``'s steps ``steps``, then stopping."""
-    from otbench.transport.bound import BoundObserver
+    from ...bound import BoundObserver
     from ...engine import explore
     from ...scenario import draw_samples
 
@@ -199,7 +199,7 @@ def inloop_instances(steps: Sequence[int] = (250, 500, 1000), *, readings: Seque
     """``W^k(t)`` problems captured from one real exploration of the paper's map.
 
     One run of :func:`otbench.explore` (greedy solver) is watched by a
-    :class:`otbench.transport.bound.BoundObserver` that never solves (its bookkeeping of
+    :class:`otbench.bound.BoundObserver` that never solves (its bookkeeping of
     each agent's robot points and hand-outs is used as it is); after agent
     ``agent``'s ``t``-th step, for each ``t`` of ``steps``, the LP of each
     reading (``docs/bound.md``) is kept:
