@@ -128,7 +128,7 @@ _KERNELS: list = []
 def _kernels():
     """The compiled kernels, or ``None`` without numba (imported on first use)."""
     if not _KERNELS:
-        from .engine._kernels import load
+        from .steplp_kernels import load
 
         _KERNELS.append(load())
     return _KERNELS[0]
@@ -148,7 +148,7 @@ def check_plan(problem: StepProblem, result: StepLPResult) -> str | None:
     Returns ``None`` when it is, else a sentence saying what is wrong.
 
     With numba installed, int64 plans are first checked by a compiled kernel
-    (:func:`otbench.engine._kernels.plan_is_feasible`, the same checks in integers);
+    (:func:`otbench.steplp_kernels.plan_is_feasible`, the same checks in integers);
     a plan it does not pass is checked again here to say what is wrong.
     Where ``problem.kernels`` is False, only the numpy checks run.
     """

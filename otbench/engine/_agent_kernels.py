@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._kernels import _jit
+from .._jit import jit as _jit
 from ._turn_kernels import (
     CAP_, CONT, CONT_CAP, N_, NA_, PLAIN_, PXY, ROW_CAP, ROW_LEN, ROWS, STATE, STATE_HEAD, STATE_ROWS, STATEF,
     STATEF_ROWS, VIEWS, VIEWSF, apart_for, merge, nearest_other, paper_turn_brute, paper_turn_dp, remaining,

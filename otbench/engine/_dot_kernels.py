@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._kernels import AVAILABLE, _jit
+from .._jit import AVAILABLE
+from .._jit import jit as _jit
 
 __all__ = ["short_dot", "matches_numpy", "MAX_N"]
 

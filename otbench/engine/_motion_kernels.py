@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import sys
 
-from ._kernels import _jit
+from .._jit import jit as _jit
 
 __all__ = ["py_hypot", "move_xy", "agrees_with_cpython"]
 

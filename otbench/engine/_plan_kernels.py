@@ -39,7 +39,9 @@ import math
 import numpy as np
 
 # (one switch for every kernel module: numba's import, OTBENCH_DISABLE_NUMBA and the jit options)
-from ._kernels import AVAILABLE, _jit, leg_tables, numba  # noqa: F401  (numba: for version reports)
+from .._jit import AVAILABLE, numba  # noqa: F401  (numba: for version reports)
+from .._jit import jit as _jit
+from ._brute_kernels import leg_tables
 
 __all__ = ["AVAILABLE", "MAX_C", "load"]
 

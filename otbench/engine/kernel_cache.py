@@ -24,10 +24,11 @@ loaded a kernel set (:func:`otbench.engine.loop.explore`'s warm-up, or :func:`ot
 :func:`record` writes into it the names of the set's kernels (every engine kernel that then holds
 code in the process: a superset of the set's, which can only make "cached" stricter) and the paths of their index files
 (``<module>.<function>-<line>.py<X><Y>.nbi``, found by name in the folders numba caches in, in
-numba's documented order: ``$NUMBA_CACHE_DIR/engine_<sha1 of the folder>`` where that is set, and
-then only there; else the ``__pycache__`` beside the kernels' sources, then the user-wide
-``~/.cache/numba/engine_<sha1>``), with the sha-256 of
-the kernels' sources and the two versions. It lives in the folder of those index files, so deleting
+numba's documented order: ``$NUMBA_CACHE_DIR/<folder's name>_<sha1 of the folder>`` where that is set, and
+then only there; else the ``__pycache__`` beside the kernel's source, then the user-wide
+``~/.cache/numba/<name>_<sha1>``; the step LP's kernels, :mod:`otbench.steplp_kernels`, sit one folder up from the
+engine's), with the sha-256 of
+the kernels' sources and the two versions. It lives in the folder of the engine's index files, so deleting
 numba's cache deletes it too. Reading it imports nothing (numba's version comes from the package's
 metadata): a run that takes the numpy path never imports numba.
 
@@ -53,12 +54,21 @@ MANIFEST = "otbench-kernels.json"
 #: What :func:`state` returns, readiest first.
 STATES = ("loaded", "cached", "absent")
 
-#: The engine's kernel modules (their sources are hashed into the manifest).
-KERNEL_MODULES = ("_kernels", "_plan_kernels", "_turn_kernels", "_agent_kernels", "_motion_kernels", "_dot_kernels")
+#: The modules of the kernels an engine run calls (their sources are hashed into the manifest): the engine's, and
+#: the step LP's below it (:mod:`otbench.steplp_kernels`). ``_kernels`` only gathers the others' names.
+KERNEL_MODULES = ("otbench.steplp_kernels", "otbench.engine._near_kernels", "otbench.engine._brute_kernels",
+                  "otbench.engine._view_kernels", "otbench.engine._grid_kernels", "otbench.engine._plan_kernels",
+                  "otbench.engine._turn_kernels", "otbench.engine._agent_kernels", "otbench.engine._motion_kernels",
+                  "otbench.engine._dot_kernels")
 
 _ENGINE = Path(__file__).resolve().parent
+_ROOT = _ENGINE.parent.parent  # (the folder that holds the otbench package)
 _FORMAT = 1
 
+
+def _source(module: str) -> Path:
+    """The source file of the kernel module ``module`` (found without importing it)."""
+    return _ROOT.joinpath(*module.split(".")).with_suffix(".py")
 
 def kernel_key(scenario, path: str, strategy, planner: str) -> str:
     """The kernel set a run calls: its path and the readings, planner and strategy that choose its kernels."""
@@ -78,11 +88,16 @@ def numba_available() -> bool:
 
 
 def cache_folders() -> list[Path]:
-    """The folders numba may cache the engine's kernels in, in numba's documented order of lookup."""
-    tag = f"{_ENGINE.name}_{hashlib.sha1(str(_ENGINE).encode()).hexdigest()}"
+    """The folders numba may cache the engine's kernels in, in numba's documented order of lookup (the manifest's)."""
+    return _folders_of(_ENGINE)
+
+
+def _folders_of(source_folder: Path) -> list[Path]:
+    """The folders numba may cache the kernels of the sources in ``source_folder`` in, in its order of lookup."""
+    tag = f"{source_folder.name}_{hashlib.sha1(str(source_folder).encode()).hexdigest()}"
     if os.environ.get("NUMBA_CACHE_DIR"):  # (numba then caches there and nowhere else)
         return [Path(os.environ["NUMBA_CACHE_DIR"]) / tag]
-    out = [_ENGINE / "__pycache__"]
+    out = [source_folder / "__pycache__"]
     home = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     out.append(Path(home) / "numba" / tag)
     return out
@@ -94,7 +109,7 @@ def source_digest() -> str:
 
     h = hashlib.sha256()
     for name in KERNEL_MODULES:
-        h.update((_ENGINE / f"{name}.py").read_bytes())
+        h.update(_source(name).read_bytes())
     try:
         h.update(version("numba").encode())
     except PackageNotFoundError:
@@ -126,7 +141,7 @@ def on_disk(key: str) -> bool:
     entry = data.get("keys", {}).get(key)
     if not entry or not entry.get("index") or data.get("sources") != source_digest():
         return False
-    newest = max(os.stat(_ENGINE / f"{m}.py").st_mtime for m in KERNEL_MODULES)
+    newest = max(os.stat(_source(m)).st_mtime for m in KERNEL_MODULES)
     try:  # (numba stamps an index with its source's mtime: a source touched since reads as stale)
         return all(os.stat(p).st_mtime >= newest for p in entry["index"])
     except OSError:
@@ -134,21 +149,23 @@ def on_disk(key: str) -> bool:
 
 
 def _dispatchers() -> dict[str, object]:
-    """The engine's numba kernels by ``module.function`` (those :func:`otbench.engine._kernels._jit` made)."""
-    from . import _kernels
+    """The engine run's numba kernels by ``module.function`` (those of :data:`KERNEL_MODULES`, made by
+    :func:`otbench._jit.jit`)."""
+    import importlib
 
-    if not _kernels.AVAILABLE:
+    from .. import _jit
+
+    if not _jit.AVAILABLE:
         return {}
-    from . import _agent_kernels, _dot_kernels, _motion_kernels, _plan_kernels, _turn_kernels  # noqa: F401
-
-    engine = {f"{__package__}.{m}" for m in KERNEL_MODULES}
+    for m in KERNEL_MODULES:
+        importlib.import_module(m)
     return {f"{d.py_func.__module__.rsplit('.', 1)[-1]}.{d.py_func.__name__}": d
-            for d in _kernels.JITTED if d.py_func.__module__ in engine}
+            for d in _jit.JITTED if d.py_func.__module__ in KERNEL_MODULES}
 
 
 def loaded(key: str) -> bool:
     """Whether every kernel the manifest names for ``key`` holds compiled code in this process (no import)."""
-    if f"{__package__}._kernels" not in sys.modules:
+    if not any(m in sys.modules for m in KERNEL_MODULES):  # (none imported: numba was not, nothing compiled)
         return False
     _, data = _manifest()
     names = data.get("keys", {}).get(key, {}).get("kernels")
@@ -168,8 +185,9 @@ def state(key: str) -> str:
 def _index_file(d) -> Path | None:
     """numba's index file of the kernel ``d``, by its documented name, in the first folder that holds one."""
     f = d.py_func
-    prefix = f"{Path(f.__code__.co_filename).stem}.{f.__qualname__}-{f.__code__.co_firstlineno}.py"
-    for folder in cache_folders():
+    source = Path(f.__code__.co_filename).resolve()
+    prefix = f"{source.stem}.{f.__qualname__}-{f.__code__.co_firstlineno}.py"
+    for folder in _folders_of(source.parent):
         try:
             hits = sorted(p for p in folder.glob(prefix + "*.nbi"))
         except OSError:
@@ -188,7 +206,8 @@ def record(key: str) -> Path | None:
     index = [_index_file(disp[n]) for n in names]
     if not names or None in index:
         return None
-    folder = index[0].parent
+    engine = [p.parent for n, p in zip(names, index) if disp[n].py_func.__module__.startswith(__package__ + ".")]
+    folder = engine[0] if engine else index[0].parent  # (the manifest lives beside the engine's index files)
     old_folder, data = _manifest()
     if old_folder != folder or data.get("sources") != source_digest():
         data = {}
