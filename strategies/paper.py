@@ -11,16 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from otbench.engine.motion import move
-from otbench.engine.planner import best_path, permutations, resolve_planner
+from otbench.engine.motion import compiled_move_exact, move
+from otbench.engine.planner import best_path, compiled_goal, permutations, resolve_planner
 from otbench.engine.state import Turn
 from otbench.engine.strategy import BaseStrategy
-
-
-def _compiled_move_exact() -> bool:
-    from otbench.engine._motion_kernels import agrees_with_cpython
-
-    return agrees_with_cpython()
 
 
 class Strategy(BaseStrategy):
@@ -51,11 +45,9 @@ class PaperTurn:
         self.methods = {c: resolve_planner(planner, c, compiled=kern is not None) for c in range(1, views.n_select + 1)}
         self.perms_of: dict[int, np.ndarray] = {}  # (filled as needed: 10! orderings take 290 MB)
         if kern is not None:
-            self.k_goal = kern.best_goal
+            self.k_goal = compiled_goal("brute")
             if "dp" in self.methods.values():
-                from otbench.engine._plan_kernels import best_goal_dp
-
-                self.k_goal_dp = best_goal_dp
+                self.k_goal_dp = compiled_goal("dp")
         self.kern = kern
         # the indexed path finds the candidates and scores their orderings in one kernel call
         self.fused = hasattr(views, "candidates_and_goal") and self.mode == "knn"
@@ -63,7 +55,7 @@ class PaperTurn:
             n = views.n_select
             self.fused_perms = None if self.methods[n] == "dp" else permutations(n)
         # ... and, where its compiled move is CPython's to the bit, the move and the hand-out in the same call
-        self.whole = self.fused and hasattr(views, "paper_turn") and _compiled_move_exact()
+        self.whole = self.fused and hasattr(views, "paper_turn") and compiled_move_exact()
 
     def __call__(self, k: int, step: int) -> Turn:
         run, views = self.run, self.views

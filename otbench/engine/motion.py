@@ -6,7 +6,7 @@ import math
 
 from ..errors import InputError
 
-__all__ = ["move"]
+__all__ = ["move", "compiled_move_exact"]
 
 
 def move(
@@ -47,3 +47,12 @@ def move(
     if f == math.inf:  # a subnormal distance: go by the unit direction instead
         return (position[0] + reach * (dx / dist), position[1] + reach * (dy / dist))
     return (position[0] + f * dx, position[1] + f * dy)
+
+
+def compiled_move_exact() -> bool:
+    """Whether the compiled move (the engine's kernels) gives :func:`move`'s floats to the bit on this machine.
+
+    Checked once per process on a battery of moves (imports numba: call it only where kernels run)."""
+    from ._motion_kernels import agrees_with_cpython
+
+    return agrees_with_cpython()

@@ -67,6 +67,7 @@ __all__ = [
     "path_costs",
     "best_path",
     "permutations",
+    "compiled_goal",
 ]
 
 #: The planners :func:`best_path` implements (same answers; see the module docstring).
@@ -174,6 +175,20 @@ def resolve_planner(name: str, c: int, *, compiled: bool = True) -> str:
     if name not in PLANNERS:
         raise InputError(f"planner must be 'auto' or one of {PLANNERS}, got {name!r}")
     return name
+
+
+def compiled_goal(method: str):
+    """The compiled goal of eq. (4-5) for ``method`` ("brute": over the orderings given, or "dp": Held-Karp).
+
+    ``goal(ox, oy, Yx, Yy, weights, cands, perms)`` for "brute", the same without ``perms`` for "dp": the
+    first point of :func:`best_path`'s choice, bit for bit (imports numba: call it only where kernels run)."""
+    if method == "dp":
+        from ._plan_kernels import best_goal_dp
+
+        return best_goal_dp
+    from ._brute_kernels import best_goal
+
+    return best_goal
 
 
 def leg_tables(origin: np.ndarray, points: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
