@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from otbench.compare.turns import NO_GOAL, clamp_step, hand_out_turn
+from otbench.engine.turns import NO_GOAL, clamp_step, hand_out_turn
 from otbench.engine.strategy import BaseStrategy
 
 

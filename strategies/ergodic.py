@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from otbench.compare.ergodic import FourierBasis
-from otbench.compare.turns import hand_out_turn, known_group
+from otbench.engine.turns import hand_out_turn, known_group
 from otbench.engine.strategy import BaseStrategy
 
 

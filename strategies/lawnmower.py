@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from otbench.compare.turns import hand_out_turn
+from otbench.engine.turns import hand_out_turn
 from otbench.engine.strategy import BaseStrategy
 from otbench.errors import InputError
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from otbench.compare.turns import clamp_step, hand_out_turn, known_group
+from otbench.engine.turns import clamp_step, hand_out_turn, known_group
 from otbench.engine.strategy import BaseStrategy
 from otbench.errors import InputError
 

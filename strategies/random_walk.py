@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from otbench.compare.turns import hand_out_turn, rng_for
+from otbench.engine.turns import hand_out_turn, rng_for
 from otbench.engine.strategy import BaseStrategy
 from otbench.errors import InputError
 

@@ -5,6 +5,7 @@
 :mod:`.state`               the run's explicit state, a turn's record, what observers see
 :mod:`.paths`               the speed paths (reference, compiled, indexed): the views
 :mod:`.strategy`            the strategy seam (``strategies/``: the paper's is the default)
+:mod:`.turns`               what strategies share: the hand-out turn, the clamped step, the known group, the rng
 :mod:`.contact`             contact and merge (eq. 9)
 :mod:`.neighbours`          candidate selection
 :mod:`.planner`             the cheapest of the ``h!`` paths (eq. 4-5)
@@ -12,7 +13,8 @@
 :mod:`.spatial`             the grid index of the indexed path
 :mod:`.kernel_cache`        whether a path's kernels are loaded, in numba's cache, or absent (``path="auto"``)
 :mod:`.warmup`              :func:`otbench.warmup`: compile the default choices' kernels once
-``_kernels``, ...           the numba kernels (private; the numpy stages are the reference)
+``_kernels``, ...           the numba kernels (private; the numpy stages are the reference; the step LP's
+                            are :mod:`otbench.steplp_kernels`, the decorator :mod:`otbench._jit`)
 ==========================  =====================================================
 
 The per-step LP (7) and its solver contract stay in :mod:`otbench.steplp`.

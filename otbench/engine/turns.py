@@ -1,4 +1,5 @@
-"""What the baseline strategies share: one agent turn that moves to a strategy's new position and then
+"""What strategies share (the engine's public seam for ``strategies/``, beside :mod:`otbench.engine.strategy`):
+one agent turn that moves to a strategy's new position and then
 hands out one robot point's mass by the engine's LP (7), so every strategy's run is an ordinary
 :class:`~otbench.result.ExplorationResult` (views, ``W~`` and ``W_UB`` kept as for the paper's rule)."""
 
@@ -8,8 +9,8 @@ import math
 
 import numpy as np
 
-from ..engine.contact import contact_group
-from ..engine.state import Turn
+from .contact import contact_group
+from .state import Turn
 
 __all__ = ["hand_out_turn", "clamp_step", "known_group", "rng_for", "NO_GOAL"]
 

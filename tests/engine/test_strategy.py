@@ -96,7 +96,7 @@ class _Teleport(BaseStrategy):
     paths = ("reference", "compiled")
 
     def start(self, run, views, hand, planner):
-        from otbench.compare.turns import hand_out_turn
+        from otbench.engine.turns import hand_out_turn
 
         rng = np.random.default_rng(0)
 
