@@ -133,7 +133,7 @@ class ExplorationResult:
 
     def _bound_group(self, k: int, ends: list[tuple[float, float]]) -> list[int]:
         """``N_k`` at ``T``: ``k`` alone (``bound = "own"``) or its contact group at the final positions."""
-        from .engine.contact import contact_group
+        from .contact_graph import contact_group
 
         rd = self.scenario.readings
         if rd.bound == "own":
