@@ -50,12 +50,12 @@ class PaperTurn:
                 self.k_goal_dp = compiled_goal("dp")
         self.kern = kern
         # the indexed path finds the candidates and scores their orderings in one kernel call
-        self.fused = hasattr(views, "candidates_and_goal") and self.mode == "knn"
+        self.fused = views.fuses_goal and self.mode == "knn"
         if self.fused:  # (None: the Held-Karp search)
             n = views.n_select
             self.fused_perms = None if self.methods[n] == "dp" else permutations(n)
         # ... and, where its compiled move is CPython's to the bit, the move and the hand-out in the same call
-        self.whole = self.fused and hasattr(views, "paper_turn") and compiled_move_exact()
+        self.whole = self.fused and views.one_call_turns and compiled_move_exact()
 
     def __call__(self, k: int, step: int) -> Turn:
         run, views = self.run, self.views

@@ -35,6 +35,7 @@ from ..steplp import BaseSolver
 from . import kernel_cache
 from ..errors import InputError, InputTypeError
 from .paths import REFERENCE_MAX_H, AutoChoice, HandOut, auto_path, choose_path
+from .speedpath import SpeedPath
 from .planner import PLANNERS
 from .state import Observer, RunState, StepState, resolve_w_ub_every
 from .strategy import BaseStrategy, get_strategy
@@ -141,7 +142,7 @@ def explore(
     return replace(result, path=views.name + (" (numpy only)" if choice.numpy_only else ""), path_reason=choice.reason)
 
 
-def _loop(run, views, turn, hand, every, compile_seconds, observers, progress) -> ExplorationResult:
+def _loop(run, views: SpeedPath, turn, hand, every, compile_seconds, observers, progress) -> ExplorationResult:
     """The loop of Algorithm 1 (steps 1-5 of the module docstring), from the prepared run."""
     t_start = time.perf_counter()
     turns = _steps(run, views, turn, every, observers, progress)
@@ -149,7 +150,7 @@ def _loop(run, views, turn, hand, every, compile_seconds, observers, progress) -
                                                  views))
 
 
-def _steps(run, views, turn, every, observers, progress, last: float = math.inf):
+def _steps(run, views: SpeedPath, turn, every, observers, progress, last: float = math.inf):
     """Steps 1, 2, ... of Algorithm 1 until the run ends (or after step ``last``); returns the turns object."""
     stages = StagedTurn(run, views, turn, every, observers)
     turns = views.whole_turns(turn, stages)  # (stages, or the path's own whole turn)
@@ -183,7 +184,7 @@ class StagedTurn:
     finishes now), None when the per-step solver failed (the run stops).
     """
 
-    def __init__(self, run: RunState, views, turn, every: int, observers: tuple):
+    def __init__(self, run: RunState, views: SpeedPath, turn, every: int, observers: tuple):
         self.run, self.views, self.turn, self.every, self.observers = run, views, turn, every, observers
         self.done, self.totals, self.exchange = run.done, run.totals, views.exchange
         self.t = [0.0, 0.0, 0.0, 0.0]  # seconds in contact, turn, bound, observe
@@ -228,7 +229,7 @@ class StagedTurn:
         """Nothing to hand back: every stage writes the run's state as it goes."""
 
 
-def _w_ub(run: RunState, views, k: int, group: list[int]) -> float:
+def _w_ub(run: RunState, views: SpeedPath, k: int, group: list[int]) -> float:
     """``W_UB^k(t)`` (Theorem 1, eq. 7): the sum over ``N_k`` (``k`` alone, or its contact group) of
     ``sum_{i<=t} W~^q(i) + sum_j n^q_t(y_j) ||x^q_t - y_j||``, in mass x distance."""
     if run.own_bound:

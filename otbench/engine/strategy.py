@@ -18,11 +18,14 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from .._folders import folders, scan
 from ..errors import InputError, InputTypeError
 from .state import RunState, Turn
+
+if TYPE_CHECKING:
+    from .speedpath import SpeedPath
 
 __all__ = ["BaseStrategy", "get_strategy", "list_strategies", "strategy_dirs", "TurnFunction"]
 
@@ -57,7 +60,7 @@ class BaseStrategy:
                              f"its parameters: {', '.join(self.parameters) or 'none'}")
         self.params = {**self.parameters, **params}
 
-    def start(self, run: RunState, views, hand, planner: str) -> TurnFunction:
+    def start(self, run: RunState, views: SpeedPath, hand, planner: str) -> TurnFunction:
         """Prepare one run; return its agent turn (candidates, goal, move and hand-out, applied to ``views``)."""
         raise NotImplementedError
 

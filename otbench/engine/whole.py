@@ -29,7 +29,8 @@ class WholeTurns:
     Parameters
     ----------
     views : IndexedViews
-        The run's views (their arenas, merge state and log).
+        The run's views (:mod:`otbench.engine.indexed`: their arenas by :meth:`~IndexedViews.section`, merge state
+        by :meth:`~IndexedViews.share_merge_state`, the log and the contact clock by :meth:`~IndexedViews.clock`).
     perms : ndarray or None
         The orderings the goal is scored by (eq. 4-5); None: Held-Karp.
     staged : callable
@@ -46,20 +47,17 @@ class WholeTurns:
         self.ak, self.views, self.run, self.staged, self.stages = ak, views, run, staged, stages
         n = run.n_agents
         lay = self.lay = ak.state_layout(n)
-        S = self.S = views._section(views.I, tk.STATE, lay["size"])
-        SF = self.SF = views._section(views.F, tk.STATEF, lay["size_f"])
+        S = self.S = views.section(views.I, tk.STATE, lay["size"])
+        SF = self.SF = views.section(views.F, tk.STATEF, lay["size_f"])
         # (w_ub_every may exceed int64; any value above the run's M steps logs the same rows)
         S[[ak.COMM, ak.RELAY, ak.OWN, ak.EVERY, ak.FIN_COMM, ak.NEAR, ak.LOGGING]] = (
             views.comm_on, views.relay, run.own_bound, min(views.every, run.M + 1), run.finished_communicate,
             views.n_near, views.logging)
         SF[[ak.R_COMM, ak.UNIT, ak.STEP_BOUND, ak.R_MARGIN]] = views.r_comm, run.unit, views.step_bound, views.r_margin
         # the merge's arrays live in S from now on: the Python stages and the kernel share them
-        for name in ("sync_id", "sync_pos"):
-            S[lay[name] : lay[name] + n] = getattr(views, name)
-            setattr(views, name, S[lay[name] : lay[name] + n])
-        views.merge_out = S[lay["merge_out"] : lay["merge_out"] + 2 * n].reshape(2, n)
-        self.rows = views._section(views.F, tk.ROWS, tk.ROW_CAP * tk.ROW_LEN).reshape(tk.ROW_CAP, tk.ROW_LEN)
-        self.cont = views._section(views.I, tk.CONT, tk.CONT_CAP * (3 + n)).reshape(tk.CONT_CAP, 3 + n)
+        views.share_merge_state(S, lay)
+        self.rows = views.section(views.F, tk.ROWS, tk.ROW_CAP * tk.ROW_LEN).reshape(tk.ROW_CAP, tk.ROW_LEN)
+        self.cont = views.section(views.I, tk.CONT, tk.CONT_CAP * (3 + n)).reshape(tk.CONT_CAP, 3 + n)
         self.perms = perms if perms is not None else np.zeros((0, 0), np.int64)
         kernel = ak.agent_turn_dp if perms is None else ak.agent_turn_brute
         self.kernel = partial(kernel, views.I, views.F, views.L, run.present, self.perms)
@@ -109,7 +107,7 @@ class WholeTurns:
         """Make room in the log (the hand-out's): grow it; or in the tables of rows and contacts: hand them over."""
         views, ak, S = self.views, self.ak, self.S
         views.log_len = int(S[ak.LOG_LEN])
-        views._log_room(views.n_near)
+        views.grow_log(views.n_near)
         self._hand_over()
 
     def _hand_over(self) -> None:
@@ -131,7 +129,7 @@ class WholeTurns:
         run.cum_w_tilde[:] = SF[lay["cum"] : lay["cum"] + n].tolist()
         views.apart_until[:] = SF[lay["apart"] : lay["apart"] + n].tolist()
         run.positions[:] = [(x, y) for x, y in run.P.tolist()]
-        views.turns, views.log_len, views.next_sync = int(S[ak.TURNS]), int(S[ak.LOG_LEN]), int(S[ak.NEXT_SYNC])
+        views.set_clock(int(S[ak.TURNS]), int(S[ak.LOG_LEN]), int(S[ak.NEXT_SYNC]))
         self._hand_over()
 
     def sync_in(self) -> None:
@@ -142,7 +140,7 @@ class WholeTurns:
         S[lay["steps"] : lay["steps"] + n] = run.steps_per_agent
         SF[lay["cum"] : lay["cum"] + n] = run.cum_w_tilde
         SF[lay["apart"] : lay["apart"] + n] = views.apart_until
-        S[ak.TURNS], S[ak.LOG_LEN], S[ak.NEXT_SYNC] = views.turns, views.log_len, views.next_sync
+        S[ak.TURNS], S[ak.LOG_LEN], S[ak.NEXT_SYNC] = views.clock()
 
     def seconds(self) -> dict[str, float]:
         """Seconds in the turns: the kernel takes the whole turn, so contact and bound are in ``turn``."""
