@@ -60,7 +60,7 @@ def register(subparsers) -> None:
     acts = s.add_subparsers(dest="action", required=True, metavar="ACTION")
     r = acts.add_parser("run", help="run or resume FILE.toml into --out DIR (the default action)",
                         description="Run or resume the sweep FILE.toml into --out DIR on Dask. " + _EXIT_CODES + ".")
-    r.add_argument("target", metavar="FILE.toml", type=Path, help="the sweep file (format: otbench/sweep.py)")
+    r.add_argument("target", metavar="FILE.toml", type=Path, help="the sweep file (format: otbench/sweep/__init__.py)")
     r.add_argument("--out", type=Path, required=True, help="output folder of the sweep (locked while it runs)")
     r.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://HOST:8786")
     r.add_argument("--workers", type=int, help="worker processes of the local cluster (default: the cores)")
