@@ -58,7 +58,12 @@ from ._near_kernels import candidates_into, candidates_with_d, hypot_into, hypot
 from ._view_kernels import (  # noqa: F401
     apply_plan_logged, contact_group, mass_distance_sum, merge_views_logged, merge_views_min)
 
-__all__ = ["AVAILABLE", "load", "apply_plan_logged", "best_first", "best_goal", "candidates_into", "candidates_with_d", "contact_group", "greedy_fill", "greedy_from_list", "greedy_from_nearest", "grid_nearest", "grid_nearest_many", "hypot_into", "hypot_nearest", "leg_tables", "mass_distance_sum", "merge_views_logged", "merge_views_min", "nearest_positive", "plan_is_feasible"]
+__all__ = [
+    "AVAILABLE", "load", "apply_plan_logged", "best_first", "best_goal", "candidates_into", "candidates_with_d",
+    "contact_group", "greedy_fill", "greedy_from_list", "greedy_from_nearest", "grid_nearest", "grid_nearest_many",
+    "hypot_into", "hypot_nearest", "leg_tables", "mass_distance_sum", "merge_views_logged", "merge_views_min",
+    "nearest_positive", "plan_is_feasible",
+]
 
 
 def load():

@@ -65,7 +65,8 @@ from ..steplp_kernels import greedy_from_list
 from ._brute_kernels import best_goal
 from ._grid_kernels import grid_nearest
 from ._near_kernels import candidates_with_d
-from ._view_kernels import apply_plan_logged, contact_group, mass_distance_sum, merge_views_logged, merge_views_min
+from ._view_kernels import (apply_plan_logged, contact_group, mass_distance_sum, merge_views_logged,
+                            merge_views_min)
 from ._dot_kernels import MAX_N, short_dot
 from ._motion_kernels import move_xy
 from ._plan_kernels import best_goal_dp

@@ -31,6 +31,12 @@ class IndexedViews(_LoggedMerges, _Views):
     it goes, inside the hand-out's kernel when the bound will ask for it. The
     state lives in two arenas (:mod:`otbench.engine._turn_kernels`), so that a
     kernel call passes four arrays, not twenty.
+
+    What the one-call agent turn (:class:`~otbench.engine.whole.WholeTurns`) shares with it, besides
+    :meth:`section`, :meth:`share_merge_state`, :meth:`grow_log`, :meth:`clock` and :meth:`set_clock`: the
+    arenas ``I``, ``F`` and their layout ``L``; the log ``log_j`` (``log_len`` entries) and ``logging``; the
+    readings ``comm_on``, ``relay``, ``r_comm``, ``every``, ``n_near``; the contact skip's ``step_bound``,
+    ``r_margin`` and ``apart_until``; ``merge_out``; and :meth:`completed_turn`.
     """
 
     name = "indexed"

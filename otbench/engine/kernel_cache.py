@@ -70,6 +70,7 @@ def _source(module: str) -> Path:
     """The source file of the kernel module ``module`` (found without importing it)."""
     return _ROOT.joinpath(*module.split(".")).with_suffix(".py")
 
+
 def kernel_key(scenario, path: str, strategy, planner: str) -> str:
     """The kernel set a run calls: its path and the readings, planner and strategy that choose its kernels."""
     rd = scenario.readings

@@ -236,9 +236,11 @@ KINDS: dict[str, TaskKind] = {k.name: k for k in (
     TaskKind("compare", ("every", "strategy", "radius", "eps"), _compare_row, COMPARE_COLUMNS,
              "| configuration | tasks | done | failed | timeout | pending | W1 min | W1 median | W1 max "
              "| coverage median |", _compare_tail, 4),
-    TaskKind("transport", ("solver", "family", "size", "repeats", "time_limit"), _transport_row, TRANSPORT_ROW_COLUMNS,
+    TaskKind("transport", ("solver", "family", "size", "repeats", "time_limit"), _transport_row,
+             TRANSPORT_ROW_COLUMNS,
              "| configuration | tasks | done | failed | timeout | pending | certified rows / rows "
-             "| best relative error (max over tasks) | solver seconds median | peak RSS max (MB) |", _transport_tail, 4),
+             "| best relative error (max over tasks) | solver seconds median | peak RSS max (MB) |",
+             _transport_tail, 4),
 )}
 
 #: The task kinds' names.
