@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from otbench.compare.turns import NO_GOAL, clamp_step, hand_out_turn
+from otbench.engine.turns import NO_GOAL, clamp_step, hand_out_turn
 from otbench.engine.strategy import BaseStrategy
 
 
