@@ -26,8 +26,6 @@ density : {"map", "view"}, default "map"
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from otbench.engine.turns import clamp_step, hand_out_turn, known_group
@@ -67,8 +65,9 @@ def cell_centroid(Y: np.ndarray, P: np.ndarray, i: int, weights=None):
     d2 = (Y[:, None, 0] - P[None, :, 0]) ** 2 + (Y[:, None, 1] - P[None, :, 1]) ** 2
     mine = np.argmin(d2, axis=1) == i  # (argmin: ties to the lower index)
     w = mine.astype(np.float64) if weights is None else np.where(mine, weights, 0).astype(np.float64)
-    total = math.fsum(w)
+    total = w.sum()
     if total <= 0:
         return None
-    # (exactly rounded sums: the same centroid on every machine, where a BLAS dot adds in the CPU's own order)
-    return (math.fsum(w * Y[:, 0]) / total, math.fsum(w * Y[:, 1]) / total)
+    # (sums added left to right, the last entry of a cumulative sum: the same float on every machine, where a
+    # BLAS dot, w @ Y, adds in an order OpenBLAS picks for the CPU; math.fsum would triple the baseline's time)
+    return (float(np.cumsum(w * Y[:, 0])[-1] / total), float(np.cumsum(w * Y[:, 1])[-1] / total))
