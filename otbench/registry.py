@@ -53,7 +53,7 @@ class SolverInfo:
     path: str
     parameters: dict[str, Any]
     problem: str = "step"
-    #: ``{name: {"kind", "allowed", "doc"}}`` from the solver's :class:`~otbench._plugin.Param` schema.
+    #: ``{name: {"kind", "allowed", "doc"}}`` from the solver's :class:`~otbench.plugin.Param` schema.
     schema: dict[str, dict[str, str]] = field(default_factory=dict)
 
 

@@ -22,7 +22,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ._plugin import Plugin
+from .plugin import Plugin
 
 __all__ = ["StepProblem", "StepLPResult", "BaseSolver", "check_plan", "STATUSES", "step_kernels"]
 
@@ -210,7 +210,7 @@ class BaseSolver(Plugin):
     ``exact``
         Whether it returns the LP optimum (up to rounding), not an approximation.
     ``schema``
-        Each parameter's :class:`~otbench._plugin.Param` (default, kind, range, one
+        Each parameter's :class:`~otbench.plugin.Param` (default, kind, range, one
         line of doc), checked at construction; ``parameters = defaults(schema)``.
     ``parameters``
         Default keyword parameters, overridable at construction.

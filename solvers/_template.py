@@ -9,7 +9,7 @@ missing.
 
 from __future__ import annotations
 
-from otbench._plugin import Param, defaults  # noqa: F401  (Param: for the schema)
+from otbench.plugin import Param, defaults  # noqa: F401  (Param: for the schema)
 from otbench.steplp import BaseSolver, StepLPResult, StepProblem
 
 

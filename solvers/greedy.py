@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from otbench._plugin import Param, defaults
+from otbench.plugin import Param, defaults
 from otbench.steplp import BaseSolver, StepLPResult, StepProblem, step_kernels
 
 _INT64 = np.dtype(np.int64)
@@ -21,7 +21,7 @@ class Solver(BaseSolver):
     reference: only the nearest few points are sorted (``argpartition``),
     widening the window when they cannot take the whole mass, so a step costs
     O(N) rather than O(N log N). :meth:`solve` runs the same algorithm as a
-    compiled kernel (:func:`otbench.engine._kernels.greedy_fill`) when numba is
+    compiled kernel (:func:`otbench.steplp_kernels.greedy_fill`) when numba is
     installed, with the same answer bit for bit, and falls back to
     :meth:`solve_numpy` otherwise, where ``problem.kernels`` is False (a run
     without compiled kernels), or for inputs the kernel does not take

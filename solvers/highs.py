@@ -7,7 +7,7 @@ import time
 import numpy as np
 
 from otbench.certify import finish, scale_problem
-from otbench._plugin import Param, defaults
+from otbench.plugin import Param, defaults
 from otbench.steplp import BaseSolver, StepLPResult, StepProblem
 
 

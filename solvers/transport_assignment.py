@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from otbench._plugin import Param, defaults
+from otbench.plugin import Param, defaults
 from otbench.errors import InputError
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
 

@@ -15,7 +15,7 @@ import warnings
 
 import numpy as np
 
-from otbench._plugin import Param, defaults
+from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
 
 SAMPLING = {"epsilon": (1e-1, 3e-2, 1e-2, 3e-3, 1e-3), "max_iter": (10, 100, 1000, 10000)}

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from otbench._plugin import Param, defaults
+from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
 
 

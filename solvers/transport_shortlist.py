@@ -9,7 +9,7 @@ import numpy as np
 from otbench.transport.certificate import certify, northwest_corner, reduced_cost_violations
 from otbench.transport.coarse import grid_cells, multiscale_arcs  # noqa: F401  (grid_cells: used by the tests)
 from otbench.transport.problem import TransportProblem, pair_costs
-from otbench._plugin import Param, defaults
+from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, TransportSolver
 from otbench.transport.result import OPTIMAL_RTOL
 

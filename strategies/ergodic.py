@@ -4,7 +4,7 @@ Source: G. Mathew and I. Mezić, "Metrics for ergodicity and design of ergodic
 dynamics for multi-agent systems", Physica D 240 (2011) 432-442, the
 feedback law for first-order dynamics (their Section 5). With the cosine basis
 ``f_k`` and Sobolev weights ``Lambda_k = (1 + ||k||^2)^(-3/2)`` of
-:mod:`otbench.compare.ergodic`, the map's coefficients ``phi_k`` (the samples'
+:mod:`otbench.ergodic`, the map's coefficients ``phi_k`` (the samples'
 mean of ``f_k``) and ``S_k(t) = sum_j int_0^t f_k(x_j(tau)) dtau - n t phi_k``
 over the ``n`` agents whose trajectories are pooled, agent ``j`` moves by
 
@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from otbench.compare.ergodic import FourierBasis
+from otbench.ergodic import FourierBasis
 from otbench.engine.turns import hand_out_turn, known_group
 from otbench.engine.strategy import BaseStrategy
 

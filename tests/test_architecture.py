@@ -31,6 +31,17 @@ def _code_lines(node: ast.AST, source: list[str]) -> int:
     return count
 
 
+#: the longest module allowed, in physical lines (issue 23: one job a module)
+MAX_MODULE_LINES = 600
+
+
+def test_no_module_is_longer_than_600_lines():
+    """Every module of the package, the solvers and the strategies is at most 600 lines (split by job beyond)."""
+    long = [f"{p.relative_to(ROOT)} ({n} lines)" for p in SOURCES
+            if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES]
+    assert not long, "modules over 600 lines:\n" + "\n".join(long)
+
+
 def test_no_function_is_longer_than_80_lines_of_code():
     """Every function of the package, the solvers and the strategies fits on one screen (numba kernels included)."""
     long = []
@@ -144,7 +155,7 @@ GONE = {
     "spatial": "otbench.engine.spatial",
     "_kernels": "otbench.engine._kernels",
     "_plan_kernels": "otbench.engine._plan_kernels",
-    "wasserstein": "otbench.transport.exact",
+    "wasserstein": "otbench.transport.solve",
     "bench_report": "otbench.bench.report",
     "cli_sweep": "otbench.cli.sweep",
     "cli_bench": "otbench.cli.bench",
@@ -156,6 +167,8 @@ MOVED = {
     "otbench.transport.bound": "otbench.bound.observer",
     "otbench.transport.team": "otbench.bound.team",
     "otbench.transport.trace": "otbench.bound.trace",
+    # (issue 23: one exact-W path; the backends of transport.exact and its WassersteinResult are gone)
+    "otbench.transport.exact": "otbench.transport.solve",
 }
 
 

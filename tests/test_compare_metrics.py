@@ -1,4 +1,4 @@
-"""Tests of otbench.compare.metrics and otbench.compare.ergodic: each metric against an independent computation."""
+"""Tests of otbench.compare.metrics and otbench.ergodic: each metric against an independent computation."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from scipy.spatial.distance import cdist
 
 import otbench
 from otbench.compare import metrics as m
-from otbench.compare.ergodic import FourierBasis, ergodic_metric
+from otbench.ergodic import FourierBasis, ergodic_metric
 
 
 def test_w1_and_w2_match_an_assignment_on_equal_uniform_clouds():

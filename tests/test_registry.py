@@ -232,7 +232,7 @@ def test_installed_folder_comes_first():
 def test_every_solver_declares_its_parameters_in_one_schema():
     """Every registered solver, per-step and transport, declares each parameter once (kind, range, doc) and its
     defaults are allowed by it; a value outside the range is refused at construction (step) with its name."""
-    from otbench._plugin import KINDS, defaults
+    from otbench.plugin import KINDS, defaults
     from otbench.registry import list_solvers, solver_class
 
     for info in list_solvers(problem=None):

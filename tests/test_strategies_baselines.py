@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import otbench
-from otbench.compare.ergodic import FourierBasis, ergodic_metric
+from otbench.ergodic import FourierBasis, ergodic_metric
 from otbench.compare.metrics import trajectory
 from otbench.engine import get_strategy, list_strategies
 

@@ -318,7 +318,7 @@ def test_shortlist_bad_warm_start_is_a_value_error():
 def test_every_transport_parameter_has_a_schema_entry():
     """Each transport solver declares every parameter once, in its schema (kind, range, doc), and parameters
     are the schema's defaults."""
-    from otbench._plugin import KINDS, defaults
+    from otbench.plugin import KINDS, defaults
     from otbench.registry import solver_class
     from otbench.transport.solve import transport_solvers
 

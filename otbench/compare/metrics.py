@@ -15,7 +15,7 @@ the uniform measure on the ``N`` samples.
   same for each agent's own trajectory measure;
 * ``w2``: exact W2 (squared Euclidean cost, square root of the optimum) by the
   certified shortlist of :mod:`otbench.compare.w2`;
-* ``ergodic``: the ergodic metric of Mathew & Mezić (:mod:`otbench.compare.ergodic`);
+* ``ergodic``: the ergodic metric of Mathew & Mezić (:mod:`otbench.ergodic`);
 * ``coverage``: the map mass within ``radius`` of some visited point;
 * ``time_to``: the first grid step with ``w <= eps``;
 * ``path_length``, ``contacts``.
@@ -221,7 +221,7 @@ def run_metrics(result, grid: np.ndarray, *, radius: float, eps: float, K: int =
     """The metrics of ``result`` on the step grid ``grid`` (exact W1 at every grid step; W2 at the last,
     NaN unless ``with_w2``; each agent's W1 at the last (or every, ``agent_curves``) step, NaN unless
     ``with_agents``)."""
-    from .ergodic import FourierBasis, ergodic_metric
+    from ..ergodic import FourierBasis, ergodic_metric
 
     grid = np.asarray(grid, dtype=np.int64)
     if grid.ndim != 1 or grid.size == 0 or np.any(np.diff(grid) <= 0) or grid[0] < 1:

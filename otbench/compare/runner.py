@@ -130,7 +130,9 @@ def compare(scenario, strategies: Sequence[str] | None = None, seeds: Sequence[i
     """Run every strategy on every seed of ``scenario`` and measure the runs (see the module docstring).
 
     ``run_seconds`` is the exploration loop's ``wall_seconds`` (kernel compilation excluded); the
-    per-strategy speed path is ``path`` (``"auto"``: the fastest each strategy runs on).
+    per-strategy speed path is ``path`` (``"auto"``: the fastest each strategy runs on; where the batch's runs
+    of a strategy repay compiling its kernels, :func:`otbench.engine.warmup.warm_up_batch` compiles them first,
+    the rule of ``path="auto"`` applied to the batch).
     """
     import pandas as pd
 
@@ -145,6 +147,11 @@ def compare(scenario, strategies: Sequence[str] | None = None, seeds: Sequence[i
     if not seeds:
         raise InputError("seeds: give at least one seed")
     grid = step_grid(scenario.M, settings.every)
+    if path == "auto":  # (many runs in one process: compile a strategy's kernels first where its runs repay it)
+        from ..engine.warmup import warm_up_batch
+
+        for name in names:
+            warm_up_batch([scenario.replace(seed=s) for s in seeds], strategy=name)
     curves, runs, trajs = [], [], []
     for seed in seeds:
         sc = scenario.replace(seed=seed)

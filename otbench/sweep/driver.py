@@ -46,8 +46,31 @@ def _run_pending(path: Path, out: Path, spec: SweepSpec, task_timeout, retry: bo
         log(f"all {len(tasks)} tasks already recorded in {out / 'tasks'}")
         return False
     log(f"{len(pending)} of {len(tasks)} tasks to run ({len(tasks) - len(pending)} already recorded)")
+    _warm_up(pending, log)
     _run_on_cluster(out, pending, len(tasks), timeout, log=log, **cluster)
     return True
+
+
+def _warm_up(pending: list[Task], log) -> None:
+    """Compile the kernels of the pending ``explore`` tasks first where their runs repay it (path="auto"'s rule
+    on the batch, :func:`otbench.engine.warmup.warm_up_batch`), once per solver; the workers of a local
+    cluster then find them in numba's cache. A scenario a task cannot build is left to that task to report."""
+    from ..engine.warmup import warm_up_batch
+    from .tasks import _scenario
+
+    by_solver: dict[str, list] = {}
+    for t in pending:
+        if t.kind == "explore":
+            try:
+                by_solver.setdefault(t.params.get("solver", "greedy"), []).append(_scenario(t.base, t.params))
+            except (InputError, ValueError, TypeError):
+                continue
+    for solver, scenarios in by_solver.items():
+        try:
+            if warm_up_batch(scenarios, solver=solver):
+                log(f"compiled the engine's kernels for {len(scenarios)} explore tasks (solver {solver})")
+        except InputError:
+            continue  # (e.g. an unknown solver: each task reports it)
 
 
 def run_sweep(path: str | os.PathLike, out: str | os.PathLike, *, scheduler: str | None = None,

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-# one switch for every kernel module: numba importable and OTBENCH_DISABLE_NUMBA unset (otbench.engine._kernels)
+# one switch for every kernel module: numba importable and OTBENCH_DISABLE_NUMBA unset (otbench._jit)
 from .._jit import AVAILABLE, jit as _jit
 from .problem import COST_MARGIN, DIFF_MARGIN, TINY_COST
 

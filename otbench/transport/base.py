@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .._plugin import Plugin
+from ..plugin import Plugin
 from ..errors import InputError, InputTypeError
 from .certificate import as_coo_parts, certify
 from .problem import TransportProblem

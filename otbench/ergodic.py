@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError
+from .errors import InputError
 
 __all__ = ["FourierBasis", "ergodic_metric"]
 
