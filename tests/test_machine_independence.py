@@ -41,7 +41,7 @@ def _decisions(coretype: str | None) -> dict:
 
 def test_every_strategy_decides_the_same_under_another_blas_kernel():
     """The six strategies' runs (N=400, M=750, seed 10) are identical with the CPU's own OpenBLAS kernel and with the
-    oldest one (Prescott); before d2oc and lloyd summed their centroids exactly, d2oc's differed here."""
+    oldest one (Prescott); with their centroids as BLAS dots, d2oc's and lloyd's runs differ here."""
     native, prescott = _decisions(None), _decisions("Prescott")
     assert sorted(native) == sorted(prescott) and len(native) >= 6
     differ = {name: (native[name], prescott[name]) for name in native if native[name] != prescott[name]}
