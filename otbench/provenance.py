@@ -24,7 +24,7 @@ the markdown and HTML reports) takes these fields from :func:`provenance`:
 
 A tree is clean when ``git status --porcelain`` is empty: modified or staged tracked files **and untracked
 files** make it dirty (ignored files do not). Untracked files count because the folder registries load
-every ``solvers/*.py`` and ``strategies/*.py`` on disk, committed or not, so a new file can change a result.
+every ``solvers/**/*.py`` and ``strategies/*.py`` on disk, committed or not, so a new file can change a result.
 Write run outputs outside the checkout or into an ignored folder (``out/``), or later runs will be dirty.
 
 The answer is looked up once per process and working directory (two ``git`` calls, about 10 ms): code

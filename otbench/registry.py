@@ -1,24 +1,28 @@
 """The solver registry: the ``solvers/`` folder *is* the registry.
 
-Every ``solvers/<file>.py`` not starting with ``_`` is loaded and its class
-``Solver`` (or each class in its list ``SOLVERS``, for one file serving several
-backends) is registered under its ``name``. No second list exists anywhere.
+Solvers live by kind: ``solvers/step/<file>.py`` holds per-step solvers (the
+per-step LP (7), subclasses of :class:`otbench.steplp.BaseSolver`) and
+``solvers/transport/<file>.py`` transport solvers (W between two weighted point
+sets, subclasses of :class:`otbench.transport.TransportSolver`). Every such file
+not starting with ``_`` is loaded and its class ``Solver`` (or each class in its
+list ``SOLVERS``, for one file serving several backends) is registered under its
+``name``. No second list exists anywhere. A file in ``step/`` holding a
+transport solver (or the reverse) is reported broken. Names are unique across
+both kinds, and a solver's kind is read from its class (the attribute
+``problem``: ``"step"`` or ``"transport"``), so a file directly in a searched
+folder (a drop-in folder of ``OTBENCH_SOLVERS_PATH``) may hold either kind.
 
-A file declares which problem its solvers solve through the class attribute
-``problem``: ``"step"`` (the per-step LP (7), subclasses of
-:class:`otbench.steplp.BaseSolver`) or ``"transport"`` (W between two weighted
-point sets, subclasses of :class:`otbench.transport.TransportSolver`). Names are
-unique across both kinds.
-
-Where the folder is found:
+Where the folders are found (each searched with its ``step/`` and
+``transport/`` subfolders):
 
 1. the installed package ``otbench.solvers`` (``pip install .`` maps the
-   top-level ``solvers/`` folder there; an editable install maps it back to
-   the checkout);
+   top-level ``solvers/`` folder there, with ``otbench.solvers.step`` and
+   ``otbench.solvers.transport``; an editable install maps it back to the
+   checkout);
 2. a checkout's ``solvers/`` beside ``otbench/`` when running from source;
 3. every folder in the environment variable ``OTBENCH_SOLVERS_PATH``
-   (``os.pathsep``-separated): drop a file there to add a solver without
-   touching the installation.
+   (``os.pathsep``-separated): drop a file there (or in its ``step/`` or
+   ``transport/`` subfolder) to add a solver without touching the installation.
 """
 
 from __future__ import annotations
@@ -37,6 +41,9 @@ __all__ = ["SolverInfo", "PROBLEMS", "solver_dirs", "list_solvers", "get_solver"
 
 #: The problem kinds a solver file can declare.
 PROBLEMS = ("step", "transport")
+
+#: The kind subfolders of a solver folder and the base class their solvers subclass.
+KINDS: dict[str, type] = {"step": BaseSolver, "transport": TransportSolver}
 
 
 @dataclass(frozen=True)
@@ -72,7 +79,7 @@ def _kind(cls: type) -> str:
 
 @functools.lru_cache(maxsize=None)
 def _registry(dirs: tuple[Path, ...]) -> tuple[dict[str, tuple[type, Path]], dict[str, str]]:
-    return scan(dirs, "_solver_files", (BaseSolver, TransportSolver), "Solver", "SOLVERS")
+    return scan(dirs, "_solver_files", (BaseSolver, TransportSolver), "Solver", "SOLVERS", kinds=KINDS)
 
 
 def _current() -> tuple[dict[str, tuple[type, Path]], dict[str, str]]:

@@ -198,7 +198,7 @@ def check_plan(problem: StepProblem, result: StepLPResult) -> str | None:
 
 
 class BaseSolver(Plugin):
-    """Base class of the per-step solvers in ``solvers/``.
+    """Base class of the per-step solvers in ``solvers/step/``.
 
     A solver file defines one class named ``Solver`` deriving from this one,
     with literal class attributes:

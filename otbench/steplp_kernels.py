@@ -10,7 +10,7 @@ no ``fastmath``, bit for bit the numpy reference:
 kernel                          reference
 ==============================  ==================================================
 :func:`nearest_positive`        :func:`otbench.engine.neighbours.select_candidates`
-:func:`greedy_fill`             ``Solver.solve_numpy`` in ``solvers/greedy.py``
+:func:`greedy_fill`             ``Solver.solve_numpy`` in ``solvers/step/greedy.py``
 :func:`greedy_from_nearest`     the same, given the nearest points in order
 :func:`greedy_from_list`        the same, given the nearest points and their distances
 :func:`plan_is_feasible`        :func:`otbench.steplp.check_plan`

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SOURCES = sorted([*ROOT.glob("otbench/**/*.py"), *ROOT.glob("solvers/*.py"), *ROOT.glob("strategies/*.py")])
+SOURCES = sorted([*ROOT.glob("otbench/**/*.py"), *ROOT.glob("solvers/**/*.py"), *ROOT.glob("strategies/*.py")])
 
 #: the longest function body allowed, in lines of code (docstrings, comments and blank lines not counted)
 MAX_LINES = 80

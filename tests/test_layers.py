@@ -26,7 +26,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 
 
 def _sources() -> list[Path]:
-    return sorted([*ROOT.glob("otbench/**/*.py"), *ROOT.glob("solvers/*.py"), *ROOT.glob("strategies/*.py")])
+    return sorted([*ROOT.glob("otbench/**/*.py"), *ROOT.glob("solvers/**/*.py"), *ROOT.glob("strategies/*.py")])
 
 
 def _module_name(path: Path) -> str:
@@ -141,3 +141,11 @@ def test_the_check_allows_a_package_its_own_private_names():
     modules = [("otbench/engine/probe.py", "otbench.engine.probe", False, "from ._kernels import load\n"),
                ("otbench/bench/probe.py", "otbench.bench.probe", False, "from .._checks import check_int\n")]
     assert layer_violations(modules) == []
+
+
+def test_the_check_sees_the_solver_kind_folders():
+    """``solvers/step/*.py`` and ``solvers/transport/*.py`` are checked, named ``solvers.step.x`` and
+    ``solvers.transport.x``, in the layer of the OT core."""
+    names = {_module_name(p) for p in _sources()}
+    assert {"solvers.step.greedy", "solvers.transport.emd", "solvers.transport._template"} <= names
+    assert _layer("solvers.transport.emd") == _layer("solvers.step.greedy") == _layer("otbench.transport")

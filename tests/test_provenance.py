@@ -44,7 +44,7 @@ def test_a_clean_checkout_gives_its_head_and_clean(repo, tmp_path):
 
 
 def test_an_untracked_file_makes_the_tree_dirty_but_an_ignored_one_does_not(repo, tmp_path):
-    """Untracked files count as dirty (a stray solvers/*.py would be loaded); files in ignored folders do not."""
+    """Untracked files count as dirty (a stray solvers/**/*.py would be loaded); files in ignored folders do not."""
     (repo / "out").mkdir()
     (repo / "out" / "result.csv").write_text("1\n")
     assert find_provenance(repo / "otbench", cwd=tmp_path).git_dirty == "false"

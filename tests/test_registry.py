@@ -72,7 +72,7 @@ def by_name() -> dict[str, registry.SolverInfo]:
 
 
 def test_greedy_is_listed_and_available():
-    """greedy is registered from solvers/greedy.py, available, exact, with its parameters."""
+    """greedy is registered from solvers/step/greedy.py, available, exact, with its parameters."""
     info = by_name()["greedy"]
     assert info.available and info.reason == ""
     assert info.exact and info.tolerance == 0.0
@@ -224,9 +224,9 @@ def test_solvers_path_accepts_several_folders(tmp_path, monkeypatch):
 
 
 def test_installed_folder_comes_first():
-    """The installed solvers folder is searched, and it holds greedy.py."""
+    """The installed solvers folder is searched, and it holds step/greedy.py and transport/emd.py."""
     dirs = solver_dirs()
-    assert dirs and (dirs[0] / "greedy.py").is_file()
+    assert dirs and (dirs[0] / "step" / "greedy.py").is_file() and (dirs[0] / "transport" / "emd.py").is_file()
 
 
 def test_every_solver_declares_its_parameters_in_one_schema():
@@ -248,14 +248,14 @@ def test_every_solver_declares_its_parameters_in_one_schema():
 
 
 def test_transport_template_copied_into_a_solver_folder_registers_and_keeps_the_contract(extra_dir):
-    """solvers/_template_transport.py, copied as a drop-in file, is listed as a transport solver with its schema,
+    """solvers/transport/_template.py, copied as a drop-in file, is listed as a transport solver with its schema,
     refuses a parameter outside it, and its answer (a north-west-corner plan, no potentials) is certified: upper >=
     emd's W on a problem with zero masses, whose rows stay empty."""
     import shutil
 
     from otbench.transport import TransportProblem, solve
 
-    shutil.copy(Path(registry._SOURCE) / "_template_transport.py", extra_dir / "transport_corner.py")
+    shutil.copy(Path(registry._SOURCE) / "transport" / "_template.py", extra_dir / "corner.py")
     registry._registry.cache_clear()
     info = {i.name: i for i in list_solvers(problem="transport")}["my-transport-solver"]
     assert info.available and info.schema["order"]["allowed"] == "one of 'x', 'y'"
@@ -266,3 +266,53 @@ def test_transport_template_copied_into_a_solver_folder_registers_and_keeps_the_
     assert r.plan.shape == (7, 5) and not r.plan.toarray()[[1, 4]].any()
     with pytest.raises(ValueError, match="solver 'my-transport-solver': order must be one of 'x', 'y', got 'z'"):
         solve(p, "my-transport-solver", order="z")
+
+
+def test_the_shipped_solvers_live_in_the_folder_of_their_kind():
+    """Every shipped per-step solver is a file of solvers/step/, every transport solver one of solvers/transport/,
+    and nothing of the shipped folder is broken."""
+    source = Path(registry._SOURCE).resolve()
+    infos = [i for i in list_solvers(problem=None) if i.path and Path(i.path).resolve().is_relative_to(source)]
+    assert {i.problem for i in infos} == {"step", "transport"}
+    for info in infos:
+        assert Path(info.path).resolve().parent == source / info.problem, (info.name, info.path)
+    assert not [i for i in list_solvers(problem=None) if not i.path], "broken solver files in the shipped folder"
+    assert {"greedy", "highs", "emd", "emd-shortlist"} <= {i.name for i in infos}
+
+
+def test_a_solver_in_the_kind_subfolder_of_a_drop_in_folder_registers(extra_dir):
+    """A drop-in folder is searched with its step/ and transport/ subfolders: a per-step solver in step/ registers
+    (the template of transport/, copied into transport/, too)."""
+    import shutil
+
+    (extra_dir / "step").mkdir()
+    (extra_dir / "transport").mkdir()
+    path = write_solver(extra_dir / "step", "kinded.py", "kinded")
+    shutil.copy(Path(registry._SOURCE) / "transport" / "_template.py", extra_dir / "transport" / "corner.py")
+    registry._registry.cache_clear()
+    info = by_name()["kinded"]
+    assert info.available and Path(info.path) == path and info.problem == "step"
+    corner = {i.name: i for i in list_solvers(problem="transport")}["my-transport-solver"]
+    assert corner.available and Path(corner.path).parent == extra_dir / "transport"
+
+
+def test_a_solver_in_the_folder_of_the_other_kind_is_reported_broken(extra_dir):
+    """A per-step solver in transport/ (or a transport one in step/) is listed as broken with the reason, never
+    registered nor a crash; the other solvers stay."""
+    import shutil
+
+    (extra_dir / "step").mkdir()
+    (extra_dir / "transport").mkdir()
+    write_solver(extra_dir / "transport", "misplaced.py", "misplaced")
+    shutil.copy(Path(registry._SOURCE) / "transport" / "_template.py", extra_dir / "step" / "astray.py")
+    registry._registry.cache_clear()
+    infos = {i.name: i for i in list_solvers(problem=None)}
+    assert "my-transport-solver" not in infos
+    misplaced, astray = infos["misplaced"], infos["astray"]
+    assert not misplaced.available and not astray.available
+    assert "TransportSolver" in misplaced.reason
+    assert "transport/ folder holds transport plug-ins only" in misplaced.reason
+    assert "BaseSolver" in astray.reason and "step/ folder holds step plug-ins only" in astray.reason
+    with pytest.raises(ValueError, match="unavailable"):
+        get_solver("misplaced")
+    assert by_name()["greedy"].available and "emd" in {i.name for i in list_solvers(problem="transport")}

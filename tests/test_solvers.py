@@ -77,7 +77,7 @@ def test_unknown_parameter_is_rejected():
 
 def test_shortlist_sorted_unique_equals_numpy_unique():
     """The shortlist solver's sort-based unique of arc keys equals np.unique (duplicates, empty input)."""
-    from solvers.transport_shortlist import _sorted_unique
+    from solvers.transport.shortlist import _sorted_unique
 
     keys = np.random.default_rng(0).integers(0, 50, 200)
     assert _sorted_unique(keys).tolist() == np.unique(keys).tolist()

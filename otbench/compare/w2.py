@@ -3,7 +3,7 @@
 The dense network simplex (``ot.emd2`` on the full ``n x m`` squared-distance
 matrix) took 27-86 s for one W2 of a full-size trajectory measure (3600-8900
 points against 1600 samples) on this machine. Here, as in the W1 shortlist
-solver (``solvers/transport_shortlist.py``), ``ot.emd`` runs on a sparse set of
+solver (``solvers/transport/shortlist.py``), ``ot.emd`` runs on a sparse set of
 arcs (by default the arcs of an exact squared-cost plan between both measures
 binned on coarse grids, :func:`otbench.transport.coarse.multiscale_arcs` with
 ``power = 2``, or else each point's ``k`` nearest partners from both sides; and

@@ -20,7 +20,7 @@ kernel                          reference
 :func:`best_first`              :func:`otbench.engine.planner.best_path`
 :func:`hypot_into`              ``np.hypot(Y[:, 0] - x, Y[:, 1] - y, out=...)``
 :func:`hypot_nearest`           the same, then :func:`nearest_positive`
-:func:`greedy_fill`             ``Solver.solve_numpy`` in ``solvers/greedy.py``
+:func:`greedy_fill`             ``Solver.solve_numpy`` in ``solvers/step/greedy.py``
 :func:`greedy_from_nearest`     the same, given the nearest points in order
 :func:`plan_is_feasible`        :func:`otbench.steplp.check_plan`
 :func:`apply_plan_logged`       the engine's update of a view

@@ -1,4 +1,4 @@
-"""The contract of a transport solver (``solvers/transport_*.py``): its base class and the helpers that finish an answer.
+"""The contract of a transport solver (``solvers/transport/*.py``): its base class and the helpers that finish an answer.
 
 It imports nothing of the registry, so that :mod:`otbench.registry` can import it
 (and :mod:`otbench.transport.solve`, which looks solvers up there, imports both).
@@ -128,7 +128,7 @@ def _spread(p, idx, k) -> np.ndarray:
 
 
 class TransportSolver(Plugin):
-    """Base class of the transport solvers in ``solvers/`` (``problem = "transport"``).
+    """Base class of the transport solvers in ``solvers/transport/`` (``problem = "transport"``).
 
     A solver file defines ``Solver`` (or a list ``SOLVERS``) deriving from this
     class, with literal class attributes ``name`` (unique across both kinds),

@@ -1,6 +1,6 @@
 """Coarse grids for the shortlist solvers: a first shortlist of arcs from an exact solve on binned points.
 
-Used by the W1 shortlist solver (``solvers/transport_shortlist.py``, ``init = "multiscale"``) and the W2
+Used by the W1 shortlist solver (``solvers/transport/shortlist.py``, ``init = "multiscale"``) and the W2
 shortlist of :mod:`otbench.compare.w2` (``power = 2``). They only choose arcs to start from: the values
 are certified by each solver's all-pairs dual check.
 """

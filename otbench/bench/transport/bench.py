@@ -1,7 +1,7 @@
 """Accuracy against time for every transport solver, the way benchopt samples a solver.
 
 :func:`bench_transport` runs every registered transport solver
-(``solvers/transport_*.py``) on the problem families of
+(``solvers/transport/*.py``) on the problem families of
 :mod:`otbench.bench.transport.families` and returns one tidy table (a pandas
 ``DataFrame``, one row per solver x instance x budget (or repeat), the machine
 and the package versions on every row).

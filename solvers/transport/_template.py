@@ -1,4 +1,4 @@
-"""Template for a new transport solver: copy this file to ``solvers/transport_<name>.py`` and edit it.
+"""Template for a new transport solver: copy this file to ``solvers/transport/<name>.py`` and edit it.
 
 Files whose name starts with ``_`` are skipped by the registry, so this one is never listed. As written
 it is a complete, if weak, solver: the north-west-corner rule (a feasible plan with no optimisation, so

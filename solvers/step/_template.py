@@ -1,4 +1,4 @@
-"""Template for a new per-step solver: copy this file to ``solvers/<name>.py``.
+"""Template for a new per-step solver: copy this file to ``solvers/step/<name>.py``.
 
 Files whose name starts with ``_`` are skipped by the registry, so this one is
 never listed. A solver file holds one class named ``Solver`` with literal
