@@ -1,4 +1,8 @@
-"""Test configuration: hypothesis profiles and the import path of ``strategies``.
+"""Test configuration: hypothesis profiles and the import path of the shared helpers of tests/.
+
+The folders of tests/ mirror the package (``tests/transport/`` for ``otbench.transport``, ...) and have no
+``__init__.py``: pytest's default import mode imports each test file by its basename, so basenames are unique
+across tests/ (``tests/test_architecture.py`` checks it).
 
 Profiles (select with the environment variable ``HYPOTHESIS_PROFILE``):
 
@@ -18,7 +22,8 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, settings
 
-# ``tests/`` has no ``__init__.py``: make ``import strategies`` work however pytest is invoked.
+# ``tests/`` has no ``__init__.py``: make ``import hypothesis_strategies`` and
+# ``import transport_oracle`` work however pytest is invoked, from any folder of tests/.
 _HERE = str(Path(__file__).resolve().parent)
 if _HERE not in sys.path:
     sys.path.insert(0, _HERE)

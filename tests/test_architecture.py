@@ -205,3 +205,13 @@ def test_results_folder_stays_under_10_mb():
     sizes = {p.relative_to(ROOT).as_posix(): p.stat().st_size for p in files}
     assert sum(sizes.values()) <= 10 * 2**20, sum(sizes.values())
     assert not {k: v for k, v in sizes.items() if v > 2 * 2**20}
+
+
+def test_test_files_have_unique_basenames_and_no_old_flat_names():
+    """tests/ mirrors the package in folders without ``__init__.py``: pytest's default import mode imports a test
+    file by its basename, so two with one name would collide ("import file mismatch"); no shared helper is named
+    like the strategies/ plug-in folder."""
+    names = [p.name for p in (ROOT / "tests").rglob("*.py") if "data" not in p.relative_to(ROOT / "tests").parts]
+    assert not sorted({n for n in names if names.count(n) > 1})
+    assert not (ROOT / "tests" / "strategies.py").exists() and (ROOT / "tests" / "hypothesis_strategies.py").is_file()
+    assert not list((ROOT / "tests").glob("test_transport_*.py")) and not list((ROOT / "solvers").glob("*.py"))

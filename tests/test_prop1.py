@@ -5,7 +5,7 @@ Each property runs thousands of random instances under the CI profile.
 
 import numpy as np
 from hypothesis import given, settings
-from strategies import geometric_step_problems
+from hypothesis_strategies import geometric_step_problems
 
 from otbench.certify import certify
 from otbench.registry import get_solver

@@ -126,3 +126,7 @@ def test_setup_py_build_step_embeds_the_checkout_commit(tmp_path):
     assert ns["GIT_DIRTY"] == ("true" if before else "false")
     assert not (ROOT / "otbench" / "_build_info.py").exists() and _git(ROOT, "status", "--porcelain") == before
     assert prov.__name__ == "otbench.provenance"
+    # (the solver folders by kind ship too: pyproject.toml lists otbench.solvers.step and .transport)
+    shipped = tmp_path / "otbench" / "solvers"
+    assert (shipped / "step" / "greedy.py").is_file() and (shipped / "transport" / "emd.py").is_file()
+    assert (shipped / "step" / "_template.py").is_file() and (shipped / "transport" / "_template.py").is_file()

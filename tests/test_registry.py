@@ -271,7 +271,7 @@ def test_transport_template_copied_into_a_solver_folder_registers_and_keeps_the_
 def test_the_shipped_solvers_live_in_the_folder_of_their_kind():
     """Every shipped per-step solver is a file of solvers/step/, every transport solver one of solvers/transport/,
     and nothing of the shipped folder is broken."""
-    source = Path(registry._SOURCE).resolve()
+    source = solver_dirs()[0].resolve()  # (the installed package's folder, else the checkout's)
     infos = [i for i in list_solvers(problem=None) if i.path and Path(i.path).resolve().is_relative_to(source)]
     assert {i.problem for i in infos} == {"step", "transport"}
     for info in infos:

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from otbench.engine import explore
 from otbench.scenario import Scenario
 
-from strategies import explorations
+from hypothesis_strategies import explorations
 
 
 def _two_agents(seed: int = 17, **changes) -> Scenario:

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 import otbench
 from otbench.scenario import MAX_H, Readings, Scenario, draw_samples, paper_scenario, preset, validate_samples
-from strategies import scenarios
+from hypothesis_strategies import scenarios
 
 NAN = float("nan")
 

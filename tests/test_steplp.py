@@ -12,7 +12,7 @@ from scipy.optimize import linprog
 
 from otbench import get_solver
 from otbench.steplp import STATUSES, BaseSolver, StepLPResult, StepProblem, check_plan
-from strategies import step_problems
+from hypothesis_strategies import step_problems
 
 
 def problem(d, w, cap, mass) -> StepProblem:

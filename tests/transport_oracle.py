@@ -47,7 +47,7 @@ So ``W in [w_lo, w_hi]`` with ``w_hi - w_lo = radius = 2^-200 W_lo`` (about 6e-6
 and ``W = 0`` exactly when ``W_lo = 0``. Floats compared against the interval are
 compared exactly (``Fraction(float)``), so no rounding enters the comparison.
 
-Speed: see ``tests/test_transport_oracle.py`` (about a millisecond for 6 x 6).
+Speed: about a millisecond for 6 x 6 (used by ``tests/transport/test_adversarial.py``).
 """
 
 from __future__ import annotations

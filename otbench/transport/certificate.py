@@ -55,7 +55,7 @@ columns down to ``b``, the leftover mass routed by a rank-one plan (or, when
 its support would be large, by a north-west-corner plan of the leftovers: also
 feasible, and sparse). The bound of 4 holds for the rounded plan as for any.
 
-The tests (``tests/test_transport_adversarial.py``) check both bounds against
+The tests (``tests/transport/test_adversarial.py``) check both bounds against
 an exact rational LP on adversarial instances: far zero masses, near
 duplicates, huge potential offsets, totals apart by one ulp, mixed scales.
 """

@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from otbench.engine.contact import component_of, contact_group, merge_views, neighbours_of
-from strategies import views_and_group
+from hypothesis_strategies import views_and_group
 
 positions_st = st.lists(
     st.tuples(st.integers(0, 10).map(float), st.integers(0, 10).map(float)) | st.tuples(st.floats(0, 50), st.floats(0, 50)),

@@ -16,7 +16,7 @@ import otbench
 from otbench import BaseSolver, StepLPResult, explore, get_solver
 from otbench.result import STEP_COLUMNS
 from otbench.scenario import Readings, Scenario, paper_scenario
-from strategies import explorations, readings, scenarios
+from hypothesis_strategies import explorations, readings, scenarios
 
 # -- helpers ------------------------------------------------------------------------
 

@@ -8,7 +8,7 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from otbench.engine.neighbours import count_in_circle, search_radius, select_candidates
-from strategies import distance_vectors, weight_vectors
+from hypothesis_strategies import distance_vectors, weight_vectors
 
 
 def brute_sorted_positive(d: np.ndarray, w: np.ndarray) -> list[int]:

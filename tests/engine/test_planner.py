@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from strategies import candidate_sets, extreme_candidate_sets, leg_table_sets, tie_heavy_candidate_sets
+from hypothesis_strategies import candidate_sets, extreme_candidate_sets, leg_table_sets, tie_heavy_candidate_sets
 
 from otbench.engine import planner
 from otbench.engine.planner import PLANNERS, best_path, leg_tables, path_costs, permutations, resolve_planner

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from otbench.engine.spatial import grid_layout
-from strategies import indexed_clouds
+from hypothesis_strategies import indexed_clouds
 
 kernels = pytest.importorskip("otbench.engine._kernels")
 if kernels.load() is None:  # pragma: no cover - numba missing or disabled

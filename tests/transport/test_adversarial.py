@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from strategies import (
+from hypothesis_strategies import (
     adversarial_transport_instances,
     assignment_instances,
     entropic_parameters,

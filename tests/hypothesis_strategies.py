@@ -388,7 +388,7 @@ def indexed_clouds(draw, *, max_n: int = 400):
 
 
 # ---------------------------------------------------------------------------
-# The command line: argument lists and malformed input files (tests/test_cli_fuzz.py)
+# The command line: argument lists and malformed input files (tests/cli/test_cli_fuzz.py)
 
 _JUNK = st.text(alphabet=st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"), max_size=12)
 _SMALL_INT = st.integers(-3, 40).map(str)

@@ -328,7 +328,7 @@ def test_machine_info_names_the_machine_and_versions():
 
 def test_bench_rows_carry_the_commit_and_the_tree_state(steplp_table):
     """Every bench row records the 40-hex commit of this checkout and whether its tree was clean."""
-    if not (Path(__file__).resolve().parents[1] / ".git").exists():
+    if not (Path(__file__).resolve().parents[2] / ".git").exists():
         pytest.skip("not a git checkout")
     assert steplp_table["git_commit"].str.fullmatch(r"[0-9a-f]{40}").all()
     assert set(steplp_table["git_dirty"]) <= {"true", "false"} and set(steplp_table["git_source"]) == {"checkout"}

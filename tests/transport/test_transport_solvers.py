@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from strategies import transport_problems
+from hypothesis_strategies import transport_problems
 
 from otbench.transport import TransportProblem, solve
 
@@ -43,7 +43,7 @@ def reference_w(p: TransportProblem) -> float:
 
 def slack(p: TransportProblem, w: float) -> float:
     """How far a bound may sit on the wrong side of linprog's W: linprog's own tolerance (HiGHS's absolute
-    1e-9 on the scaled LP), not the certificate's (tests/test_transport_adversarial.py checks the bounds
+    1e-9 on the scaled LP), not the certificate's (tests/transport/test_adversarial.py checks the bounds
     against an exact rational W)."""
     return 1e-9 * p.total * p.cost_scale
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from strategies import transport_problems
+from hypothesis_strategies import transport_problems
 
 from otbench.transport import TransportProblem, certificate, solve
 from otbench.transport.certificate import (

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from strategies import csv_texts, explore_argv, sweep_texts, toml_texts, validate_argv
+from hypothesis_strategies import csv_texts, explore_argv, sweep_texts, toml_texts, validate_argv
 
 from otbench.cli import main
 

@@ -71,5 +71,5 @@ def test_transport_sweep_on_cluster_matches_a_direct_solve_and_resumes(tmp_path:
 
 def test_committed_transport_sweep_file_parses():
     """sweeps/transport_clouds.toml is a valid transport sweep: 2 families x 3 sizes x 2 solvers up to 10^5 points."""
-    spec = load_sweep(Path(__file__).resolve().parents[1] / "sweeps" / "transport_clouds.toml")
+    spec = load_sweep(Path(__file__).resolve().parents[2] / "sweeps" / "transport_clouds.toml")
     assert spec.kind == "transport" and spec.n_tasks == 12 and max(spec.grid["size"]) == 100_000

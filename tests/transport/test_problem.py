@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given
-from strategies import transport_problems
+from hypothesis_strategies import transport_problems
 
 from otbench.transport import TransportProblem
 
