@@ -44,7 +44,7 @@ def test_a_clean_checkout_gives_its_head_and_clean(repo, tmp_path):
 
 
 def test_an_untracked_file_makes_the_tree_dirty_but_an_ignored_one_does_not(repo, tmp_path):
-    """Untracked files count as dirty (a stray solvers/*.py would be loaded); files in ignored folders do not."""
+    """Untracked files count as dirty (a stray solvers/**/*.py would be loaded); files in ignored folders do not."""
     (repo / "out").mkdir()
     (repo / "out" / "result.csv").write_text("1\n")
     assert find_provenance(repo / "otbench", cwd=tmp_path).git_dirty == "false"
@@ -126,3 +126,7 @@ def test_setup_py_build_step_embeds_the_checkout_commit(tmp_path):
     assert ns["GIT_DIRTY"] == ("true" if before else "false")
     assert not (ROOT / "otbench" / "_build_info.py").exists() and _git(ROOT, "status", "--porcelain") == before
     assert prov.__name__ == "otbench.provenance"
+    # (the solver folders by kind ship too: pyproject.toml lists otbench.solvers.step and .transport)
+    shipped = tmp_path / "otbench" / "solvers"
+    assert (shipped / "step" / "greedy.py").is_file() and (shipped / "transport" / "emd.py").is_file()
+    assert (shipped / "step" / "_template.py").is_file() and (shipped / "transport" / "_template.py").is_file()
