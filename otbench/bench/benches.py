@@ -9,7 +9,7 @@ from ..errors import InputError
 from .harness import COMMON_COLUMNS
 from .machine import MACHINE_COLUMNS
 
-__all__ = ["BENCHES", "BENCH_COLUMNS", "default_settings", "table_columns", "solver_choice", "check_bench"]
+__all__ = ["BENCHES", "BENCH_COLUMNS", "default_settings", "table_columns", "solver_choice", "pick_solvers", "check_bench"]
 
 #: The table benches, in the order ``otbench bench all`` runs them.
 BENCHES = ("steplp", "explore")
@@ -118,15 +118,34 @@ def solver_choice(solvers: Sequence[str] | None, *, exact_only: bool) -> list:
     from ..registry import list_solvers
 
     infos = list_solvers()
-    by_name = {i.name: i for i in infos}
     if solvers is None:
         return [i for i in infos if i.exact or not exact_only]
-    if isinstance(solvers, str):
-        solvers = [solvers]
-    solvers = list(solvers)
+    return pick_solvers(infos, solvers, "per-step solver")
+
+
+def pick_solvers(infos: Sequence, solvers: Sequence[str] | str, what: str) -> list:
+    """The entries of ``infos`` (``SolverInfo``) named by ``solvers``, in that order, checked.
+
+    Parameters
+    ----------
+    infos : sequence of SolverInfo
+        The solvers to choose from.
+    solvers : sequence of str or str
+        The names asked for.
+    what : str
+        What the solvers are, for the message (e.g. ``"transport solver"``).
+
+    Raises
+    ------
+    InputError
+        On an unknown name (naming the known ones), an empty list or a repeated name.
+    """
+    by_name = {i.name: i for i in infos}
+    solvers = [solvers] if isinstance(solvers, str) else list(solvers)
     unknown = [s for s in solvers if s not in by_name]
-    if unknown or not solvers or len(set(solvers)) != len(solvers):
-        raise InputError(f"solvers must be distinct registered solver names; unknown: {', '.join(map(repr, unknown))}; "
-                         f"known: {', '.join(sorted(by_name))}" if unknown else
-                         f"solvers must be a non-empty list of distinct names, got {solvers!r}")
+    if unknown:
+        raise InputError(f"solvers: unknown {what}(s) {', '.join(map(repr, unknown))}; "
+                         f"known: {', '.join(sorted(by_name))}")
+    if not solvers or len(set(solvers)) != len(solvers):
+        raise InputError(f"solvers must be a non-empty list of distinct names, got {solvers!r}")
     return [by_name[s] for s in solvers]

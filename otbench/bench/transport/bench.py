@@ -249,19 +249,10 @@ def solver_infos(solvers: Sequence[str] | None) -> list:
         On an unknown name, an empty list or a repeated name.
     """
     from ...transport.solve import transport_solvers
+    from ..benches import pick_solvers
 
     infos = transport_solvers()
-    by_name = {i.name: i for i in infos}
-    if solvers is None:
-        return infos
-    solvers = [solvers] if isinstance(solvers, str) else list(solvers)
-    unknown = [s for s in solvers if s not in by_name]
-    if unknown:
-        raise InputError(f"solvers: unknown transport solver(s) {', '.join(map(repr, unknown))}; "
-                         f"known: {', '.join(sorted(by_name))}")
-    if not solvers or len(set(solvers)) != len(solvers):
-        raise InputError(f"solvers must be a non-empty list of distinct names, got {solvers!r}")
-    return [by_name[s] for s in solvers]
+    return infos if solvers is None else pick_solvers(infos, solvers, "transport solver")
 
 
 def check_families(families: Sequence[str] | None) -> tuple[str, ...]:
