@@ -57,12 +57,9 @@ class IndexedViews(_LoggedMerges, _Views):
         self.L, ni, nf = tk.layout(n_a, N, n_near, nc, kw["n_select"], grid.gx, grid.gy)
         self.I, self.F = np.zeros(ni, np.int64), np.zeros(nf)
         sec = self.section
-        run.views = sec(self.I, tk.VIEWS, n_a * N).reshape(n_a, N)
-        run.views[:] = run.M
-        run.depleted_at = sec(self.I, tk.DEPLETED, N)
-        run.depleted_at[:] = -1
-        P, run.P = run.P, sec(self.F, tk.PXY, 2 * n_a).reshape(n_a, 2)
-        run.P[:] = P
+        # (the run keeps its views, depletion steps and positions in this path's arenas, where the kernels work)
+        run.place_arrays(sec(self.I, tk.VIEWS, n_a * N).reshape(n_a, N), sec(self.I, tk.DEPLETED, N),
+                         sec(self.F, tk.PXY, 2 * n_a).reshape(n_a, 2))
         super().__init__(run, kern, **kw)
         self._init_merges()
         self.viewsf = sec(self.F, tk.VIEWSF, n_a * N).reshape(n_a, N)

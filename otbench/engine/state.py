@@ -126,6 +126,19 @@ class RunState:
         self.blocks: list[tuple[int, np.ndarray]] = []  # (rows before it, a block of rows: :meth:`add_rows`)
         self.status, self.message = "completed", ""
 
+    def place_arrays(self, views: np.ndarray, depleted_at: np.ndarray, P: np.ndarray) -> None:
+        """Keep the run's per-point arrays in the given buffers from now on (a speed path's arenas, which its
+        kernels read and write in place): each buffer is filled with the current values and becomes the run's
+        ``views``, ``depleted_at`` and ``P``; shapes and dtypes must match. The run stays their owner: every
+        stage and observer reads them here, as on any path."""
+        for name, buf in (("views", views), ("depleted_at", depleted_at), ("P", P)):
+            cur = getattr(self, name)
+            if buf.shape != cur.shape or buf.dtype != cur.dtype:
+                raise RuntimeError(f"internal error: place_arrays: {name} must be {cur.dtype}{cur.shape}, "
+                                   f"got {buf.dtype}{buf.shape}")
+            buf[...] = cur
+        self.views, self.depleted_at, self.P = views, depleted_at, P
+
     def finish(self, k: int) -> None:
         """Agent ``k``'s view is empty: it takes no more turns (and leaves the contact graph unless told not to)."""
         self.done[k] = True
