@@ -215,3 +215,13 @@ def test_test_files_have_unique_basenames_and_no_old_flat_names():
     assert not sorted({n for n in names if names.count(n) > 1})
     assert not (ROOT / "tests" / "strategies.py").exists() and (ROOT / "tests" / "hypothesis_strategies.py").is_file()
     assert not list((ROOT / "tests").glob("test_transport_*.py")) and not list((ROOT / "solvers").glob("*.py"))
+
+
+def test_every_subpackage_is_shipped():
+    """pyproject.toml lists every package of otbench/ (its list is explicit): a subpackage missing there works in a
+    checkout and is absent after `pip install .`."""
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    packages = {".".join(p.parent.relative_to(ROOT).parts) for p in ROOT.glob("otbench/**/__init__.py")}
+    assert packages - listed == set(), f"packages missing from pyproject.toml: {sorted(packages - listed)}"
