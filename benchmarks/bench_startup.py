@@ -166,7 +166,7 @@ def _floor(env: dict, repeats: int) -> None:
     for k, xs in times.items():
         print(f"  {k:<52} wall {_stats(xs)}")
     print(f"  a warm run with the figure imports all three: {statistics.median(times['all three']):.3f} s of the "
-          "1 s target before the CLI, the kernels, the exploration or the drawing start")
+          "1.5 s target before the CLI, the kernels, the exploration or the drawing start")
 
 
 def _path_of(out: str) -> str:

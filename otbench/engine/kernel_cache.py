@@ -14,7 +14,8 @@ calls), by reading files and public attributes only, never numba's private API:
     the set's manifest entry (below) is valid: numba's index file of every kernel of the set exists
     where numba keeps it, is no older than the kernels' sources (numba stamps an index with its
     source's modification time), and the sources' content, numba's and Python's versions are those
-    the entry was written with;
+    the entry was written with (each index compared with its own kernel's source: a recompiled module does
+    not make the others' indexes stale);
 ``"absent"``
     anything else: nothing was warmed up here, the cache was deleted, a kernel's source changed,
     another numba, or no writable cache (numba then compiles in memory only).
@@ -142,9 +143,13 @@ def on_disk(key: str) -> bool:
     entry = data.get("keys", {}).get(key)
     if not entry or not entry.get("index") or data.get("sources") != source_digest():
         return False
-    newest = max(os.stat(_source(m)).st_mtime for m in KERNEL_MODULES)
-    try:  # (numba stamps an index with its source's mtime: a source touched since reads as stale)
-        return all(os.stat(p).st_mtime >= newest for p in entry["index"])
+    names, index = entry.get("kernels", []), entry["index"]
+    by_stem = {m.rsplit(".", 1)[-1]: m for m in KERNEL_MODULES}
+    if len(names) != len(index) or any(n.split(".", 1)[0] not in by_stem for n in names):
+        return False
+    try:  # (numba stamps an index with its own source's mtime: an index older than that source is stale)
+        return all(os.stat(p).st_mtime >= os.stat(_source(by_stem[n.split(".", 1)[0]])).st_mtime
+                   for n, p in zip(names, index))
     except OSError:
         return False
 

@@ -139,7 +139,7 @@ def test_a_touched_source_or_a_deleted_index_reads_as_absent(tmp_path, monkeypat
     index.write_bytes(b"")
     monkeypatch.setattr(kernel_cache, "cache_folders", lambda: [folder])
     kernel_cache._write(folder / kernel_cache.MANIFEST, {"format": 1, "sources": kernel_cache.source_digest(),
-                                                        "keys": {"k": {"kernels": ["_kernels.x"],
+                                                        "keys": {"k": {"kernels": ["_near_kernels.x"],
                                                                        "index": [str(index)]}}})
     assert kernel_cache.state("k") == "cached" and kernel_cache.manifest_folder() == folder
     os.utime(index, (1, 1))  # (older than every kernel source: numba would recompile)
@@ -147,6 +147,32 @@ def test_a_touched_source_or_a_deleted_index_reads_as_absent(tmp_path, monkeypat
     index.unlink()
     assert kernel_cache.state("k") == "absent"
     assert kernel_cache.state("another key") == "absent"
+
+
+def test_each_index_is_compared_with_its_own_source(tmp_path, monkeypatch):
+    """A kernel module edited (and so recompiled) after another's index was written leaves that index valid; an
+    index older than its own source reads as absent (after a checkout that touched one module, `otbench warmup`
+    must still make the set "cached")."""
+    from otbench.engine import kernel_cache
+
+    src = {m: tmp_path / f"{m.rsplit('.', 1)[-1]}.py" for m in ("pkg.mod_a", "pkg.mod_b")}
+    for path in src.values():
+        path.write_text("")
+    idx = {m: tmp_path / f"{m}.nbi" for m in src}
+    for path in idx.values():
+        path.write_bytes(b"")
+    monkeypatch.setattr(kernel_cache, "KERNEL_MODULES", tuple(src))
+    monkeypatch.setattr(kernel_cache, "_source", lambda m: src[m])
+    monkeypatch.setattr(kernel_cache, "source_digest", lambda: "digest")
+    entry = {"kernels": ["mod_a.f", "mod_b.g"], "index": [str(idx["pkg.mod_a"]), str(idx["pkg.mod_b"])]}
+    monkeypatch.setattr(kernel_cache, "_manifest", lambda: (tmp_path, {"format": 1, "sources": "digest",
+                                                                     "keys": {"k": entry}}))
+    times = {src["pkg.mod_a"]: 100, idx["pkg.mod_a"]: 150, src["pkg.mod_b"]: 200, idx["pkg.mod_b"]: 250}
+    for path, t in times.items():
+        os.utime(path, (t, t))
+    assert kernel_cache.on_disk("k")  # (mod_a's index predates mod_b's source, not its own)
+    os.utime(idx["pkg.mod_b"], (180, 180))
+    assert not kernel_cache.on_disk("k")  # (mod_b's index predates mod_b's source)
 
 
 def test_a_tiny_run_never_imports_numba_and_is_the_same_run():
