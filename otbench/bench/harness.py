@@ -383,15 +383,21 @@ def check_common(repeats: int, warmup: int, time_limit: float, cell_budget: floa
     check_float("cell_budget", cell_budget, low=0.0, low_open=True)
 
 
-def check_sizes(sizes: Iterable[int], name: str = "sizes") -> tuple[int, ...]:
-    """``sizes`` as a non-empty tuple of positive integers (``InputError`` naming ``name`` otherwise)."""
+def _nonempty_tuple(sizes: Iterable, name: str, of: str) -> tuple:
+    """``sizes`` as a non-empty tuple (``InputTypeError`` where it is no sequence of ``of``, ``InputError`` where
+    it is empty)."""
     try:
         sizes = tuple(sizes)
     except TypeError:
-        raise InputTypeError(f"{name} must be a sequence of integers, got {sizes!r}") from None
+        raise InputTypeError(f"{name} must be a sequence of {of}, got {sizes!r}") from None
     if not sizes:
         raise InputError(f"{name} must hold at least one size")
-    return tuple(check_int(f"{name} (each size)", s, low=1) for s in sizes)
+    return sizes
+
+
+def check_sizes(sizes: Iterable[int], name: str = "sizes") -> tuple[int, ...]:
+    """``sizes`` as a non-empty tuple of positive integers (``InputError`` naming ``name`` otherwise)."""
+    return tuple(check_int(f"{name} (each size)", s, low=1) for s in _nonempty_tuple(sizes, name, "integers"))
 
 
 def check_pairs(sizes: Iterable, name: str, what: str) -> tuple[tuple[int, int], ...]:
@@ -405,13 +411,7 @@ def check_pairs(sizes: Iterable, name: str, what: str) -> tuple[tuple[int, int],
         The option's name and what a pair is, for the error messages.
     """
     out = []
-    try:
-        sizes = tuple(sizes)
-    except TypeError:
-        raise InputTypeError(f"{name} must be a sequence of {what} pairs, got {sizes!r}") from None
-    if not sizes:
-        raise InputError(f"{name} must hold at least one size")
-    for s in sizes:
+    for s in _nonempty_tuple(sizes, name, f"{what} pairs"):
         if isinstance(s, int | np.integer) and not isinstance(s, bool):
             s = (s, s) if what == "(m, n)" else (s, 3000)
         try:

@@ -20,7 +20,8 @@ from .certificate import as_coo_parts, certify
 from .problem import TransportProblem
 from .result import TransportResult, gap_tolerance
 
-__all__ = ["TransportSolver", "Answer", "Support", "check_problem", "Clock", "finish", "DEFAULT_MEMORY_BYTES"]
+__all__ = ["TransportSolver", "Answer", "Support", "check_problem", "Clock", "finish", "DEFAULT_MEMORY_BYTES",
+           "within_memory"]
 
 #: Memory the dense exact solver may use by default (cost matrix and plan) before "exact" picks the shortlist.
 DEFAULT_MEMORY_BYTES = 2 * 2**30
@@ -125,6 +126,15 @@ def _spread(p, idx, k) -> np.ndarray:
     out = np.full(k, -np.inf)
     out[idx] = np.asarray(p, dtype=np.float64).reshape(-1)
     return out
+
+
+def within_memory(need: float, memory_bytes: float, what: str) -> tuple[bool, str]:
+    """A solver's ``fits`` answer for a need of ``need`` bytes: ``(True, "")`` within ``memory_bytes``, else
+    ``(False, "<what> <need> GiB > budget <budget> GiB")`` (``what`` names the arrays and the verb, e.g.
+    ``"dense plan needs about"``)."""
+    if need > memory_bytes:
+        return False, f"{what} {need / 2**30:.2f} GiB > budget {memory_bytes / 2**30:.2f} GiB"
+    return True, ""
 
 
 class TransportSolver(Plugin):

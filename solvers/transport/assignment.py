@@ -8,7 +8,7 @@ import numpy as np
 
 from otbench.plugin import Param, defaults
 from otbench.errors import InputError
-from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
 
 #: Masses count as uniform when they differ by at most this, relative to the largest.
 UNIFORM_RTOL = 1e-12
@@ -64,10 +64,7 @@ class Solver(TransportSolver):
         for name, w in (("a", a), ("b", b)):
             if w.max() - w.min() > UNIFORM_RTOL * w.max():
                 return False, f"assignment needs uniform masses; {name} ranges over [{w.min():.6g}, {w.max():.6g}]"
-        need = 24 * problem.n * problem.m
-        if need > memory_bytes:
-            return False, f"dense cost matrix needs {need / 2**30:.2f} GiB > budget {memory_bytes / 2**30:.2f} GiB"
-        return True, ""
+        return within_memory(24 * problem.n * problem.m, memory_bytes, "dense cost matrix needs")
 
     def _solve(self, problem, p, clock):
         import scipy.sparse as sp

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from otbench.plugin import Param, defaults
-from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
 
 
 #: Peak resident bytes per pair of a dense solve, measured: 40.2, 40.8 and 41.0 B at 1500^2, 3000^2, 5000^2 pairs
@@ -35,11 +35,8 @@ class Solver(TransportSolver):
     description = "POT ot.emd (network simplex), dense cost matrix; certified by c-transformed duals"
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
-        need = BYTES_PER_PAIR * problem.n * problem.m + 64 * (problem.n + problem.m)
-        if need > memory_bytes:
-            return False, (f"dense cost matrix, plan and POT's simplex arrays need about {need / 2**30:.2f} GiB "
-                           f"> budget {memory_bytes / 2**30:.2f} GiB")
-        return True, ""
+        return within_memory(BYTES_PER_PAIR * problem.n * problem.m + 64 * (problem.n + problem.m), memory_bytes,
+                             "dense cost matrix, plan and POT's simplex arrays need about")
 
     def _solve(self, problem, p, clock):
         import ot

@@ -16,7 +16,7 @@ import warnings
 import numpy as np
 
 from otbench.plugin import Param, defaults
-from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
 
 SAMPLING = {"epsilon": (1e-1, 3e-2, 1e-2, 3e-3, 1e-3), "max_iter": (10, 100, 1000, 10000)}
 
@@ -41,10 +41,7 @@ class _Entropic(TransportSolver):
     parameters = defaults(schema)
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
-        need = 40 * problem.n * problem.m
-        if need > memory_bytes:
-            return False, f"dense kernel and plan need about {need / 2**30:.2f} GiB > budget {memory_bytes / 2**30:.2f} GiB"
-        return True, ""
+        return within_memory(40 * problem.n * problem.m, memory_bytes, "dense kernel and plan need about")
 
     def _solve(self, problem, p, clock):
         unit = problem.normalized()

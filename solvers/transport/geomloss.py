@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from otbench.plugin import Param, defaults
-from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
 
 
 class Solver(TransportSolver):
@@ -35,10 +35,7 @@ class Solver(TransportSolver):
     description = "GeomLoss SamplesLoss sinkhorn (p=1, debias=False) potentials; optional extra (torch)"
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
-        need = 40 * problem.n * problem.m
-        if need > memory_bytes:
-            return False, f"dense plan needs about {need / 2**30:.2f} GiB > budget {memory_bytes / 2**30:.2f} GiB"
-        return True, ""
+        return within_memory(40 * problem.n * problem.m, memory_bytes, "dense plan needs about")
 
     def _solve(self, problem, p, clock):
         import torch

@@ -5,15 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from otbench.plugin import Param, defaults
-from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
 
 
 def _lp_fits(problem, memory_bytes, per_var: int):
-    need = per_var * problem.n * problem.m
-    if need > memory_bytes:
-        return False, (f"the LP over all {problem.n}x{problem.m} pairs needs about {need / 2**30:.2f} GiB "
-                       f"> budget {memory_bytes / 2**30:.2f} GiB")
-    return True, ""
+    return within_memory(per_var * problem.n * problem.m, memory_bytes,
+                         f"the LP over all {problem.n}x{problem.m} pairs needs about")
 
 
 def _unit(problem):

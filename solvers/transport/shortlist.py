@@ -10,7 +10,7 @@ from otbench.transport.certificate import certify, northwest_corner, reduced_cos
 from otbench.transport.coarse import grid_cells, multiscale_arcs  # noqa: F401  (grid_cells: used by the tests)
 from otbench.transport.problem import TransportProblem, pair_costs
 from otbench.plugin import Param, defaults
-from otbench.transport.base import DEFAULT_MEMORY_BYTES, TransportSolver
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, TransportSolver, within_memory
 from otbench.transport.result import OPTIMAL_RTOL
 
 
@@ -332,9 +332,7 @@ class Solver(TransportSolver):
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
         need = 8 * 2 * 4 * (self.params["k"] + 2) * (problem.n + problem.m) + 8 * 2**20 * 8
-        if need > memory_bytes:
-            return False, f"shortlist needs about {need / 2**30:.2f} GiB > budget {memory_bytes / 2**30:.2f} GiB"
-        return True, ""
+        return within_memory(need, memory_bytes, "shortlist needs about")
 
     def _solve(self, problem, par, clock):
         from otbench.transport.base import Answer
