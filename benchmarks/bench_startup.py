@@ -18,7 +18,9 @@ unless said), timed from outside (wall time, and the child's CPU time: user + sy
   that compiling each path's kernels takes (``compile_seconds`` of a run with an empty cache);
 * where a warm run's time goes: each stage of the command timed in one process;
 * the import floor: the interpreter, numpy, numba and matplotlib's Figure with the Agg canvas imported
-  alone, each in a fresh process (what no warm run with the figure can go below).
+  alone, each in a fresh process (what no warm run with the figure can go below), and the same with numba's
+  first call of a cached function (its CPU target's initialisation, which imports scipy.linalg: what no warm
+  run on a compiled path can go below).
 
 With ``--baseline SRC`` the warm and cold runs are made, interleaved, with the otbench source tree SRC on
 ``PYTHONPATH`` too (e.g. the commit before a change), so that the ratio comes from one run::
@@ -154,12 +156,24 @@ FLOOR = {
 }
 
 
+#: A module with one cached numba function: its first call from the cache initialises numba's CPU target (which
+#: imports numba's numpy implementations and, through numba.np.arraymath's BLAS check, scipy.linalg).
+_FIRST_CALL = "import numba\n\n@numba.njit(cache=True)\ndef f(x):\n    return x + 1.0\n"
+
+
 def _floor(env: dict, repeats: int) -> None:
-    """The import floor of a warm run with the figure: each import alone in a fresh process, timed from outside."""
+    """The import floor of a warm run with the figure: each import alone in a fresh process, timed from outside;
+    and the floor of any run that calls a compiled kernel: numba's first call of a cached function."""
     print("\nimport floor (each line a fresh `python -c`, timed from outside; no otbench code runs):")
-    times: dict[str, list[float]] = {k: [] for k in FLOOR}
+    d = Path(tempfile.mkdtemp(prefix="otb-floor-"))
+    (d / "nbfloor.py").write_text(_FIRST_CALL)
+    env = {**env, "NUMBA_CACHE_DIR": str(d / "cache"), "PYTHONPATH": str(d)}
+    floor = {**FLOOR, "all three + numba's first call of a cached kernel": (
+        FLOOR["all three"] + "\nimport nbfloor\nnbfloor.f(1.0)")}
+    _py("import nbfloor\nnbfloor.f(1.0)\nprint(1)", env)  # (fills the cache)
+    times: dict[str, list[float]] = {k: [] for k in floor}
     for _ in range(repeats):  # (interleaved)
-        for k, code in FLOOR.items():
+        for k, code in floor.items():
             t = time.perf_counter()
             _py(code + "\nprint(1)", env)
             times[k].append(time.perf_counter() - t)
@@ -167,6 +181,8 @@ def _floor(env: dict, repeats: int) -> None:
         print(f"  {k:<52} wall {_stats(xs)}")
     print(f"  a warm run with the figure imports all three: {statistics.median(times['all three']):.3f} s of the "
           "1.5 s target before the CLI, the kernels, the exploration or the drawing start")
+    last = statistics.median(times["all three + numba's first call of a cached kernel"])
+    print(f"  one that calls a compiled kernel also initialises numba's CPU target: {last:.3f} s before any of them")
 
 
 def _path_of(out: str) -> str:
