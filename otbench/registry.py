@@ -62,6 +62,8 @@ class SolverInfo:
     problem: str = "step"
     #: ``{name: {"kind", "allowed", "doc"}}`` from the solver's :class:`~otbench.plugin.Param` schema.
     schema: dict[str, dict[str, str]] = field(default_factory=dict)
+    #: The transport costs it takes (``TransportProblem.cost``); empty for a per-step solver.
+    costs: tuple[str, ...] = ()
 
 
 #: the checkout's solver folder (searched where the package ``otbench.solvers`` is not installed)
@@ -117,6 +119,7 @@ def list_solvers(problem: str | None = "step") -> list[SolverInfo]:
                 parameters=dict(cls.parameters),
                 problem=_kind(cls),
                 schema={k: {"kind": p.kind, "allowed": p.allowed(), "doc": p.doc} for k, p in cls.schema.items()},
+                costs=tuple(getattr(cls, "costs", ())) if _kind(cls) == "transport" else (),
             )
         )
     for name, reason in sorted(broken.items()):

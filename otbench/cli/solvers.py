@@ -27,16 +27,19 @@ def cmd_solvers(args: argparse.Namespace) -> int:
                            "version": i.version, "reason": i.reason, "description": i.description,
                            "parameters": {k: v if isinstance(v, (int, float, str, bool, type(None))) else repr(v)
                                           for k, v in i.parameters.items()},
-                           "schema": i.schema} for i in infos]))
+                           "schema": i.schema, "costs": list(i.costs)} for i in infos]))
         return 0
     w = max([len(i.name) for i in infos] + [4])
     for kind, title in TITLES.items():
         rows = [i for i in infos if i.problem == kind]
         print(f"# {title}")
-        print(f"{'name':<{w}}  {'available':<9}  {'version':<12}  {'exact':<5}  notes")
+        costs = kind == "transport"
+        print(f"{'name':<{w}}  {'available':<9}  {'version':<12}  {'exact':<5}  " + ("costs" + " " * 19 if costs else "")
+              + "notes")
         for i in rows:
             note = i.description if i.available else i.reason
             print(f"{i.name:<{w}}  {'yes' if i.available else 'no':<9}  {i.version or '-':<12}  "
-                  f"{'yes' if i.exact else 'no':<5}  {note}")
+                  f"{'yes' if i.exact else 'no':<5}  " + (f"{','.join(i.costs) or '-':<24}" if costs else "")
+                  + note)
         print()
     return 0

@@ -2,10 +2,11 @@
 
 Each kernel computes what the numpy code in :mod:`otbench.transport.certificate`
 computes in row chunks (the reference), pair by pair, without a temporary
-block. Distances are :func:`otbench.transport.problem.pair_costs`'s
-``sqrt(dx*dx + dy*dy)``, the same operations in the same order (numba does not
-contract them into fused multiply-adds), so kernels and numpy give the same
-bits; the problem's coordinate limit (1e150) rules out overflow. Disabled like the engine's
+block. Costs are :func:`otbench.transport.problem.pair_costs`'s
+``sqrt(dx*dx + dy*dy)`` (``power = 1``) or ``dx*dx + dy*dy`` (``power = 2``), the
+same operations in the same order (numba does not contract them into fused
+multiply-adds), so kernels and numpy give the same bits; the problem's
+coordinate limits (1e150, 1e74 for the squared cost) rule out overflow. Disabled like the engine's
 kernels by ``OTBENCH_DISABLE_NUMBA``; :func:`load` returns ``None`` then, or
 when numba is missing.
 """
@@ -18,7 +19,9 @@ import numpy as np
 
 # one switch for every kernel module: numba importable and OTBENCH_DISABLE_NUMBA unset (otbench._jit)
 from .._jit import AVAILABLE, jit as _jit
-from .problem import COST_MARGIN, DIFF_MARGIN, TINY_COST
+from .problem import COST_MARGIN, DIFF_MARGIN, TINY_COSTS
+
+_TINY_1, _TINY_2 = TINY_COSTS[1], TINY_COSTS[2]
 
 
 def load():
@@ -29,9 +32,10 @@ def load():
 
 
 @_jit
-def _dist(dx, dy):
-    """:func:`otbench.transport.problem.pair_costs` with ``power = 1``: the same operations, the same bits."""
-    return math.sqrt(dx * dx + dy * dy)
+def _cost(dx, dy, power):
+    """:func:`otbench.transport.problem.pair_costs`: the same operations, the same bits."""
+    s = dx * dx + dy * dy
+    return math.sqrt(s) if power == 1 else s
 
 
 @_jit
@@ -41,7 +45,7 @@ def _cost_down(dx, dy, power):
     c = math.sqrt(s) if power == 1 else s
     if c > 0:
         c = c - c * COST_MARGIN
-        c = c - TINY_COST
+        c = c - (_TINY_1 if power == 1 else _TINY_2)
     return c
 
 
@@ -93,7 +97,7 @@ def _insert(vals, idx, k, r, j):
 
 
 @_jit
-def violations(x, y, u, v, tol, per_row, row_r, row_c, col_val, col_idx, offset):
+def violations(x, y, u, v, tol, per_row, row_r, row_c, col_val, col_idx, offset, power):
     """Pairs with ``C_ij - u_i - v_j < -tol``: the ``per_row`` worst of each row and of each column.
 
     Row picks go to ``row_r``/``row_c`` (room for ``x.shape[0] * per_row``);
@@ -112,7 +116,7 @@ def violations(x, y, u, v, tol, per_row, row_r, row_c, col_val, col_idx, offset)
         xi0, xi1, ui = x[i, 0], x[i, 1], u[i]
         k = 0
         for j in range(m):
-            r = _dist(xi0 - y[j, 0], xi1 - y[j, 1]) - ui - v[j]
+            r = _cost(xi0 - y[j, 0], xi1 - y[j, 1], power) - ui - v[j]
             if r < -tol:
                 if r < worst:
                     worst = r

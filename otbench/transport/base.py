@@ -17,11 +17,11 @@ import numpy as np
 from ..plugin import Plugin
 from ..errors import InputError, InputTypeError
 from .certificate import as_coo_parts, certify
-from .problem import TransportProblem
+from .problem import COSTS, TransportProblem
 from .result import TransportResult, gap_tolerance
 
-__all__ = ["TransportSolver", "Answer", "Support", "check_problem", "Clock", "finish", "DEFAULT_MEMORY_BYTES",
-           "within_memory"]
+__all__ = ["TransportSolver", "Answer", "Support", "check_problem", "check_cost_taken", "Clock", "finish",
+           "DEFAULT_MEMORY_BYTES", "within_memory"]
 
 #: Memory the dense exact solver may use by default (cost matrix and plan) before "exact" picks the shortlist.
 DEFAULT_MEMORY_BYTES = 2 * 2**30
@@ -70,7 +70,7 @@ class Support:
         self.cols = np.flatnonzero(full.b > 0)
         self.whole = len(self.rows) == full.n and len(self.cols) == full.m
         self.problem = full if self.whole else TransportProblem(
-            full.x[self.rows], full.a[self.rows], full.y[self.cols], full.b[self.cols])
+            full.x[self.rows], full.a[self.rows], full.y[self.cols], full.b[self.cols], cost=full.cost)
 
     def plan_in(self, plan: Any):
         """A plan of the full problem restricted to the support (a sparse plan, in the support's indices)."""
@@ -143,7 +143,8 @@ class TransportSolver(Plugin):
     A solver file defines ``Solver`` (or a list ``SOLVERS``) deriving from this
     class, with literal class attributes ``name`` (unique across both kinds),
     ``requirements`` (module names, checked without importing them), ``exact``,
-    ``parameters`` (defaults), ``sampling`` (for approximate solvers: the
+    ``costs`` (the problem costs it solves, of :data:`~otbench.transport.problem.COSTS`;
+    ``("euclidean",)`` unless it says more), ``parameters`` (defaults), ``sampling`` (for approximate solvers: the
     schedule a bench sweeps, e.g. ``{"epsilon": (...), "max_iter": (...)}``) and
     ``description``, and the methods :meth:`fits`, :meth:`check` and
     :meth:`_solve`. Heavy imports go inside methods.
@@ -159,6 +160,8 @@ class TransportSolver(Plugin):
     problem: ClassVar[str] = "transport"
     requirements: ClassVar[tuple[str, ...]] = ()
     exact: ClassVar[bool] = True
+    #: The costs (``TransportProblem.cost``) this solver takes; :meth:`solve` refuses the others.
+    costs: ClassVar[tuple[str, ...]] = ("euclidean",)
     parameters: ClassVar[dict[str, Any]] = {}
     sampling: ClassVar[dict[str, tuple]] = {}
     tolerance: ClassVar[float] = 0.0
@@ -179,7 +182,7 @@ class TransportSolver(Plugin):
 
     def solve(self, problem: TransportProblem, **params: Any) -> TransportResult:
         """Solve ``problem``; ``params`` override the instance's parameters for this call."""
-        check_problem(problem)
+        check_cost_taken(self, check_problem(problem))
         p = self._merge(params)
         self.check_schema(p)
         self.check(p)
@@ -201,6 +204,13 @@ def check_problem(problem: object) -> TransportProblem:
     if not isinstance(problem, TransportProblem):
         raise InputTypeError(f"problem must be a TransportProblem, got {type(problem).__name__}")
     return problem
+
+
+def check_cost_taken(solver: TransportSolver | type, problem: TransportProblem) -> None:
+    """An ``InputError`` naming the solver and the problem's cost unless ``solver.costs`` holds it."""
+    if problem.cost not in solver.costs:
+        raise InputError(f"solver {solver.name!r} cannot take cost {problem.cost!r} (it takes: "
+                         f"{', '.join(solver.costs)}; costs: {', '.join(COSTS)})")
 
 
 class Clock:

@@ -2,20 +2,35 @@
 
 W is the real number of :class:`~otbench.transport.problem.TransportProblem`:
 ``W = A * OT(a / A, b / B)`` with ``A``, ``B`` the exact sums of the stored
-masses and ``C_ij`` the exact Euclidean distance (``power = 1``) or its square
-(``power = 2``) of the stored coordinates. Both bounds below are theorems
-about that number, whatever the floating-point rounding of the computation.
+masses and ``C_ij`` the exact Euclidean distance (``problem.cost ==
+"euclidean"``, ``power = 1``: W1) or its square (``"sqeuclidean"``, ``power =
+2``: W2²) of the stored coordinates. Every function here reads the power from
+the problem (``problem.power``): there is no second argument that could
+disagree with it. Both bounds below are theorems about that number, whatever
+the floating-point rounding of the computation.
 
-Error analysis (``u = 2**-53``, round to nearest; the coordinate and mass
-limits of the problem rule out overflow):
+Error analysis (``u = 2**-53``, round to nearest):
 
-1. **Costs.** The computed cost ``c = fl(sqrt(fl(fl(dx)^2 + fl(dy)^2)))``
-   (:func:`~otbench.transport.problem.pair_costs`) is within ``3.01 u``
-   relative of ``C`` (``2.01 u`` for the square), except where a square
-   underflows, which moves it by at most ``3e-162`` absolute. So
-   ``c_lo = fl(fl(c - fl(c * 2**-49)) - 2**-500)`` (``0`` when ``c == 0``: then
-   ``C >= 0``) is ``<= C``, and ``c_hi = c + c * 2**-49`` (plus ``2**-500``
-   when ``c < 2**-400`` and the points differ) is ``>= C``.
+0. **No overflow.** Coordinates within ``1e150`` (Euclidean) or ``1e74``
+   (squared, :data:`~otbench.transport.problem.COORD_LIMITS`) make every
+   cost ``< 3e150`` resp. ``< 8e148`` (and ``dx * dx < 4e300``); masses
+   within ``1e150`` make every product of a mass and a cost ``< 3e300``
+   resp. ``< 8e298``. The centred potentials from c-transforms stay within
+   a few largest costs of each other, so the products of masses and
+   potentials in point 3, and the sums of up to ``1e7`` of them, stay finite.
+1. **Costs.** With ``dx = fl(x_0 - y_0)`` (relative error ``<= u``; exact
+   when subnormal), the computed square ``s = fl(fl(dx^2) + fl(dy^2))`` is
+   within ``4.01 u`` relative of the exact ``(x_0 - y_0)^2 + (x_1 - y_1)^2``
+   and the distance ``c = fl(sqrt(s))`` within ``3.01 u``
+   (:func:`~otbench.transport.problem.pair_costs`), except where a square
+   underflows: it then errs by at most ``2**-1075`` absolute, so ``s`` by
+   ``2**-1074`` and ``c`` by less than ``2**-536``. With the absolute margin
+   ``t = 2**-500`` (power 1) or ``2**-1060`` (power 2,
+   :data:`~otbench.transport.problem.TINY_COSTS`),
+   ``c_lo = fl(fl(c - fl(c * 2**-49)) - t)`` (``0`` when ``c == 0``: then
+   ``C >= 0``) is ``<= C``, and ``c_hi = c + c * 2**-49`` (plus ``t`` when
+   ``c < 2**-400`` and the points differ) is ``>= C``: ``2**-49 = 16 u``
+   covers the ``4.01 u`` and the margin's own rounding.
 2. **c-transforms** (:func:`c_transform_rows`, :func:`c_transform_cols`). Each
    difference ``r = fl(c_lo - v_j)`` is within ``u |r|`` of the exact one, so
    ``fl(r - fl(|r| * 2**-51)) <= c_lo - v_j <= C_ij - v_j`` (a subnormal
@@ -71,7 +86,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from .problem import COST_MARGIN, DIFF_MARGIN, TINY_COST, TransportProblem, pair_costs
+from .problem import COST_MARGIN, DIFF_MARGIN, TINY_COSTS, TransportProblem, pair_costs
 
 __all__ = [
     "Certificate",
@@ -114,7 +129,7 @@ def _costs_down(xs: np.ndarray, y: np.ndarray, power: int) -> np.ndarray:
     c = pair_costs(xs[:, None, 0] - y[None, :, 0], xs[:, None, 1] - y[None, :, 1], power)
     pos = c > 0
     c -= c * COST_MARGIN
-    np.subtract(c, TINY_COST, out=c, where=pos)
+    np.subtract(c, TINY_COSTS[power], out=c, where=pos)
     return c
 
 
@@ -160,14 +175,14 @@ def _transform_cols(x, y, u, power):
     return v
 
 
-def c_transform_rows(problem: TransportProblem, v: np.ndarray, *, power: int = 1) -> np.ndarray:
-    """``u_i = min_j (C_ij - v_j)`` rounded down: ``u_i + v_j <= C_ij`` exactly, for every pair."""
-    return _transform_rows(problem.x, problem.y, _check_potential("v", v, problem.m), power)
+def c_transform_rows(problem: TransportProblem, v: np.ndarray) -> np.ndarray:
+    """``u_i = min_j (C_ij - v_j)`` rounded down (``C`` the problem's cost): ``u_i + v_j <= C_ij`` exactly."""
+    return _transform_rows(problem.x, problem.y, _check_potential("v", v, problem.m), problem.power)
 
 
-def c_transform_cols(problem: TransportProblem, u: np.ndarray, *, power: int = 1) -> np.ndarray:
-    """``v_j = min_i (C_ij - u_i)`` rounded down: ``u_i + v_j <= C_ij`` exactly, for every pair."""
-    return _transform_cols(problem.x, problem.y, _check_potential("u", u, problem.n), power)
+def c_transform_cols(problem: TransportProblem, u: np.ndarray) -> np.ndarray:
+    """``v_j = min_i (C_ij - u_i)`` rounded down (``C`` the problem's cost): ``u_i + v_j <= C_ij`` exactly."""
+    return _transform_cols(problem.x, problem.y, _check_potential("u", u, problem.n), problem.power)
 
 
 def _check_potential(name: str, p: Any, k: int) -> np.ndarray:
@@ -191,7 +206,7 @@ def _centred(p: np.ndarray, w: np.ndarray) -> np.ndarray:
     return p - math.fsum((w * p).tolist()) / math.fsum(w.tolist())
 
 
-def feasible_potentials(problem: TransportProblem, u=None, v=None, *, power: int = 1) -> tuple[np.ndarray, np.ndarray]:
+def feasible_potentials(problem: TransportProblem, u=None, v=None) -> tuple[np.ndarray, np.ndarray]:
     """Exactly feasible duals (``u_i + v_j <= C_ij`` for every pair) from approximate ones.
 
     Between the points with mass: from ``v`` (preferred when both are given),
@@ -202,7 +217,7 @@ def feasible_potentials(problem: TransportProblem, u=None, v=None, *, power: int
     the caller gave for them is not used.
     """
     I, J = np.flatnonzero(problem.a > 0), np.flatnonzero(problem.b > 0)
-    x, y = problem.x[I], problem.y[J]
+    x, y, power = problem.x[I], problem.y[J], problem.power
     if v is None and u is not None:
         uI = _centred(_inert(_check_potential("u", u, problem.n)[I], problem.cost_scale), problem.a[I])
         vJ = _transform_cols(x, y, uI, power)
@@ -295,32 +310,32 @@ def _residual_bound(idx: np.ndarray, d: np.ndarray, target: np.ndarray) -> Fract
     return diff + summing
 
 
-def _largest_cost(problem: TransportProblem, power: int) -> Fraction:
+def _largest_cost(problem: TransportProblem) -> Fraction:
     """An upper bound on every cost between points with mass (the bounding box's diagonal)."""
     both = np.concatenate([problem.x[problem.a > 0], problem.y[problem.b > 0]])
     ext = both.max(axis=0) - both.min(axis=0)
     if not ext.any():  # every point with mass at one place: every such cost is exactly 0
         return Fraction(0)
-    c = float(pair_costs(ext[0], ext[1], power))
-    return Fraction(c) * (1 + Fraction(COST_MARGIN)) + Fraction(TINY_COST)
+    c = float(pair_costs(ext[0], ext[1], problem.power))
+    return Fraction(c) * (1 + Fraction(COST_MARGIN)) + Fraction(TINY_COSTS[problem.power])
 
 
-def upper_bound(problem: TransportProblem, plan: Any, *, power: int = 1) -> tuple[float, float]:
+def upper_bound(problem: TransportProblem, plan: Any) -> tuple[float, float]:
     """``(upper, estimate)`` for any plan ``>= 0``: ``W <= upper`` (error analysis, point 4), ``estimate``
     the plan's cost to rounding (compensated summation: an estimate, not a bound)."""
     r, c, d = as_coo_parts(plan)
     dx, dy = problem.x[r, 0] - problem.y[c, 0], problem.x[r, 1] - problem.y[c, 1]
-    cost = pair_costs(dx, dy, power)
+    cost = pair_costs(dx, dy, problem.power)
     estimate = math.fsum((d * cost).tolist())
     hi = cost + cost * COST_MARGIN
-    hi[(cost < 2.0**-400) & ((dx != 0) | (dy != 0))] += TINY_COST
+    hi[(cost < 2.0**-400) & ((dx != 0) | (dy != 0))] += TINY_COSTS[problem.power]
     prod = d * hi
     risky = int(np.count_nonzero((prod < _UNDERFLOW) & (d > 0) & (hi > 0)))
     bound = Fraction(math.fsum(prod.tolist())) * (1 + 4 * Fraction(UNIT)) + risky * Fraction(2.0**-1070)
     totals = abs(Fraction(math.fsum(np.concatenate([problem.a, -problem.b]).tolist()))) * (1 + Fraction(UNIT))
     residual = _residual_bound(r, d, problem.a) + _residual_bound(c, d, problem.b) + totals
     if residual != 0:
-        bound += 2 * _largest_cost(problem, power) * residual
+        bound += 2 * _largest_cost(problem) * residual
     return _up(bound), estimate
 
 
@@ -409,8 +424,7 @@ class Certificate:
     cost: float = math.inf
 
 
-def certify(problem: TransportProblem, plan: Any = None, potentials=None, *, round_plan: bool = True,
-            power: int = 1) -> Certificate:
+def certify(problem: TransportProblem, plan: Any = None, potentials=None, *, round_plan: bool = True) -> Certificate:
     """Certified bounds from an (approximate) plan and (approximate) potentials.
 
     Parameters
@@ -424,8 +438,8 @@ def certify(problem: TransportProblem, plan: Any = None, potentials=None, *, rou
         (:func:`feasible_potentials`). Without any, ``lower = -inf``.
     round_plan : bool
         Round the plan onto the marginals (the bound holds either way; rounding makes it tight).
-    power : int
-        1: the Euclidean cost (W1); 2: its square.
+
+    The cost is the problem's (``problem.cost``: W1 or W2²).
 
     Returns
     -------
@@ -437,7 +451,7 @@ def certify(problem: TransportProblem, plan: Any = None, potentials=None, *, rou
     t0 = time.perf_counter()
     lower, upper, cost, pots, coo, err = -math.inf, math.inf, math.inf, None, None, math.nan
     if potentials is not None and (potentials[0] is not None or potentials[1] is not None):
-        pots = feasible_potentials(problem, *potentials, power=power)
+        pots = feasible_potentials(problem, *potentials)
         lower = max(dual_value(problem, *pots), 0.0)  # (every cost is >= 0, so W >= 0)
     if plan is not None:
         if round_plan:
@@ -445,7 +459,7 @@ def certify(problem: TransportProblem, plan: Any = None, potentials=None, *, rou
         else:
             r, c, d = as_coo_parts(plan)
             coo, err = sp.coo_array((d, (r, c)), shape=(problem.n, problem.m)), 0.0
-        upper, cost = upper_bound(problem, coo, power=power)
+        upper, cost = upper_bound(problem, coo)
     return Certificate(lower, upper, coo, pots, err, time.perf_counter() - t0, cost)
 
 
@@ -524,7 +538,7 @@ def _violations_compiled(k, problem, u, v, tol, per_row):
     for start in range(0, problem.n, step):
         stop = min(problem.n, start + step)
         cnt, w = k.violations(problem.x[start:stop], problem.y, u[start:stop], v, float(tol), int(per_row),
-                              rr, cc, col_val, col_idx, start)
+                              rr, cc, col_val, col_idx, start, problem.power)
         worst = min(worst, w)
         if cnt:
             out_r.append(rr[:cnt] + start)

@@ -1,7 +1,7 @@
 """Coarse grids for the shortlist solvers: a first shortlist of arcs from an exact solve on binned points.
 
-Used by the W1 shortlist solver (``solvers/transport/shortlist.py``, ``init = "multiscale"``) and the W2
-shortlist of :mod:`otbench.compare.w2` (``power = 2``). They only choose arcs to start from: the values
+Used by the shortlist solver (``solvers/transport/shortlist.py``, ``init = "multiscale"``), with the
+problem's cost (W1 or W2²). They only choose arcs to start from: the values
 are certified by each solver's all-pairs dual check.
 """
 
@@ -49,7 +49,7 @@ def cell_members(label: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     return order, np.searchsorted(label[order], np.arange(k + 1))
 
 
-def multiscale_arcs(p: TransportProblem, cells: int, max_arcs: int, power: int = 1) -> np.ndarray:
+def multiscale_arcs(p: TransportProblem, cells: int, max_arcs: int, power: int | None = None) -> np.ndarray:
     """Arc keys from a coarse exact solve: every pair of points whose cells the coarse plan connects.
 
     Both measures are coarsened onto grids of about ``cells`` occupied cells
@@ -58,11 +58,12 @@ def multiscale_arcs(p: TransportProblem, cells: int, max_arcs: int, power: int =
     that ships to ``j``'s cell joins the shortlist (at most ``max_arcs``: the
     coarse arcs carrying the most mass first). The coarse cost is the
     distance to the power ``power`` (1: W1's cost; 2: W2's squared
-    distance). A heuristic, like the kNN arcs: exactness comes from the
+    distance; ``None``: the problem's own, ``p.power``). A heuristic, like the kNN arcs: exactness comes from the
     all-pairs dual check afterwards.
     """
     import ot
 
+    power = p.power if power is None else power
     if power not in (1, 2):
         raise InputError(f"power must be 1 or 2, got {power!r}")
     cx, ca, lx = grid_cells(p.x, p.a, min(cells, p.n))

@@ -1,15 +1,20 @@
-"""The transport problem between two weighted point sets in the plane (eq. 1, p = 1).
+"""The transport problem between two weighted point sets in the plane (eq. 1).
 
 .. math::
 
-    W(\\mu, \\nu) = \\min_{\\pi \\ge 0} \\sum_{i,j} \\pi_{ij} \\lVert x_i - y_j \\rVert
+    W(\\mu, \\nu) = \\min_{\\pi \\ge 0} \\sum_{i,j} \\pi_{ij} \\lVert x_i - y_j \\rVert^p
     \\quad \\text{s.t.} \\quad \\sum_j \\pi_{ij} = a_i,\\ \\sum_i \\pi_{ij} = b_j
 
-The cost is always the Euclidean distance (Wasserstein-1), computed everywhere (numpy, the
-numba kernels, the certificates) by one formula, :func:`pair_costs`:
-``sqrt(dx * dx + dy * dy)`` with ``dx = x_0 - y_0``, ``dy = x_1 - y_1``. Coordinates are
-limited to ``|x| <= 1e150`` (:data:`COORD_LIMIT`) so that ``dx * dx`` cannot overflow;
-the certificates (:mod:`otbench.transport.certificate`) bound the formula's rounding.
+The cost (:data:`COSTS`) is the Euclidean distance (``cost="euclidean"``, ``p = 1``: the value is
+W1) or its square (``cost="sqeuclidean"``, ``p = 2``: the value is the OT cost W2², and W2 its
+square root), computed everywhere (numpy, the numba kernels, the certificates) by one formula,
+:func:`pair_costs`: ``sqrt(dx * dx + dy * dy)`` or ``dx * dx + dy * dy`` with ``dx = x_0 - y_0``,
+``dy = x_1 - y_1``. Coordinates are limited to ``|x| <= 1e150`` for the Euclidean cost and
+``|x| <= 1e74`` for the squared one (:data:`COORD_LIMITS`), masses to ``1e150``
+(:data:`MASS_LIMIT`): every cost is then below ``3e150`` resp. ``8e148``, every product of a
+mass and a cost (or a potential, which the c-transforms keep within a few costs) below about
+``1e301`` resp. ``1e299``, and sums of up to ``1e7`` of them stay finite. The certificates
+(:mod:`otbench.transport.certificate`) bound the formula's rounding.
 """
 
 from __future__ import annotations
@@ -20,13 +25,24 @@ import numpy as np
 
 from ..errors import InputError, InputTypeError
 
-__all__ = ["TransportProblem", "TOTAL_RTOL", "COORD_LIMIT", "MASS_LIMIT", "COST_MARGIN", "DIFF_MARGIN", "TINY_COST",
-           "pair_costs", "cost_between"]
+__all__ = ["TransportProblem", "COSTS", "POWERS", "QUANTITIES", "TOTAL_RTOL", "COORD_LIMIT", "COORD_LIMITS",
+           "MASS_LIMIT", "COST_MARGIN", "DIFF_MARGIN", "TINY_COST", "TINY_COSTS", "pair_costs", "cost_between",
+           "check_cost"]
+
+#: The costs a problem may have, in order: the Euclidean distance (W1) and its square (W2²).
+COSTS = ("euclidean", "sqeuclidean")
+#: The power of the distance of each cost.
+POWERS = {"euclidean": 1, "sqeuclidean": 2}
+#: What the optimal value of each cost is (``TransportResult.quantity``).
+QUANTITIES = {"euclidean": "W1", "sqeuclidean": "W2^2"}
 
 #: Totals of ``a`` and ``b`` may differ by this much (relative) and no more.
 TOTAL_RTOL = 1e-9
-#: Largest accepted ``|coordinate|``: squares of differences stay below the float range.
+#: Largest accepted ``|coordinate|`` for the Euclidean cost: squares of differences stay below the float range.
 COORD_LIMIT = 1e150
+#: Largest accepted ``|coordinate|`` per cost: the squared cost of two points within ``1e74`` is below
+#: ``8e148``, so that a mass (``<= 1e150``) times a cost or a potential stays below ``1e299`` (module notes).
+COORD_LIMITS = {"euclidean": COORD_LIMIT, "sqeuclidean": 1e74}
 #: Largest accepted mass: the certificates' exact products of masses and potentials stay in range.
 MASS_LIMIT = 1e150
 #: The certificates' margins on :func:`pair_costs` (error analysis of :mod:`otbench.transport.certificate`,
@@ -36,6 +52,16 @@ MASS_LIMIT = 1e150
 COST_MARGIN = 2.0**-49
 DIFF_MARGIN = 2.0**-51
 TINY_COST = 2.0**-500
+#: The absolute margin per power: an underflowed square errs by at most ``2**-1075`` (a half subnormal ulp),
+#: so the squared cost errs by at most ``2**-1074`` absolute, the distance by its square root ``< 2**-536``.
+TINY_COSTS = {1: TINY_COST, 2: 2.0**-1060}
+
+
+def check_cost(cost: object) -> str:
+    """``cost`` itself if it is one of :data:`COSTS`, else an ``InputError`` naming the field and the allowed values."""
+    if not isinstance(cost, str) or cost not in COSTS:
+        raise InputError(f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
+    return cost
 
 
 def pair_costs(dx, dy, power: int = 1):
@@ -57,7 +83,7 @@ def cost_between(x: np.ndarray, y: np.ndarray, power: int = 1) -> np.ndarray:
     return pair_costs(x[:, None, 0] - y[None, :, 0], x[:, None, 1] - y[None, :, 1], power)
 
 
-def _points(name: str, value: object) -> np.ndarray:
+def _points(name: str, value: object, cost: str = "euclidean") -> np.ndarray:
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -66,8 +92,9 @@ def _points(name: str, value: object) -> np.ndarray:
         raise InputError(f"{name} must have shape (k, 2) with k >= 1, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} must be finite (no NaN or inf)")
-    if np.any(np.abs(arr) > COORD_LIMIT):
-        raise InputError(f"{name} must have coordinates within [-{COORD_LIMIT:g}, {COORD_LIMIT:g}], "
+    limit = COORD_LIMITS[cost]
+    if np.any(np.abs(arr) > limit):
+        raise InputError(f"{name} must have coordinates within [-{limit:g}, {limit:g}] (cost {cost}), "
                          f"got {float(np.abs(arr).max())!r}")
     return np.ascontiguousarray(arr)
 
@@ -116,22 +143,30 @@ class TransportProblem:
         ``1e-9`` (:data:`TOTAL_RTOL`); a larger difference is an error, never
         rescaled. Within it, ``b`` is multiplied by ``a.sum() / b.sum()`` (a
         rounding-level change) so that the LP is exactly balanced.
+    cost : {"euclidean", "sqeuclidean"}
+        The cost of a pair (keyword): ``||x_i - y_j||`` (the value is W1) or
+        ``||x_i - y_j||**2`` (the value is W2², the OT cost; W2 is its square
+        root). :attr:`power` is 1 or 2.
 
     Raises
     ------
     ValueError, TypeError
         Naming the field and the allowed range: wrong shapes, NaN or inf,
-        negative masses, a zero total, totals that differ.
+        negative masses, a zero total, totals that differ, an unknown cost,
+        coordinates outside the cost's limit.
 
     Notes
     -----
-    Arrays are copied and made read-only. ``cost_scale`` is the diagonal of the
-    bounding box of the points that carry mass: an upper bound on every cost
-    ``||x_i - y_j||`` between them (1.0 when they all coincide); points of zero
-    mass do not count (a far point of zero mass changes neither W nor the
-    scale). Entropic solvers take ``epsilon`` relative to it. Coordinates must
-    lie within ``[-1e150, 1e150]`` (:data:`COORD_LIMIT`), masses within
-    ``[0, 1e150]`` (:data:`MASS_LIMIT`).
+    Arrays are copied and made read-only. ``diameter`` is the diagonal of the
+    bounding box of the points that carry mass (1.0 when they all coincide) and
+    ``cost_scale = diameter ** power``: an upper bound on every cost between
+    points with mass (to rounding); points of zero mass do not count (a far
+    point of zero mass changes neither W nor the scale). Entropic solvers take
+    ``epsilon`` relative to it, and potentials of :meth:`normalized` scale by
+    it. Coordinates must lie within ``[-1e150, 1e150]`` (Euclidean) or
+    ``[-1e74, 1e74]`` (squared Euclidean, :data:`COORD_LIMITS`), masses within
+    ``[0, 1e150]`` (:data:`MASS_LIMIT`): the certificates' products of masses
+    and costs or potentials then stay in the float range.
 
     W is defined exactly, as a real number: with ``A = sum(a)`` and ``B =
     sum(b)`` summed exactly, ``W = A * OT(a / A, b / B)``; when the stored
@@ -144,11 +179,14 @@ class TransportProblem:
     a: np.ndarray
     y: np.ndarray
     b: np.ndarray
+    cost: str = field(default="euclidean", kw_only=True)
     cost_scale: float = field(init=False)
+    diameter: float = field(init=False)
 
     def __post_init__(self) -> None:
-        x = _points("x", self.x)
-        y = _points("y", self.y)
+        cost = check_cost(self.cost)
+        x = _points("x", self.x, cost)
+        y = _points("y", self.y, cost)
         a = _masses("a", self.a, len(x), "x")
         b = _masses("b", self.b, len(y), "y")
         sa, sb = float(a.sum()), float(b.sum())
@@ -163,18 +201,31 @@ class TransportProblem:
             b = b * (sa / sb)
         lo, hi = _massive_box(x, a, y, b)
         diam = float(pair_costs(hi[0] - lo[0], hi[1] - lo[1]))
+        diam = diam if diam > 0 else 1.0
         for name, arr in (("x", x), ("a", a), ("y", y), ("b", b)):
             object.__setattr__(self, name, _readonly(arr))
-        object.__setattr__(self, "cost_scale", diam if diam > 0 else 1.0)
+        object.__setattr__(self, "diameter", diam)
+        object.__setattr__(self, "cost_scale", diam ** POWERS[cost])
 
     @classmethod
-    def from_arrays(cls, x, a, y, b) -> TransportProblem:
+    def from_arrays(cls, x, a, y, b, *, cost: str = "euclidean") -> TransportProblem:
         """A problem from array-likes; ``a`` or ``b`` ``None`` means uniform masses of total 1."""
-        x = _points("x", x)
-        y = _points("y", y)
+        cost = check_cost(cost)
+        x = _points("x", x, cost)
+        y = _points("y", y, cost)
         a = np.full(len(x), 1.0 / len(x)) if a is None else a
         b = np.full(len(y), 1.0 / len(y)) if b is None else b
-        return cls(x, a, y, b)
+        return cls(x, a, y, b, cost=cost)
+
+    @property
+    def power(self) -> int:
+        """The power of the distance in the cost: 1 (``"euclidean"``) or 2 (``"sqeuclidean"``)."""
+        return POWERS[self.cost]
+
+    @property
+    def quantity(self) -> str:
+        """What the optimal value is: ``"W1"`` or ``"W2^2"`` (:data:`QUANTITIES`)."""
+        return QUANTITIES[self.cost]
 
     @property
     def n(self) -> int:
@@ -192,26 +243,31 @@ class TransportProblem:
         return float(self.a.sum())
 
     def cost_rows(self, rows: slice | np.ndarray = slice(None)) -> np.ndarray:
-        """Distances from ``x[rows]`` to every ``y`` (:func:`pair_costs`): shape ``(len(rows), m)``."""
-        return cost_between(self.x[rows], self.y)
+        """Costs from ``x[rows]`` to every ``y`` (:func:`pair_costs` with :attr:`power`): shape ``(len(rows), m)``."""
+        return cost_between(self.x[rows], self.y, self.power)
 
     def cost_matrix(self) -> np.ndarray:
-        """The dense cost matrix ``C_ij = ||x_i - y_j||`` (``8 n m`` bytes)."""
+        """The dense cost matrix ``C_ij = ||x_i - y_j||**power`` (``8 n m`` bytes)."""
         return self.cost_rows()
 
-    def normalized(self) -> TransportProblem:
-        """The same problem in units where ``cost_scale = 1`` and ``total = 1``.
+    def with_cost(self, cost: str) -> TransportProblem:
+        """The same measures with another cost (``"euclidean"`` or ``"sqeuclidean"``)."""
+        return TransportProblem(self.x, self.a, self.y, self.b, cost=cost)
 
-        Points are shifted to the corner of the bounding box of the points with mass and divided by
-        ``cost_scale``, masses divided by ``total``: solvers with absolute
-        tolerances (POT's network simplex among them) then behave the same at
-        every scale. A plan of the normalized problem times ``total``, and its
-        potentials times ``cost_scale``, answer this one.
+    def normalized(self) -> TransportProblem:
+        """The same problem (same cost) in units where ``cost_scale = 1`` and ``total = 1``.
+
+        Points are shifted to the corner of the bounding box of the points with
+        mass and divided by ``diameter``, masses divided by ``total``: solvers
+        with absolute tolerances (POT's network simplex among them) then behave
+        the same at every scale. A plan of the normalized problem times
+        ``total``, and its potentials (and value per unit mass) times
+        ``cost_scale`` (``diameter ** power``), answer this one.
         """
         lo, _ = _massive_box(self.x, self.a, self.y, self.b)
-        s, t = self.cost_scale, self.total
-        return TransportProblem((self.x - lo) / s, self.a / t, (self.y - lo) / s, self.b / t)
+        s, t = self.diameter, self.total
+        return TransportProblem((self.x - lo) / s, self.a / t, (self.y - lo) / s, self.b / t, cost=self.cost)
 
     def swapped(self) -> TransportProblem:
-        """The same problem with sources and targets exchanged (same W)."""
-        return TransportProblem(self.y, self.b, self.x, self.a)
+        """The same problem (same cost) with sources and targets exchanged (same W)."""
+        return TransportProblem(self.y, self.b, self.x, self.a, cost=self.cost)

@@ -8,7 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import InputError, InputTypeError
-from .base import DEFAULT_MEMORY_BYTES, TransportSolver, check_problem, finish  # noqa: F401  (the contract lived here first)
+from .base import DEFAULT_MEMORY_BYTES, TransportSolver, check_cost_taken, check_problem, finish  # noqa: F401  (the contract lived here first)
 from .problem import TransportProblem
 from .result import TransportResult
 
@@ -47,7 +47,7 @@ def pick_exact(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY_B
 
 def solve(problem: TransportProblem, solver: str | TransportSolver = "exact", /, *,
           memory_bytes: float = DEFAULT_MEMORY_BYTES, **params: Any) -> TransportResult:
-    """W (eq. 1) of ``problem`` with a certified interval.
+    """W (eq. 1) of ``problem``, for its cost (W1 or W2², ``problem.cost``), with a certified interval.
 
     Parameters
     ----------
@@ -66,9 +66,16 @@ def solve(problem: TransportProblem, solver: str | TransportSolver = "exact", /,
     Returns
     -------
     TransportResult
+
+    Raises
+    ------
+    ValueError
+        One line naming the solver and the cost when the solver cannot take ``problem.cost``
+        (its ``costs``), before any work.
     """
     check_problem(problem)
     if solver == "exact":
         solver = pick_exact(problem, memory_bytes)
     obj = _instance(solver, params)
+    check_cost_taken(obj, problem)
     return obj.solve(problem, **params)

@@ -23,6 +23,7 @@ class Solver(TransportSolver):
     name = "my-transport-solver"  # what --solver takes (unique across both kinds)
     requirements = ()  # importable module names, e.g. ("ot",)
     exact = False  # does it return W itself (then "optimal" is expected), or an approximation?
+    costs = ("euclidean", "sqeuclidean")  # the TransportProblem.cost values it takes (default: euclidean only)
     schema = {
         "order": Param("x", "choice", "the axis the points are sorted along before the corner rule",
                        choices=("x", "y")),

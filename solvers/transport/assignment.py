@@ -9,6 +9,7 @@ import numpy as np
 from otbench.plugin import Param, defaults
 from otbench.errors import InputError
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
+from otbench.transport.problem import COSTS
 
 #: Masses count as uniform when they differ by at most this, relative to the largest.
 UNIFORM_RTOL = 1e-12
@@ -49,6 +50,7 @@ class Solver(TransportSolver):
     name = "assignment"
     requirements = ("scipy",)
     exact = True
+    costs = COSTS  # the cost matrix of the problem's cost: W1 or W2²
     schema = {
         "max_dual_rounds": Param(100_000, "int", "Bellman-Ford rounds for the duals", low=1, high=2**62),
         "time_limit": Param(600.0, "float", "seconds for the duals", low=0, open_low=True),

@@ -6,6 +6,7 @@ import numpy as np
 
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
+from otbench.transport.problem import COSTS
 
 
 #: Peak resident bytes per pair of a dense solve, measured: 40.2, 40.8 and 41.0 B at 1500^2, 3000^2, 5000^2 pairs
@@ -26,6 +27,7 @@ class Solver(TransportSolver):
     name = "emd"
     requirements = ("ot",)
     exact = True
+    costs = COSTS  # the cost matrix of the problem's cost: W1 or W2²
     schema = {
         "max_iter": Param(100_000_000, "int", "network simplex iterations (POT's numItermax)", low=1, high=2**62),
         "potentials_init": Param(None, "value", "(u, v) to start the simplex from, in the problem's units"),

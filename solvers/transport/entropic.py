@@ -1,7 +1,8 @@
 """The entropic family (POT): Sinkhorn in the log domain, epsilon-scaling, Greenkhorn, Screenkhorn.
 
-Each solves the entropic problem at ``epsilon`` *relative to the cost scale*
-(the problem is solved in units where ``cost_scale = 1`` and ``total = 1``)
+Each solves the entropic problem of the problem's cost (``|x - y|`` or
+``|x - y|^2``) at ``epsilon`` *relative to the cost scale* (``diameter`` or
+``diameter**2``: the problem is solved in units where ``cost_scale = 1`` and ``total = 1``)
 within an iteration budget, then certifies what it found: the plan, rounded
 onto the marginals (Altschuler-Weed-Rigollet), gives ``upper``; the dual
 potentials ``epsilon * log(scaling)``, made feasible by c-transforms, give
@@ -17,6 +18,7 @@ import numpy as np
 
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
+from otbench.transport.problem import COSTS
 
 SAMPLING = {"epsilon": (1e-1, 3e-2, 1e-2, 3e-3, 1e-3), "max_iter": (10, 100, 1000, 10000)}
 
@@ -31,6 +33,7 @@ class _Entropic(TransportSolver):
 
     exact = False
     requirements = ("ot",)
+    costs = COSTS  # the Gibbs kernel of the problem's cost matrix (W1 or W2²)
     sampling = SAMPLING
     schema = {
         "epsilon": Param(1e-2, "float", "entropic regularisation, relative to the cost scale", low=0, open_low=True),

@@ -6,6 +6,7 @@ import numpy as np
 
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
+from otbench.transport.problem import COSTS
 
 
 def _lp_fits(problem, memory_bytes, per_var: int):
@@ -34,6 +35,7 @@ class HighsOT(TransportSolver):
     name = "highs-ot"
     requirements = ("highspy",)
     exact = True
+    costs = COSTS  # the cost matrix of the problem's cost: W1 or W2²
     schema = {
         "time_limit": Param(600.0, "float", "seconds (HiGHS's time_limit)", low=0, open_low=True),
         "solver": Param("simplex", "choice", "HiGHS's solver option", choices=("simplex", "ipm", "pdlp", "choose")),
@@ -91,6 +93,7 @@ class ClarabelOT(TransportSolver):
     name = "clarabel-ot"
     requirements = ("clarabel",)
     exact = True
+    costs = COSTS  # the cost matrix of the problem's cost: W1 or W2²
     schema = {
         "time_limit": Param(600.0, "float", "seconds (Clarabel's time_limit)", low=0, open_low=True),
         "tol": Param(1e-12, "float", "Clarabel's gap and feasibility tolerances", low=0, high=1, open_low=True,

@@ -8,7 +8,7 @@ import numpy as np
 
 from otbench.transport.certificate import certify, northwest_corner, reduced_cost_violations
 from otbench.transport.coarse import grid_cells, multiscale_arcs  # noqa: F401  (grid_cells: used by the tests)
-from otbench.transport.problem import TransportProblem, pair_costs
+from otbench.transport.problem import COSTS, TransportProblem, pair_costs
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, TransportSolver, within_memory
 from otbench.transport.result import OPTIMAL_RTOL
@@ -87,7 +87,7 @@ def _sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int, warm=None)
     import scipy.sparse as sp
 
     i, j = np.divmod(keys, p.m)
-    cost = pair_costs(p.x[i, 0] - p.y[j, 0], p.x[i, 1] - p.y[j, 1])
+    cost = pair_costs(p.x[i, 0] - p.y[j, 0], p.x[i, 1] - p.y[j, 1], p.power)
     cost = np.maximum(cost, np.finfo(float).tiny)  # an explicit zero would drop the arc
     emd_c_sparse, check_result = _warm_entry() if warm is not None else (None, None)
     if emd_c_sparse is None:
@@ -158,9 +158,9 @@ def _coarsen_big(p: TransportProblem, target: int, big_y: bool) -> TransportProb
     """``p`` with ``y`` (``big_y``, else ``x``) binned onto about ``target`` grid cells (masses summed)."""
     if big_y:
         cy, cb, _ = grid_cells(p.y, p.b, min(target, p.m))
-        return TransportProblem(p.x, p.a, cy, cb * (p.a.sum() / cb.sum()))
+        return TransportProblem(p.x, p.a, cy, cb * (p.a.sum() / cb.sum()), cost=p.cost)
     cx, ca, _ = grid_cells(p.x, p.a, min(target, p.n))
-    return TransportProblem(cx, ca * (p.b.sum() / ca.sum()), p.y, p.b)
+    return TransportProblem(cx, ca * (p.b.sum() / ca.sum()), p.y, p.b, cost=p.cost)
 
 
 def _transfer(q: TransportProblem, small_pot: np.ndarray, big_y: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -261,7 +261,7 @@ def _rounds(q: TransportProblem, keys: np.ndarray, warm, par, clock, tol: float,
 
 
 class Solver(TransportSolver):
-    """Exact W by ``ot.emd`` on a sparse shortlist of arcs (no dense matrix).
+    """Exact W (W1 or W2², the problem's cost) by ``ot.emd`` on a sparse shortlist of arcs (no dense matrix).
 
     1. Shortlist: each point's ``k`` nearest partners from both sides, the full
        rows of heavy points (mass above what their ``k`` nearest partners hold),
@@ -308,6 +308,7 @@ class Solver(TransportSolver):
     name = "emd-shortlist"
     requirements = ("ot", "scipy")
     exact = True
+    costs = COSTS  # the problem's cost on the arcs, in the all-pairs check and in the coarse solves
     schema = {
         "k": Param(20, "int", "nearest partners per point in the first shortlist (and per level)", low=1, high=10**6),
         "add_per_row": Param(20, "int", "violated arcs added per row and column per round", low=1, high=10**6),
