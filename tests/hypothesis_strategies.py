@@ -493,9 +493,14 @@ def validate_argv(draw) -> list[str]:
 # -- transport problems (otbench.transport) ---------------------------------
 
 
+#: The transport costs the strategies draw from (``TransportProblem.cost``): each draw picks one, so the
+#: example budget of a test is split between them, not doubled.
+TRANSPORT_COSTS = ("euclidean", "sqeuclidean")
+
+
 @st.composite
-def transport_problems(draw, *, max_points: int = 12, min_points: int = 1):
-    """A small :class:`~otbench.transport.TransportProblem`, adversarial on purpose.
+def transport_problems(draw, *, max_points: int = 12, min_points: int = 1, costs=TRANSPORT_COSTS):
+    """A small :class:`~otbench.transport.TransportProblem`, adversarial on purpose, of a cost drawn from ``costs``.
 
     Sizes ``min_points .. max_points`` a side (a single point included);
     coordinates on an integer grid (exact ties, duplicates) or continuous,
@@ -536,7 +541,7 @@ def transport_problems(draw, *, max_points: int = 12, min_points: int = 1):
     a, b = masses(n), masses(m)
     a = a * (total / a.sum())
     b = b * (a.sum() / b.sum())
-    return TransportProblem(x, a, y, b)
+    return TransportProblem(x, a, y, b, cost=draw(st.sampled_from(costs)))
 
 
 # -- adversarial transport instances (issue 22) ------------------------------
@@ -552,26 +557,32 @@ MAX_COORD = 1e12
 
 @dataclasses.dataclass(frozen=True)
 class TransportInstance:
-    """``x`` (n, 2), ``a`` (n,), ``y`` (m, 2), ``b`` (m,) as given, and the family that drew them."""
+    """``x`` (n, 2), ``a`` (n,), ``y`` (m, 2), ``b`` (m,) as given, the family that drew them, and the cost."""
 
     x: np.ndarray
     a: np.ndarray
     y: np.ndarray
     b: np.ndarray
     family: str
+    cost: str = "euclidean"
+
+    @property
+    def power(self) -> int:
+        """1 for the Euclidean cost, 2 for the squared one (the oracle's ``power``)."""
+        return 2 if self.cost == "sqeuclidean" else 1
 
     def problem(self):
-        """The :class:`~otbench.transport.TransportProblem` of these arrays."""
+        """The :class:`~otbench.transport.TransportProblem` of these arrays, with this cost."""
         from otbench.transport import TransportProblem
 
-        return TransportProblem(self.x, self.a, self.y, self.b)
+        return TransportProblem(self.x, self.a, self.y, self.b, cost=self.cost)
 
     def __repr__(self) -> str:  # exact, copy-pasteable (hypothesis prints the falsifying example with it)
         def arr(v):
             return "np.array(" + repr(np.asarray(v).tolist()) + ")"
 
         return (f"TransportInstance(x={arr(self.x)}, a={arr(self.a)}, y={arr(self.y)}, b={arr(self.b)}, "
-                f"family={self.family!r})")
+                f"family={self.family!r}, cost={self.cost!r})")
 
 
 def _sizes(draw, max_points: int) -> tuple[int, int]:
@@ -756,16 +767,22 @@ def single_point_instances(draw, *, max_points: int = 6):
     return TransportInstance(_clip(x), a, _clip(y), b, "single-point")
 
 
-def adversarial_transport_instances(*, max_points: int = 6) -> st.SearchStrategy[TransportInstance]:
-    """Every adversarial family above (issue 22), at most ``max_points`` points a side."""
-    return st.one_of(
+def with_costs(instances: st.SearchStrategy[TransportInstance],
+               costs=TRANSPORT_COSTS) -> st.SearchStrategy[TransportInstance]:
+    """``instances`` with a cost drawn from ``costs`` for each (one cost per draw: the budget is split)."""
+    return st.builds(lambda inst, cost: dataclasses.replace(inst, cost=cost), instances, st.sampled_from(costs))
+
+
+def adversarial_transport_instances(*, max_points: int = 6, costs=TRANSPORT_COSTS) -> st.SearchStrategy[TransportInstance]:
+    """Every adversarial family above (issue 22), at most ``max_points`` points a side, a cost from ``costs``."""
+    return with_costs(st.one_of(
         far_zero_mass_instances(max_points=max_points),
         near_duplicate_instances(max_points=max_points),
         last_bit_total_instances(max_points=max_points),
         mixed_scale_instances(max_points=max_points),
         tie_instances(max_points=max_points),
         single_point_instances(max_points=max_points),
-    )
+    ), costs)
 
 
 def entropic_parameters(*, max_iter_high: int = 1000) -> st.SearchStrategy[dict]:
@@ -786,7 +803,7 @@ def shifted_potentials(draw, instance: TransportInstance):
     loose: a solver must repair it). ``|s|`` up to 1e12."""
     from transport_oracle import exact_w
 
-    r = exact_w(instance.x, instance.a, instance.y, instance.b)
+    r = exact_w(instance.x, instance.a, instance.y, instance.b, power=instance.power)
     u = np.array([float(t) for t in r.u])
     v = np.array([float(t) for t in r.v])
     s = draw(st.one_of(st.sampled_from([1e12, -1e12, 1e9, -1e9]),
@@ -803,11 +820,11 @@ def _uniform_square(inst: TransportInstance) -> TransportInstance:
     """The first ``min(n, m)`` points of each side with uniform masses (total ``sum a``): an assignment problem."""
     k = min(len(inst.x), len(inst.y))
     w = np.full(k, float(inst.a.sum()) / k)
-    return TransportInstance(inst.x[:k], w, inst.y[:k], w.copy(), inst.family + "/square")
+    return TransportInstance(inst.x[:k], w, inst.y[:k], w.copy(), inst.family + "/square", inst.cost)
 
 
 def assignment_instances(*, max_points: int = 6) -> st.SearchStrategy[TransportInstance]:
     """Adversarial instances an assignment solver takes (n == m, uniform masses): the near-duplicate family
     and every other family cut to a square with uniform masses."""
-    return st.one_of(near_duplicate_instances(max_points=max_points),
+    return st.one_of(with_costs(near_duplicate_instances(max_points=max_points)),
                      adversarial_transport_instances(max_points=max_points).map(_uniform_square))

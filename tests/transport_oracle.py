@@ -1,8 +1,8 @@
 """An independent, exact W for small transport instances (test oracle; imports nothing of otbench).
 
-The problem (eq. 1 with the Euclidean cost, points in the plane)::
+The problem (eq. 1 with the Euclidean cost, ``power = 1``, or its square, ``power = 2``; points in the plane)::
 
-    W = min  sum_ij pi_ij ||x_i - y_j||   s.t.  pi >= 0,  pi 1 = a,  pi^T 1 = b'
+    W = min  sum_ij pi_ij ||x_i - y_j||^power   s.t.  pi >= 0,  pi 1 = a,  pi^T 1 = b'
 
 Which W
 -------
@@ -22,7 +22,10 @@ How it is exact
   root: ``C_ij <= 2^K ||x_i - y_j|| < C_ij + 1``), and ``K`` is chosen so that the
   smallest non-zero cost has ``C_ij >= 2^PRECISION_BITS`` (200 bits, about 60
   significant digits). A cost is exact (``C_ij^2 == S_ij 4^K``) whenever the
-  distance is a dyadic rational, zero costs included.
+  distance is a dyadic rational, zero costs included. The squared cost
+  (``power = 2``) is ``S_ij`` itself: with the largest exponent ``E`` of the
+  ``S_ij = num / 2^e``, ``C_ij = num * 2^(E - e)`` is an exact integer, and W is
+  exact (radius 0).
 * Masses: scaled to integers by a common power of two; the LP is solved with
   supplies ``a_i * B`` and demands ``b_j * A`` (integers with equal totals ``A B``),
   so every flow of a basic solution is an integer (total unimodularity) and the
@@ -175,15 +178,18 @@ def _mass(name, w, k) -> list[Fraction]:
     return out
 
 
-def _integer_costs(xs, ys):
-    """``(C, exact, K)``: integer costs ``C[i][j] = floor(2^K ||x_i - y_j||)``, whether each is exact."""
-    sq = []  # (numerator, exponent) of S_ij = num / 2^e
-    for (x0, x1) in xs:
-        row = []
-        for (y0, y1) in ys:
-            s = (x0 - y0) ** 2 + (x1 - y1) ** 2
-            row.append(_dyadic(s))
-        sq.append(row)
+def _squares(xs, ys):
+    """``(num, e)`` of every ``S_ij = ||x_i - y_j||^2 = num / 2^e`` (exact)."""
+    return [[_dyadic((x0 - y0) ** 2 + (x1 - y1) ** 2) for (y0, y1) in ys] for (x0, x1) in xs]
+
+
+def _integer_costs(xs, ys, power=1):
+    """``(C, exact, K)``: integer costs ``C[i][j] = floor(2^K ||x_i - y_j||)`` (``power = 1``) or exactly
+    ``2^K ||x_i - y_j||^2`` (``power = 2``), and whether each is exact."""
+    sq = _squares(xs, ys)
+    if power == 2:
+        E = max((e for row in sq for (_, e) in row), default=0)
+        return ([[num << (E - e) for (num, e) in row] for row in sq], [[True] * len(row) for row in sq], E)
     # smallest non-zero cost: sqrt(num / 2^e) >= 2^((bitlen(num) - 1 - e) / 2)
     lows = [(num.bit_length() - 1 - e) for row in sq for (num, e) in row if num > 0]
     if not lows:
@@ -319,14 +325,18 @@ def _simplex(sup, dem, C, max_pivots=1_000_000):
             degenerate = 0
 
 
-def exact_w(x, a, y, b) -> OracleResult:
+def exact_w(x, a, y, b, power: int = 1) -> OracleResult:
     """Exact W of the instance (``x``: (n, 2), ``a``: (n,), ``y``: (m, 2), ``b``: (m,)) with its enclosure.
+
+    ``power`` 1: the Euclidean cost (W1); 2: the squared Euclidean cost (W2², exact: radius 0).
 
     Masses are the given floats, exactly; see the module docstring for which W
     (``b`` scaled by ``A / B`` exactly) and the error radius. Raises ``ValueError``
     for a zero total or negative masses, ``AssertionError`` if the exact
     certificate fails (an oracle bug, never silently).
     """
+    if power not in (1, 2):
+        raise ValueError(f"power must be 1 or 2, got {power!r}")
     xs, ys = _points("x", x), _points("y", y)
     am, bm = _mass("a", a, len(xs)), _mass("b", b, len(ys))
     A, B = sum(am, Fraction(0)), sum(bm, Fraction(0))
@@ -341,7 +351,7 @@ def exact_w(x, a, y, b) -> OracleResult:
     Ai, Bi = sum(ai), sum(bi)
     sup = [t * Bi for t in ai]
     dem = [t * Ai for t in bi]
-    C, exact, K = _integer_costs([xs[i] for i in I], [ys[j] for j in J])
+    C, exact, K = _integer_costs([xs[i] for i in I], [ys[j] for j in J], power)
     flow, u, v, pivots = _simplex(sup, dem, C)
 
     # --- the exact certificate, independent of the simplex ---
@@ -380,15 +390,17 @@ def exact_w(x, a, y, b) -> OracleResult:
     # zero-mass points: the c-transform against the other side's carrying points (lower costs: feasible for c)
     for i in range(n):
         if uu[i] is None:
-            uu[i] = min(_cost_lo(xs[i], ys[J[k]], K) - vv[J[k]] for k in range(q))
+            uu[i] = min(_cost_lo(xs[i], ys[J[k]], K, power) - vv[J[k]] for k in range(q))
     for j in range(m):
         if vv[j] is None:
-            vv[j] = min(_cost_lo(xs[I[k]], ys[j], K) - uu[I[k]] for k in range(p))
+            vv[j] = min(_cost_lo(xs[I[k]], ys[j], K, power) - uu[I[k]] for k in range(p))
     return OracleResult(w=w, radius=radius, plan=plan, u=uu, v=vv, A=A, B=B, pivots=pivots)
 
 
-def _cost_lo(xp, yp, K) -> Fraction:
-    """``floor(2^K ||xp - yp||) / 2^K`` (a lower bound on the distance)."""
+def _cost_lo(xp, yp, K, power=1) -> Fraction:
+    """``floor(2^K ||xp - yp||) / 2^K`` (a lower bound on the distance), or the exact squared distance."""
+    if power == 2:
+        return (xp[0] - yp[0]) ** 2 + (xp[1] - yp[1]) ** 2
     num, e = _dyadic((xp[0] - yp[0]) ** 2 + (xp[1] - yp[1]) ** 2)
     t = 2 * K - e
     c = math.isqrt(num << t) if t >= 0 else math.isqrt(num >> -t)

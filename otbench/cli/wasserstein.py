@@ -1,10 +1,15 @@
-"""``otbench wasserstein SOURCE TARGET``: certified W between two weighted point files.
+"""``otbench wasserstein SOURCE TARGET [--cost euclidean|sqeuclidean]``: certified W1 or W2 between two weighted
+point files.
 
 A point file is a CSV with the header ``x,y,mass`` (one point per row) or a
-``.npy`` array with three columns ``x, y, mass``. Bad input (a missing file,
-a wrong header or shape, NaN or negative masses, totals that differ by more
-than a relative 1e-9, an unknown or unavailable solver) is one ``ValueError``
-that the ``otbench`` entry point prints as one line with exit code 2.
+``.npy`` array with three columns ``x, y, mass``. ``--cost euclidean`` (default)
+prints W1; ``--cost sqeuclidean`` prints W2² (the optimal value of the squared
+cost) and W2 (its square root), each with its certified interval. Bad input (a
+missing file, a wrong header or shape, NaN or negative masses, totals that
+differ by more than a relative 1e-9, an unknown cost, an unknown or unavailable
+solver or one that cannot take the cost) is one ``ValueError`` that the
+``otbench`` entry point prints as one line with exit code 2, before anything is
+written.
 """
 
 from __future__ import annotations
@@ -78,6 +83,8 @@ def register(sub) -> None:
     w = sub.add_parser("wasserstein", help="certified W between two weighted point files (x,y,mass)")
     w.add_argument("source", type=Path, help="CSV with header x,y,mass, or .npy with 3 columns")
     w.add_argument("target", type=Path, help="the same format; equal total mass (to 1e-9 relative)")
+    w.add_argument("--cost", default="euclidean", metavar="{euclidean,sqeuclidean}",
+                   help="the cost of a pair: euclidean (the value is W1, default) or sqeuclidean (W2^2, and W2)")
     w.add_argument("--solver", default="exact",
                    help="transport solver (see `otbench solvers`); default exact: emd if the dense matrix fits, "
                         "else emd-shortlist")
@@ -102,7 +109,7 @@ def _stdout_to_stderr():
         os.close(saved)
 
 
-def _check_solver(name: str) -> None:
+def _check_solver(name: str, cost: str = "euclidean") -> None:
     from ..registry import list_solvers
 
     infos = {i.name: i for i in list_solvers(problem=None)}
@@ -113,6 +120,8 @@ def _check_solver(name: str) -> None:
         raise InputError(f"--solver: unknown transport solver {name!r}; choose exact or one of {', '.join(transport)}")
     if not infos[name].available:
         raise InputError(f"--solver: {name!r} is unavailable here ({infos[name].reason})")
+    if cost not in infos[name].costs:
+        raise InputError(f"--solver: {name!r} cannot take --cost {cost} (it takes: {', '.join(infos[name].costs)})")
 
 
 def _write_outputs(args, result) -> list[str]:
@@ -155,15 +164,19 @@ def _write_outputs(args, result) -> list[str]:
 def cmd_wasserstein(args: argparse.Namespace) -> int:
     """Run ``otbench wasserstein``; ``ValueError`` for bad input (exit 2 from the entry point)."""
     from ..transport import TransportProblem, solve
+    from ..transport.problem import COSTS
 
-    _check_solver(args.solver)
+    cost = getattr(args, "cost", "euclidean")
+    if cost not in COSTS:
+        raise InputError(f"--cost must be one of {', '.join(COSTS)}, got {cost!r}")
+    _check_solver(args.solver, cost)
     for out in (args.plan, args.potentials):
         if out is not None and out.exists() and out.is_dir():
             raise InputError(f"output {str(out)!r} is a folder, not a file")
     x, a = read_weighted_points(args.source)
     y, b = read_weighted_points(args.target)
     try:
-        problem = TransportProblem(x, a, y, b)
+        problem = TransportProblem(x, a, y, b, cost=cost)
     except ValueError as exc:
         raise InputError(f"{exc} (a: masses of {str(args.source)!r}, b: masses of {str(args.target)!r})") from None
     params = dict(args.param)
@@ -173,10 +186,14 @@ def cmd_wasserstein(args: argparse.Namespace) -> int:
         result = solve(problem, args.solver, **params)
     written = _write_outputs(args, result)
     if args.json:
-        print(json.dumps({**result.to_dict(), "n": problem.n, "m": problem.m, "written": written}))
+        print(json.dumps({**result.to_dict(), "cost": cost, "n": problem.n, "m": problem.m, "written": written}))
     else:
-        print(f"W = {result.value:.12g}  ({result.status}; {result.lower:.12g} <= W <= {result.upper:.12g}, "
-              f"relative gap {result.relative_gap:.2g})")
+        q = result.quantity
+        print(f"{q} = {result.value:.12g}  ({result.status}; {result.lower:.12g} <= {q} <= {result.upper:.12g}, "
+              f"relative gap {result.relative_gap:.2g}; cost {cost})")
+        if result.distance_name != q:
+            lo, hi = result.distance_interval
+            print(f"{result.distance_name} = {result.distance:.12g}  ({lo:.12g} <= {result.distance_name} <= {hi:.12g})")
         print(f"solver {result.solver}, {problem.n} x {problem.m} points, {result.seconds:.3f} s; {result.message}")
         for path in written:
             print(f"wrote {path}")

@@ -114,15 +114,16 @@ def w1(points: np.ndarray, samples: np.ndarray) -> float:
 
 def w2(points: np.ndarray, samples: np.ndarray, arcs_init=None) -> float:
     """Exact, certified W2 (``sqrt`` of the optimal squared-Euclidean cost) between the uniform measures
-    on ``points`` and ``samples``, by :func:`otbench.compare.w2.w2_shortlist` (``arcs_init``: extra arcs
-    ``(rows, cols)`` over the merged points, e.g. the W1 plan's support)."""
+    on ``points`` and ``samples``, by :func:`otbench.compare.w2.w2_shortlist` (the transport layer with
+    ``cost="sqeuclidean"``; ``arcs_init``: extra arcs ``(rows, cols)`` over the merged points, e.g. the W1
+    plan's support)."""
     from .w2 import w2_shortlist
 
     pts, c = _merged(points)
     if len(pts) == 0:
         return math.nan
     Y = np.asarray(samples, float)
-    return w2_shortlist(pts, c / c.sum(), Y, np.full(len(Y), 1.0 / len(Y)), arcs_init=arcs_init).value
+    return w2_shortlist(pts, c / c.sum(), Y, np.full(len(Y), 1.0 / len(Y)), arcs_init=arcs_init).distance
 
 
 def coverage(points: np.ndarray, samples: np.ndarray, radius: float) -> float:

@@ -262,4 +262,5 @@ def finish(problem: TransportProblem, name: str, clock: Clock, cert, answer: Ans
         solver=name, iterations=answer.iterations, seconds=clock.seconds(), certificate_seconds=cert.seconds,
         peak_memory=clock.peak(), marginal_error=float(0.0 if math.isnan(err) else err), message=message,
         plan=cert.plan if keep_plan else None, potentials=cert.potentials, info=answer.info or {},
+        quantity=problem.quantity,
     )

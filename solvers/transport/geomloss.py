@@ -52,13 +52,18 @@ class Solver(TransportSolver):
 
         eps = float(p["epsilon"])
         unit = problem.normalized()
-        t = {k: torch.as_tensor(np.asarray(v), dtype=torch.float64) for k, v in
+        t = {k: torch.as_tensor(np.array(v), dtype=torch.float64) for k, v in
              (("a", unit.a), ("x", unit.x), ("b", unit.b), ("y", unit.y))}
         gp, half = _GEOMLOSS[problem.cost]
         blur = eps if gp == 1 else (eps / half) ** 0.5
+        # diameter 1: every point (with mass) of the normalized problem lies in a box of diagonal 1 (GeomLoss's
+        # own estimate is 0 when they coincide, and its epsilon schedule then fails)
         loss = SamplesLoss("sinkhorn", p=gp, blur=blur, scaling=float(p["scaling"]), debias=False, potentials=True,
-                           backend=str(p["backend"]))
-        F, G = loss(t["a"], t["x"], t["b"], t["y"])
+                           backend=str(p["backend"]), diameter=1.0)
+        try:
+            F, G = loss(t["a"], t["x"], t["b"], t["y"])
+        except Exception as exc:  # noqa: BLE001 - raised inside GeomLoss / torch (parameters were checked above)
+            return Answer(status="failed", message=f"{type(exc).__name__} inside geomloss: {exc}")
         f = F.detach().cpu().numpy().astype(float).reshape(-1) * half
         g = G.detach().cpu().numpy().astype(float).reshape(-1) * half
         logP = (f[:, None] + g[None, :] - unit.cost_matrix()) / eps

@@ -1,4 +1,7 @@
-"""Certificates against an exact rational W on adversarial inputs (issue 22): every solver, every init.
+"""Certificates against an exact rational W on adversarial inputs (issue 22): every solver, every init, both costs.
+
+Each drawn instance has the Euclidean cost (W1) or the squared one (W2², exact in rationals): the example
+budget is split between the costs, not doubled.
 
 The reference is :func:`transport_oracle.exact_w` (exact integer network simplex with its own exact
 certificate; imports nothing of otbench), computed on the arrays the problem stores (``p.a``, ``p.b``:
@@ -26,6 +29,7 @@ from hypothesis_strategies import (
     far_zero_mass_instances,
     near_duplicate_instances,
     shifted_potentials,
+    with_costs,
 )
 from transport_oracle import exact_w
 
@@ -45,8 +49,8 @@ INITS = ("knn", "multiscale", "multilevel")
 
 
 def oracle(p: TransportProblem):
-    """The exact W of the problem's stored arrays."""
-    return exact_w(p.x, p.a, p.y, p.b)
+    """The exact W of the problem's stored arrays, for its cost."""
+    return exact_w(p.x, p.a, p.y, p.b, power=p.power)
 
 
 def assert_contract(r, w) -> None:
@@ -97,7 +101,8 @@ def test_entropic_solvers_certify_any_epsilon_and_budget(name, inst, params):
     p = inst.problem()
     if name == "sinkhorn-eps-scaling":
         params = {**params, "max_iter": min(params["max_iter"], 20), "inner_iter": 20}
-    assert_contract(solve(p, name, **params), oracle(p))
+    takes = AVAILABLE[name].parameters  # (geomloss has no max_iter: its budget is its scaling)
+    assert_contract(solve(p, name, **{k: v for k, v in params.items() if k in takes}), oracle(p))
 
 
 @SETTINGS
@@ -118,7 +123,7 @@ def test_certify_bounds_w_from_any_plan_and_shifted_potentials(inst, data):
 
 @pytest.mark.parametrize("name", [n for n in ("emd", "sinkhorn-log") if n in AVAILABLE])
 @SETTINGS
-@given(st.one_of(far_zero_mass_instances(), near_duplicate_instances()), st.data())
+@given(with_costs(st.one_of(far_zero_mass_instances(), near_duplicate_instances())), st.data())
 def test_potentials_init_with_huge_offsets_keep_the_contract(name, inst, data):
     """A valid optimal dual shifted by up to 1e12 as potentials_init never lifts lower above W."""
     p = inst.problem()

@@ -35,10 +35,12 @@ def test_c_transformed_potentials_are_feasible_for_every_pair(p, seed):
     assert np.all(u3[:, None] + v3[None, :] <= C + 1e-12 * p.cost_scale)
 
 
-def test_compiled_and_numpy_c_transforms_agree(monkeypatch):
-    """The numba kernels give the numpy reference's c-transforms and violations (to an ulp of the costs)."""
+@pytest.mark.parametrize("cost", ["euclidean", "sqeuclidean"])
+def test_compiled_and_numpy_c_transforms_agree(monkeypatch, cost):
+    """The numba kernels give the numpy reference's c-transforms and violations (to an ulp of the costs), for
+    either cost."""
     rng = np.random.default_rng(0)
-    p = TransportProblem.from_arrays(rng.random((70, 2)), None, rng.random((90, 2)), None)
+    p = TransportProblem.from_arrays(rng.random((70, 2)), None, rng.random((90, 2)), None, cost=cost)
     v = rng.random(90)
     u_fast, v_fast = feasible_potentials(p, v=v)
     r_fast = reduced_cost_violations(p, u_fast * 0 + 0.3, v_fast * 0 + 0.3, 1e-12, per_row=5)
@@ -108,3 +110,13 @@ def test_northwest_corner_has_no_extra_piece_when_the_rescaled_total_rounds_off(
     i, j, mass = northwest_corner(p, q)
     assert len(mass) <= len(p) + len(q) - 1 and np.all(mass > 0)
     assert np.isclose(mass.sum(), p.sum(), rtol=1e-15)
+
+
+def test_squared_cost_certificate_margin_is_absolute_2_to_minus_1060():
+    """For W2^2 at tiny scales (coordinates 1e-100, costs 1e-200) the interval still closes to "optimal": the
+    squared cost's underflow margin is 2**-1060, not the distance's 2**-500 (which would swamp every cost)."""
+    rng = np.random.default_rng(3)
+    p = TransportProblem.from_arrays(rng.random((6, 2)) * 1e-100, None, rng.random((5, 2)) * 1e-100, None,
+                                     cost="sqeuclidean")
+    r = solve(p, "emd")
+    assert r.status == "optimal" and 0 < r.lower <= r.upper < 1e-199

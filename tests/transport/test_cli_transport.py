@@ -152,3 +152,55 @@ def test_every_parameter_outside_its_schema_is_one_line_exit_2(tmp_path, files, 
     lines = out.err.strip().splitlines()
     assert rc == 2 and out.out == "", (rc, out.err)
     assert len(lines) == 1 and f"solver {solver!r}: {key} must be" in lines[0], lines
+
+
+def test_cost_sqeuclidean_prints_w2_squared_and_w2(files, capsys):
+    """--cost sqeuclidean prints W2^2 = 1 (both points at squared distance 1 and 2: 0.5 + 1) and W2 = its root;
+    the default prints W1; --json says which quantity the value is."""
+    import math
+
+    assert main(["wasserstein", *files, "--cost", "sqeuclidean"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("W2^2 = 1.5  (optimal;") and "cost sqeuclidean" in out[0]
+    assert out[1].startswith(f"W2 = {math.sqrt(1.5):.12g}")
+    assert main(["wasserstein", *files]) == 0
+    assert capsys.readouterr().out.startswith("W1 = 1.20710678119")
+    assert main(["wasserstein", *files, "--cost", "sqeuclidean", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["quantity"] == "W2^2" and d["cost"] == "sqeuclidean" and d["distance"] == pytest.approx(math.sqrt(1.5))
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (("--cost", "manhattan"), "--cost must be one of euclidean, sqeuclidean, got 'manhattan'"),
+    (("--cost", "sqeuclidean", "--solver", "cannot-square"), "'cannot-square' cannot take --cost sqeuclidean"),
+])
+def test_bad_cost_or_a_solver_without_it_is_one_line_exit_2_and_writes_nothing(tmp_path, files, extra, needle,
+                                                                              capsys, monkeypatch):
+    """An unknown cost, or a solver that does not take the cost: exit 2, one stderr line naming it, no plan written."""
+    import otbench.registry as registry
+    from otbench.registry import SolverInfo
+
+    real = registry.list_solvers
+
+    def with_euclid_only(problem="step"):
+        extra_info = SolverInfo("cannot-square", True, "1", True, 0.0, "", "", "", {}, problem="transport",
+                                costs=("euclidean",))
+        return real(problem) + ([extra_info] if problem in (None, "transport") else [])
+
+    monkeypatch.setattr(registry, "list_solvers", with_euclid_only)
+    plan = tmp_path / "plan.csv"
+    rc = main(["wasserstein", *files, *extra, "--plan", str(plan)])
+    out = capsys.readouterr()
+    lines = out.err.strip().splitlines()
+    assert rc == 2 and out.out == "" and not plan.exists()
+    assert len(lines) == 1 and needle in lines[0], lines
+
+
+def test_solvers_lists_the_costs_each_transport_solver_takes(capsys):
+    """`otbench solvers --json` gives every transport solver's costs; the text table has a costs column."""
+    assert main(["solvers", "--json"]) == 0
+    rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)}
+    assert rows["emd"]["costs"] == ["euclidean", "sqeuclidean"] and rows["greedy"]["costs"] == []
+    assert main(["solvers"]) == 0
+    text = capsys.readouterr().out
+    assert "costs" in text and "euclidean,sqeuclidean" in text

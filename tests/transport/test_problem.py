@@ -89,3 +89,43 @@ def test_coordinates_and_masses_beyond_the_certified_range_are_refused(field, kw
     args = {**dict(x=[[0.0, 0.0]], a=[1.0], y=[[1.0, 1.0]], b=[1.0]), **kwargs}
     with pytest.raises(ValueError, match=match):
         TransportProblem(**args)
+
+
+def test_cost_field_gives_power_quantity_and_squared_scale():
+    """cost="sqeuclidean" has power 2, quantity W2^2, squared costs and cost_scale = diameter**2; the default is W1."""
+    e, s = make(), make(cost="sqeuclidean")
+    assert (e.cost, e.power, e.quantity) == ("euclidean", 1, "W1")
+    assert (s.cost, s.power, s.quantity) == ("sqeuclidean", 2, "W2^2")
+    assert s.cost_matrix().tolist() == [[1.0], [2.0]] and e.cost_matrix()[1, 0] == np.sqrt(2.0)
+    assert s.diameter == e.diameter == e.cost_scale and s.cost_scale == e.diameter ** 2
+
+
+@given(transport_problems(max_points=8))
+def test_normalized_swapped_and_from_arrays_keep_the_cost(p):
+    """normalized(), swapped(), with_cost() and from_arrays(cost=) carry the cost; potentials scale by cost_scale."""
+    assert p.normalized().cost == p.swapped().cost == p.cost
+    assert TransportProblem.from_arrays(p.x, p.a, p.y, p.b, cost=p.cost).cost == p.cost
+    other = "euclidean" if p.cost == "sqeuclidean" else "sqeuclidean"
+    assert p.with_cost(other).cost == other and p.with_cost(other).diameter == p.diameter
+
+
+@pytest.mark.parametrize("cost", ["Euclidean", "l2", "", None, 2])
+def test_unknown_cost_is_a_value_error_naming_the_field_and_the_costs(cost):
+    """An unknown cost (constructor or from_arrays) is one ValueError naming cost and both allowed values."""
+    for build in (lambda: make(cost=cost), lambda: TransportProblem.from_arrays([[0, 0]], None, [[1, 1]], None,
+                                                                                 cost=cost)):
+        with pytest.raises(ValueError, match=r"cost must be one of euclidean, sqeuclidean, got"):
+            build()
+
+
+def test_squared_cost_has_a_tighter_coordinate_limit():
+    """Coordinates of 1e100 are fine for W1 but refused for W2^2 (limit 1e74: mass x cost products stay finite)."""
+    args = dict(x=[[1e100, 0.0]], a=[1.0], y=[[0.0, 0.0]], b=[1.0])
+    assert TransportProblem(**args).cost_scale == 1e100
+    with pytest.raises(ValueError, match=r"x must have coordinates within \[-1e\+74, 1e\+74\] \(cost sqeuclidean\)"):
+        TransportProblem(**args, cost="sqeuclidean")
+    big = TransportProblem(x=[[1e74, -1e74]], a=[1e150], y=[[-1e74, 1e74]], b=[1e150], cost="sqeuclidean")
+    from otbench.transport import solve
+
+    r = solve(big, "emd")
+    assert r.status == "optimal" and r.value == pytest.approx(8e148 * 1e150, rel=1e-12) and np.isfinite(r.upper)

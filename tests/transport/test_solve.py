@@ -122,3 +122,43 @@ def test_sinkhorn_warm_start_from_its_own_potentials_converges_at_once():
     warm = solve(p, "sinkhorn-log", epsilon=0.05, max_iter=5000, stop_threshold=1e-10, potentials_init=(f, g))
     assert warm.iterations < cold.iterations / 3
     assert abs(warm.upper - cold.upper) <= 1e-6 * cold.upper
+
+
+def test_solver_that_cannot_take_the_cost_is_refused_in_one_line(monkeypatch):
+    """solve() refuses a solver whose costs lack the problem's cost, naming both, before any work."""
+    from otbench.registry import solver_class
+
+    p = TransportProblem.from_arrays([[0.0, 0.0]], None, [[3.0, 4.0]], None, cost="sqeuclidean")
+    monkeypatch.setattr(solver_class("emd"), "costs", ("euclidean",))
+    with pytest.raises(ValueError, match=r"solver 'emd' cannot take cost 'sqeuclidean' \(it takes: euclidean"):
+        solve(p, "emd")
+    with pytest.raises(ValueError, match="cannot take cost"):
+        get_solver("emd").solve(p)
+
+
+def test_every_transport_solver_declares_its_costs():
+    """The registry lists each transport solver's costs, every one a known cost, and the exact ones take both."""
+    from otbench.transport.problem import COSTS
+
+    for info in transport_solvers():
+        assert info.costs and set(info.costs) <= set(COSTS), info
+    assert {"euclidean", "sqeuclidean"} <= set(next(i for i in transport_solvers() if i.name == "emd").costs)
+
+
+def test_result_says_what_its_value_is_and_gives_the_distance():
+    """A W2^2 solve has quantity "W2^2", distance sqrt(value) and an outward-rounded interval on W2 holding it;
+    a W1 solve's distance is its value."""
+    import math
+
+    p = TransportProblem.from_arrays([[0.0, 0.0], [1.0, 0.0]], None, [[0.0, 1.0]], None, cost="sqeuclidean")
+    r = solve(p)
+    assert r.quantity == "W2^2" and r.distance_name == "W2" and r.value == pytest.approx(1.5)
+    lo, hi = r.distance_interval
+    assert lo <= math.sqrt(1.5) <= hi and r.distance == math.sqrt(r.value)
+    assert lo * lo <= r.lower and hi * hi >= r.upper
+    d = r.to_dict()
+    assert d["quantity"] == "W2^2" and d["distance_name"] == "W2" and d["distance_upper"] == hi
+    w1 = solve(p.with_cost("euclidean"))
+    assert w1.quantity == "W1" and w1.distance == w1.value and w1.distance_interval == (w1.lower, w1.upper)
+    with pytest.raises(ValueError, match="quantity must be one of"):
+        TransportResult(1.0, 0.0, 2.0, "approximate", "x", quantity="W3")

@@ -27,7 +27,8 @@ def reference_w(p: TransportProblem) -> float:
     from scipy.optimize import linprog
 
     x, y = np.asarray(p.x), np.asarray(p.y)
-    C = np.sqrt(((x[:, None, :] - y[None, :, :]) ** 2).sum(-1))
+    C = ((x[:, None, :] - y[None, :, :]) ** 2).sum(-1)
+    C = np.sqrt(C) if p.cost == "euclidean" else C
     cmax = C.max() if C.max() > 0 else 1.0
     a, b = p.a / p.a.sum(), p.b / p.b.sum()
     n, m = C.shape
@@ -105,7 +106,7 @@ def test_assignment_equals_emd_when_it_fits(p):
         with pytest.raises(ValueError, match="cannot solve"):
             solve(p, "assignment")
     k = min(p.n, p.m)
-    sq = TransportProblem.from_arrays(p.x[:k], None, p.y[:k], None)
+    sq = TransportProblem.from_arrays(p.x[:k], None, p.y[:k], None, cost=p.cost)
     r, e = solve(sq, "assignment"), solve(sq, "emd")
     assert r.status == "optimal" and abs(r.value - e.value) <= slack(sq, e.value)
 
@@ -164,6 +165,23 @@ def test_geomloss_is_unavailable_with_a_reason():
     assert not info.available and "torch" in info.reason
     with pytest.raises(ValueError, match="unavailable"):
         solve(TransportProblem.from_arrays([[0.0, 0.0]], None, [[1.0, 0.0]], None), "geomloss")
+
+
+@pytest.mark.parametrize("cost", ["euclidean", "sqeuclidean"])
+def test_geomloss_potentials_are_those_of_the_problem_cost(cost):
+    """geomloss solves the problem's own entropic OT (p = 2: half cost, blur sqrt(eps / 2), doubled potentials):
+    its potentials equal sinkhorn-log's at the same epsilon to 1e-2 of their range, and its interval holds W."""
+    pytest.importorskip("geomloss")
+    pytest.importorskip("torch")
+    rng = np.random.default_rng(1)
+    p = TransportProblem.from_arrays(rng.random((40, 2)) * 5, None, rng.random((30, 2)) * 5 + 1, None, cost=cost)
+    g = solve(p, "geomloss", epsilon=0.05, scaling=0.99)
+    s = solve(p, "sinkhorn-log", epsilon=0.05, max_iter=20000, stop_threshold=1e-13)
+    w = solve(p, "emd").value
+    assert g.lower <= w <= g.upper
+    fg = g.potentials[0] - g.potentials[0].mean()
+    fs = s.potentials[0] - s.potentials[0].mean()
+    assert np.ptp(fg - fs) <= 1e-2 * np.ptp(fs)
 
 
 @settings(max_examples=60, deadline=None)
