@@ -9,7 +9,7 @@ certify an interval ``lower <= W <= upper`` (weak duality and a feasible plan,
 * the plan: rows keep their index (new rows are appended, a row's point may
   move), and it is rounded onto the new marginals (Altschuler-Weed-Rigollet);
 * the potentials: ``v`` of the samples as carried, and ``v`` with each
-  ``v_j`` shifted by how much the distance from ``y_j`` to the moved row it is
+  ``v_j`` shifted by how much the cost (W1 or W2², the problem's) from ``y_j`` to the moved row it is
   most tightly attached to changed (which keeps that row's reduced costs
   where they were), each made feasible by a c-transform (``u = v^c``); the
   better of the two lower bounds is kept.
@@ -68,8 +68,8 @@ class CarriedCertificate:
         if len(moved) == 0:
             return [self.v]
         y = problem.y
-        old = cost_between(self.x[moved], y)
-        new = cost_between(problem.x[moved], y)
+        old = cost_between(self.x[moved], y, problem.power)
+        new = cost_between(problem.x[moved], y, problem.power)
         reduced = old - self.v[None, :]
         reduced -= reduced.min(axis=1, keepdims=True)  # C_ij - u_i - v_j with u_i = min_j (C_ij - v_j)
         attached = np.argmin(reduced, axis=0)

@@ -15,19 +15,21 @@ from otbench.transport.carry import CarriedCertificate
 from otbench.transport.problem import TransportProblem
 
 
-def _problem(x, a, y):
-    return TransportProblem(x, a / a.sum(), y, np.full(len(y), 1.0 / len(y)))
+def _problem(x, a, y, cost="euclidean"):
+    return TransportProblem(x, a / a.sum(), y, np.full(len(y), 1.0 / len(y)), cost=cost)
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.integers(0, 2**31), st.integers(1, 4), st.integers(0, 3), st.booleans())
-def test_carried_interval_contains_the_next_exact_w(seed, moved, added, remass):
-    """After rows move, rows are appended and masses change, the carried interval still holds the exact W."""
+@given(st.integers(0, 2**31), st.integers(1, 4), st.integers(0, 3), st.booleans(),
+       st.sampled_from(["euclidean", "sqeuclidean"]))
+def test_carried_interval_contains_the_next_exact_w(seed, moved, added, remass, cost):
+    """After rows move, rows are appended and masses change, the carried interval still holds the exact W (W1 or
+    W2^2)."""
     rng = np.random.default_rng(seed)
     y = rng.uniform(0, 100, size=(30, 2))
     x = rng.uniform(0, 100, size=(8, 2))
     a = rng.uniform(0.1, 1, size=8)
-    first = _problem(x, a, y)
+    first = _problem(x, a, y, cost)
     res = solve(first, "emd")
     carried = CarriedCertificate()
     carried.keep(first, res.plan, res.potentials[1])
@@ -36,7 +38,7 @@ def test_carried_interval_contains_the_next_exact_w(seed, moved, added, remass):
     a2 = np.concatenate([a, rng.uniform(0.1, 1, size=added)])
     if remass:
         a2 = a2 * rng.uniform(0.5, 1.5, size=len(a2))
-    second = _problem(x2, a2, y)
+    second = _problem(x2, a2, y, cost)
     lower, upper = carried.interval(second)
     exact = float(ot.emd2(second.a, second.b, second.cost_matrix()))
     assert lower <= exact * (1 + 1e-9) + 1e-9
