@@ -20,15 +20,19 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from hypothesis_strategies import (
     adversarial_transport_instances,
     assignment_instances,
     entropic_parameters,
     far_zero_mass_instances,
+    last_bit_total_instances,
+    mixed_scale_instances,
     near_duplicate_instances,
     shifted_potentials,
+    single_point_instances,
+    tie_instances,
     with_costs,
 )
 from transport_oracle import exact_w
@@ -132,6 +136,31 @@ def test_potentials_init_with_huge_offsets_keep_the_contract(name, inst, data):
     if name == "sinkhorn-log":
         params.update(data.draw(entropic_parameters(max_iter_high=100)))
     assert_contract(solve(p, name, **params), oracle(p))
+
+
+def _resolvable_instances():
+    """The adversarial families whose costs double precision resolves after normalisation (all but the
+    near-duplicates with a far shared point, whose W2^2 can be 1e-40 of the cost scale)."""
+    return st.one_of(far_zero_mass_instances(), last_bit_total_instances(), mixed_scale_instances(),
+                     tie_instances(), single_point_instances())
+
+
+@pytest.mark.parametrize("name", [n for n in ("emd", "emd-shortlist") if n in AVAILABLE])
+@settings(max_examples=EXAMPLES // 2, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(with_costs(_resolvable_instances(), costs=("sqeuclidean",)))
+def test_exact_solvers_reach_the_exact_w2_squared(name, inst):
+    """For the squared cost (exact rational W2^2), the network simplex's value is within 1e-9 W2^2 of the exact
+    value on duplicates, zero masses, single points, ties, totals one ulp apart and scales 1e-9 ... 1e12, with
+    the contract kept, wherever the largest cost times the total is within 1e4 of W2^2. (Beyond, rounding-level
+    errors of the simplex's flows, and the plan bound's marginal residuals routed at the largest cost, weigh
+    that cost: the value may be 1e-8 off and the answer "approximate"; its interval still holds W2^2.)"""
+    p = inst.problem()
+    w = oracle(p)
+    assume(float(p.cost_scale) * p.total <= 1e4 * float(w.w))
+    r = solve(p, name)
+    assert w.relative_error(r.value) <= OPTIMAL_RTOL, (r.status, r.message, r.value, float(w.w))
+    assert_contract(r, w)
 
 
 # -- the five examples of issue 22, as regression tests -------------------------------------------
