@@ -1,4 +1,7 @@
-"""Certificates against an exact rational W on adversarial inputs (issue 22): every solver, every init.
+"""Certificates against an exact rational W on adversarial inputs (issue 22): every solver, every init, both costs.
+
+Each drawn instance has the Euclidean cost (W1) or the squared one (W2², exact in rationals): the example
+budget is split between the costs, not doubled.
 
 The reference is :func:`transport_oracle.exact_w` (exact integer network simplex with its own exact
 certificate; imports nothing of otbench), computed on the arrays the problem stores (``p.a``, ``p.b``:
@@ -17,15 +20,20 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from hypothesis_strategies import (
     adversarial_transport_instances,
     assignment_instances,
     entropic_parameters,
     far_zero_mass_instances,
+    last_bit_total_instances,
+    mixed_scale_instances,
     near_duplicate_instances,
     shifted_potentials,
+    single_point_instances,
+    tie_instances,
+    with_costs,
 )
 from transport_oracle import exact_w
 
@@ -45,8 +53,8 @@ INITS = ("knn", "multiscale", "multilevel")
 
 
 def oracle(p: TransportProblem):
-    """The exact W of the problem's stored arrays."""
-    return exact_w(p.x, p.a, p.y, p.b)
+    """The exact W of the problem's stored arrays, for its cost."""
+    return exact_w(p.x, p.a, p.y, p.b, power=p.power)
 
 
 def assert_contract(r, w) -> None:
@@ -97,7 +105,8 @@ def test_entropic_solvers_certify_any_epsilon_and_budget(name, inst, params):
     p = inst.problem()
     if name == "sinkhorn-eps-scaling":
         params = {**params, "max_iter": min(params["max_iter"], 20), "inner_iter": 20}
-    assert_contract(solve(p, name, **params), oracle(p))
+    takes = AVAILABLE[name].parameters  # (geomloss has no max_iter: its budget is its scaling)
+    assert_contract(solve(p, name, **{k: v for k, v in params.items() if k in takes}), oracle(p))
 
 
 @SETTINGS
@@ -118,7 +127,7 @@ def test_certify_bounds_w_from_any_plan_and_shifted_potentials(inst, data):
 
 @pytest.mark.parametrize("name", [n for n in ("emd", "sinkhorn-log") if n in AVAILABLE])
 @SETTINGS
-@given(st.one_of(far_zero_mass_instances(), near_duplicate_instances()), st.data())
+@given(with_costs(st.one_of(far_zero_mass_instances(), near_duplicate_instances())), st.data())
 def test_potentials_init_with_huge_offsets_keep_the_contract(name, inst, data):
     """A valid optimal dual shifted by up to 1e12 as potentials_init never lifts lower above W."""
     p = inst.problem()
@@ -127,6 +136,31 @@ def test_potentials_init_with_huge_offsets_keep_the_contract(name, inst, data):
     if name == "sinkhorn-log":
         params.update(data.draw(entropic_parameters(max_iter_high=100)))
     assert_contract(solve(p, name, **params), oracle(p))
+
+
+def _resolvable_instances():
+    """The adversarial families whose costs double precision resolves after normalisation (all but the
+    near-duplicates with a far shared point, whose W2^2 can be 1e-40 of the cost scale)."""
+    return st.one_of(far_zero_mass_instances(), last_bit_total_instances(), mixed_scale_instances(),
+                     tie_instances(), single_point_instances())
+
+
+@pytest.mark.parametrize("name", [n for n in ("emd", "emd-shortlist") if n in AVAILABLE])
+@settings(max_examples=EXAMPLES // 2, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(with_costs(_resolvable_instances(), costs=("sqeuclidean",)))
+def test_exact_solvers_reach_the_exact_w2_squared(name, inst):
+    """For the squared cost (exact rational W2^2), the network simplex's value is within 1e-9 W2^2 of the exact
+    value on duplicates, zero masses, single points, ties, totals one ulp apart and scales 1e-9 ... 1e12, with
+    the contract kept, wherever the largest cost times the total is within 1e4 of W2^2. (Beyond, rounding-level
+    errors of the simplex's flows, and the plan bound's marginal residuals routed at the largest cost, weigh
+    that cost: the value may be 1e-8 off and the answer "approximate"; its interval still holds W2^2.)"""
+    p = inst.problem()
+    w = oracle(p)
+    assume(float(p.cost_scale) * p.total <= 1e4 * float(w.w))
+    r = solve(p, name)
+    assert w.relative_error(r.value) <= OPTIMAL_RTOL, (r.status, r.message, r.value, float(w.w))
+    assert_contract(r, w)
 
 
 # -- the five examples of issue 22, as regression tests -------------------------------------------
