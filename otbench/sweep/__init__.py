@@ -101,11 +101,13 @@ Files
 sweep on ``DIR`` is refused naming them; a lock of a dead pid on this host is
 stale and taken over (:func:`otbench.outdir.sweep_lock`).
 ``DIR/sweep.toml`` is a copy of the sweep (so ``status`` knows every task);
-``DIR/tasks/<id>.json`` holds one finished task (status ``done``, ``failed`` or
-``timeout``), written atomically by the driver as its result arrives. A re-run
-skips every task whose file exists (``retry=True`` redoes failed and timed-out
-ones). ``summarize`` writes ``DIR/results.parquet``, ``DIR/results.csv`` and
-``DIR/summary.md``.
+``DIR/records.parquet`` holds every finished task's record (status ``done``, ``failed`` or ``timeout``), one row
+each (:mod:`~otbench.sweep.store`), rewritten atomically by the driver within a second of each arriving
+record and when the sweep ends or is interrupted (a sweep killed outright loses at most that second's
+records: their tasks run again). A re-run skips every recorded task (``retry=True`` redoes failed and
+timed-out ones). Folders of one JSON file per task (``DIR/tasks/<id>.json``) are still read, and
+:func:`pack_task_files` moves them into ``records.parquet``. ``summarize`` writes ``DIR/results.parquet``,
+``DIR/results.csv`` (the records as one flat table) and ``DIR/summary.md``.
 
 Time limit: with a limit set, the driver keeps at most one task per worker
 thread in flight (two without one), so a task starts when it is submitted;
@@ -116,7 +118,7 @@ its worker (its result is discarded).
 
 
 The package: :mod:`~otbench.sweep.spec` (the file and its tasks), :mod:`~otbench.sweep.kinds` (the task kinds,
-a registry), :mod:`~otbench.sweep.tasks` (one task run), :mod:`~otbench.sweep.store` (the record files),
+a registry), :mod:`~otbench.sweep.tasks` (one task run), :mod:`~otbench.sweep.store` (the record store),
 :mod:`~otbench.sweep.summary` (tables and summaries) and :mod:`~otbench.sweep.driver` (the Dask driver).
 """
 
@@ -124,7 +126,7 @@ from .driver import EXIT_DONE, EXIT_TASKS_FAILED, EXIT_USAGE, run_sweep
 from .kinds import COMPARE_COLUMNS, EXPLORE_COLUMNS, KINDS, TASK_KINDS, TRANSPORT_ROW_COLUMNS, TaskKind
 from .spec import (DEFAULT_MAX_TASKS, GRID_KEYS, TIMING_FIELDS, SweepSpec, Task, check_task_limit, expand, iter_tasks,
                    load_sweep, parse_sweep, task_id)
-from .store import read_records, sweep_status
+from .store import RECORDS_FILE, RecordStore, pack_task_files, read_records, sweep_status
 from .summary import records_frame, summarize_sweep, summary_markdown
 from .tasks import run_task
 
@@ -133,5 +135,5 @@ __all__ = [
     "parse_sweep", "load_sweep", "expand", "iter_tasks", "task_id", "run_task", "check_task_limit",
     "DEFAULT_MAX_TASKS", "EXIT_DONE", "EXIT_USAGE", "EXIT_TASKS_FAILED",
     "records_frame", "summary_markdown",
-    "run_sweep", "sweep_status", "summarize_sweep", "read_records",
+    "run_sweep", "sweep_status", "summarize_sweep", "read_records", "RECORDS_FILE", "RecordStore", "pack_task_files",
 ]

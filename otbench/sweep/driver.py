@@ -1,5 +1,6 @@
 """The Dask driver of a sweep: :func:`run_sweep` (or resume) on a local cluster or a scheduler, one task per
-worker slot, time limits, progress, and each record written as its task ends."""
+worker slot, time limits, progress, and each record stored as its task ends (:class:`~otbench.sweep.store.RecordStore`:
+one parquet file per sweep, written within a second of each record and when the sweep ends or is interrupted)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from .spec import SweepSpec, Task, check_task_limit, load_sweep
-from .store import _prepare, _write_record, read_records, sweep_status
+from .store import RecordStore, _prepare, sweep_status
 from .tasks import _record, run_task
 
 __all__ = ["run_sweep", "EXIT_DONE", "EXIT_USAGE", "EXIT_TASKS_FAILED"]
@@ -40,14 +41,18 @@ def _run_pending(path: Path, out: Path, spec: SweepSpec, task_timeout, retry: bo
     """Copy the sweep into ``out``, run its unrecorded tasks (``retry``: failed, timed-out ones too); whether any."""
     tasks = _prepare(path, out, spec)
     timeout = task_timeout if task_timeout is not None else spec.task_timeout
-    done = {r["id"]: r["status"] for r in read_records(out, tasks)}
+    store = RecordStore(out)
+    done = {tid: r["status"] for tid, r in store.records.items()}
     pending = [t for t in tasks if t.id not in done or (retry and done[t.id] in ("failed", "timeout"))]
     if not pending:
-        log(f"all {len(tasks)} tasks already recorded in {out / 'tasks'}")
+        log(f"all {len(tasks)} tasks already recorded in {out / 'records.parquet'}")
         return False
     log(f"{len(pending)} of {len(tasks)} tasks to run ({len(tasks) - len(pending)} already recorded)")
     _warm_up(pending, log)
-    _run_on_cluster(out, pending, len(tasks), timeout, log=log, **cluster)
+    try:
+        _run_on_cluster(store, pending, len(tasks), timeout, log=log, **cluster)
+    finally:
+        store.flush()  # (also when interrupted: every record that arrived is kept)
     return True
 
 
@@ -77,14 +82,14 @@ def run_sweep(path: str | os.PathLike, out: str | os.PathLike, *, scheduler: str
               workers: int | None = None, task_timeout: float | None = None, retry: bool = False,
               progress: bool | None = None, dashboard_address: str | None = ":8787", log: Callable[[str], None] = print,
               max_tasks: int | None = None, warn: Callable[[str], None] | None = None) -> dict[str, int]:
-    """Run (or resume) the sweep in ``path``, writing one file per task into ``out/tasks``.
+    """Run (or resume) the sweep in ``path``, storing every task's record in ``out/records.parquet``.
 
     Parameters
     ----------
     path : path
         The sweep TOML file.
     out : path
-        Output folder; tasks whose file exists there are skipped. It is locked
+        Output folder; tasks recorded there are skipped. It is locked
         (``out/sweep.lock``, see :func:`otbench.outdir.sweep_lock`) while the sweep runs.
     scheduler : str, optional
         Address of an existing Dask scheduler (``tcp://HOST:PORT``); by default a
@@ -134,7 +139,7 @@ def run_sweep(path: str | os.PathLike, out: str | os.PathLike, *, scheduler: str
     return sweep_status(out)
 
 
-def _run_on_cluster(out, pending, total, timeout, progress, scheduler, workers, dashboard_address, log, warn):
+def _run_on_cluster(store, pending, total, timeout, progress, scheduler, workers, dashboard_address, log, warn):
     import logging
     from contextlib import ExitStack
 
@@ -161,7 +166,7 @@ def _run_on_cluster(out, pending, total, timeout, progress, scheduler, workers, 
             log(f"dashboard: {client.dashboard_link}")
         except ImportError:
             log(f"dashboard: {client.dashboard_link} (needs `pip install bokeh`)")
-        _drive(client, out, pending, total, timeout, progress, warn)
+        _drive(client, store, pending, total, timeout, progress, warn)
 
 
 def _progress_seconds() -> float:
@@ -196,7 +201,7 @@ class _QuietLoggers:
         return False
 
 
-def _drive(client, out: Path, pending: list[Task], total: int, timeout: float | None, progress: bool | None,
+def _drive(client, store: RecordStore, pending: list[Task], total: int, timeout: float | None, progress: bool | None,
            warn: Callable[[str], None]) -> None:
     from dask.distributed import wait
     from tqdm.auto import tqdm
@@ -221,7 +226,7 @@ def _drive(client, out: Path, pending: list[Task], total: int, timeout: float | 
                 inflight[f] = (t, time.monotonic())
 
         def finish(f, rec) -> None:
-            _write_record(out, rec)
+            store.add(rec)
             del inflight[f]
             bar.update()
             clock["done"] += 1

@@ -20,7 +20,7 @@ __all__ = ["GRID_KEYS", "TIMING_FIELDS", "DEFAULT_MAX_TASKS", "SweepSpec", "Task
            "expand", "iter_tasks", "task_id", "check_task_limit"]
 
 #: Largest sweep run without ``--max-tasks`` (or ``max_tasks`` in the file): a grid over it is
-#: refused before anything is expanded or written. Each task leaves a file of about 1 KB.
+#: refused before anything is expanded or written. Each task leaves a record of about 1 KB.
 DEFAULT_MAX_TASKS = 100_000
 
 _INT_KEYS = ("seed", "N", "M", "h", "max_candidates", "n_agents", "every", "size", "repeats")

@@ -85,7 +85,7 @@ def summary_markdown(kind: str, tasks: Sequence[Task], records: Sequence[Mapping
 
 
 def summarize_sweep(out: str | os.PathLike) -> dict[str, Path]:
-    """Gather the task files of ``out`` into ``results.parquet``/``results.csv`` and ``summary.md``.
+    """Gather the records of ``out`` into ``results.parquet``/``results.csv`` (one flat row per task) and ``summary.md``.
 
     Returns
     -------

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import signal
@@ -243,6 +242,14 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
         assert len(err) == 1 and err[0].startswith("otbench: error: ")
 
 
+def _stored(out, spec) -> dict:
+    """The records in ``out`` by task id (none while the store does not exist yet)."""
+    try:
+        return {r["id"]: r for r in read_records(out, expand(spec))}
+    except (OSError, ValueError):  # (pyarrow's errors derive from these)
+        return {}
+
+
 def test_sigkill_then_resume(tmp_path):
     """A sweep killed with SIGKILL mid-way resumes to the uninterrupted result without redoing finished tasks."""
     text = ('task = "explore"\n[base]\npreset = "paper"\nN = 1600\nM = 1000\n'
@@ -258,7 +265,7 @@ def test_sigkill_then_resume(tmp_path):
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and proc.poll() is None:
-            if len(list((out / "tasks").glob("*.json"))) >= 4 if (out / "tasks").is_dir() else False:
+            if len(_stored(out, spec)) >= 4:
                 break
             time.sleep(0.02)
     finally:
@@ -267,17 +274,16 @@ def test_sigkill_then_resume(tmp_path):
         except ProcessLookupError:
             pass
         proc.wait(timeout=30)
-    before = {p.name: p.stat().st_mtime_ns for p in (out / "tasks").glob("*.json")}
-    assert 4 <= len(before) < len(ids), f"kill came too late or too early: {len(before)} of {len(ids)} files"
+    before = _stored(out, spec)
+    assert 4 <= len(before) < len(ids), f"kill came too late or too early: {len(before)} of {len(ids)} records"
 
     rerun = subprocess.run(cmd, check=False, capture_output=True, text=True, env=env, timeout=120)
     assert rerun.returncode == 0, rerun.stderr
     assert f"{len(ids) - len(before)} of {len(ids)} tasks to run ({len(before)} already recorded)" in rerun.stdout
-    files = sorted((out / "tasks").glob("*.json"))
-    assert {p.stem for p in files} == ids and len(files) == len(ids)      # every task exactly once
-    assert all((out / "tasks" / name).stat().st_mtime_ns == m for name, m in before.items())  # not redone
-    got = {p.stem: _strip(json.loads(p.read_text())) for p in files}
-    assert got == _direct(spec)
+    after = _stored(out, spec)
+    assert set(after) == ids                                               # every task exactly once
+    assert all(after[tid]["seconds"] == rec["seconds"] for tid, rec in before.items())  # not redone
+    assert {tid: _strip(rec) for tid, rec in after.items()} == _direct(spec)
 
 
 def test_compare_task_on_cluster_matches_otbench_compare(cluster, tmp_path):

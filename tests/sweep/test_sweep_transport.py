@@ -54,10 +54,10 @@ def test_transport_sweep_on_cluster_matches_a_direct_solve_and_resumes(tmp_path:
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address=None) as c:
         assert run_sweep(path, out, scheduler=c.scheduler_address, progress=False, log=_quiet)["done"] == 2
-        files = {f: f.read_text() for f in (out / "tasks").glob("*.json")}
+        stored = (out / "records.parquet").read_bytes()
         again = run_sweep(path, out, scheduler=c.scheduler_address, progress=False, log=_quiet)
-    assert again["done"] == 2 and again["pending"] == 0 and len(files) == 2
-    assert all(f.read_text() == text for f, text in files.items())  # nothing re-run (its seconds would differ)
+    assert again["done"] == 2 and again["pending"] == 0 and not (out / "tasks").exists()
+    assert (out / "records.parquet").read_bytes() == stored  # nothing re-run (its seconds would differ)
     w = solve(cloud_instance("uniform", 25, seed=3).problem, "emd").value
     recs = read_records(out, expand(load_sweep(path)))
     assert sorted(r["row"]["solver"] for r in recs) == ["emd", "emd-shortlist"]
