@@ -167,3 +167,53 @@ def test_transport_bench_combined_table_holds_its_runs_rows():
                            {k: r[k] for k in ("status", "value", "lower", "upper")},
                            {k: r[f"{k}_run"] for k in ("status", "value", "lower", "upper")}, rtol=0.0)
     assert not bad, bad
+
+
+def test_strategy_step_cost_rows_of_the_paper_and_d2oc_are_reproduced():
+    """results/compare/step_cost.csv (``benchmarks/bench_strategies.py --seeds 0-2``, docs/results-compare.md):
+    the paper's rule (its cheapest row, the indexed path) and D2OC have the committed median T and agent-steps
+    over seeds 0-2 (every path gives the same run)."""
+    import statistics
+
+    import otbench
+
+    table = pd.read_csv(RESULTS / "compare" / "step_cost.csv")
+    sc = otbench.paper_scenario()
+    bad = []
+    for name, path in (("paper", "indexed"), ("d2oc", "compiled")):
+        r = table[(table["strategy"] == name) & (table["path"] == path)].iloc[0]
+        assert r["seeds"] == 3
+        runs = [otbench.explore(sc.replace(seed=s), strategy=name, path=path) for s in range(3)]
+        got = {"T_median": statistics.median(x.T for x in runs),
+               "agent_steps_median": statistics.median(int((x.steps["step"] >= 1).sum()) for x in runs)}
+        bad += differences("results/compare/step_cost.csv", f"{name} {path}",
+                           {k: r[k] for k in got}, got, rtol=0.0)
+    assert not bad, bad
+
+
+def test_metric_cost_values_of_the_ergodic_strategy_are_reproduced():
+    """results/compare/metric_cost/after.csv (``benchmarks/compare_metric_cost.py --seed 1 --every 250``): the
+    ergodic strategy's certified W1 curve, agents' W1 and W2 at M (its cheapest row group) are HEAD's to 1e-9."""
+    import otbench
+    from otbench.scenario import draw_samples
+
+    measure = _benchmark_module("compare_metric_cost").measure
+    want = pd.read_csv(RESULTS / "compare" / "metric_cost" / "after.csv")
+    want = want[want["strategy"] == "ergodic"].set_index("what")["value"]
+    sc = otbench.paper_scenario().replace(seed=1)
+    got = pd.DataFrame(measure("ergodic", sc, draw_samples(sc), 250)).set_index("what")["value"]
+    assert sorted(got.index) == sorted(want.index)
+    bad = differences("results/compare/metric_cost/after.csv", "ergodic seed 1", want.to_dict(), got.to_dict())
+    assert not bad, bad
+
+
+def _benchmark_module(name: str):
+    """The module ``benchmarks/<name>.py`` (a script folder, not a package)."""
+    import importlib.util
+
+    from results_reproduce_check import ROOT
+
+    spec = importlib.util.spec_from_file_location(f"_bench_{name}", ROOT / "benchmarks" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
