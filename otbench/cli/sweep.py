@@ -78,7 +78,7 @@ def register(subparsers) -> None:
                                      "pending). Exit code 0, or 2 when DIR holds no sweep.")
     st.add_argument("dir", type=Path, metavar="DIR", help="sweep folder")
     su = acts.add_parser("summarize", help="write DIR/results.parquet, results.csv and summary.md",
-                         description="Gather the task files of the sweep in DIR into results.parquet, results.csv "
+                         description="Gather the records of the sweep in DIR (records.parquet) into results.parquet, results.csv "
                                      "and summary.md (one row per configuration), and print the summary.")
     su.add_argument("dir", type=Path, metavar="DIR", help="sweep folder")
 
