@@ -1,0 +1,238 @@
+"""LEMON's network simplex and cost scaling (through ``pylmcf``) on the dense bipartite graph, certified.
+
+LEMON solves min-cost flow in integers (``int64`` supplies, capacities and
+costs), so the problem is quantised and the answer taken back to the real
+costs, where the base class certifies it like any other:
+
+* masses: ``a / total`` and ``b / total`` scaled to integers that sum to exactly
+  ``2**mass_bits`` each (largest-remainder rounding), so every marginal is
+  within ``2**-mass_bits * total`` of the real one (the certificate rounds the
+  plan onto the real marginals; the cost of that is at most
+  ``(n + m) * 2**-mass_bits * total * C_max``);
+* costs: ``rint(C * K)`` with ``K = 2**cost_bits / C_max``; the integer optimum
+  is within ``total * C_max * 2**-cost_bits`` of W for the real costs (its plan
+  costs at most ``0.5 / K`` more per unit of mass, its potentials are feasible
+  to ``0.5 / K``, which the c-transforms of the certificate pay for).
+
+Both a priori errors are computed; when their sum is above a quarter of the
+1e-9 tolerance of the plan's cost (W near 0, e.g. nearly equal measures), the
+answer is *polished*: POT's float network simplex ``ot.emd`` on the real costs,
+started from LEMON's potentials (``info["polished"]``). The certified
+``[lower, upper]`` decides "optimal" either way.
+
+LEMON's solvers cannot be stopped midway: ``time_limit`` is checked after the
+graph is built and before the (optional) polish; a solve past it ends as
+"timeout" with whatever was certified.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from otbench.plugin import Param, defaults
+from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
+from otbench.transport.result import OPTIMAL_RTOL
+
+__all__ = ["integer_masses", "integer_costs", "a_priori_gap", "flows_to_plan", "potentials_from_lemon",
+           "Simplex", "CostScaling", "SOLVERS", "BYTES_PER_PAIR"]
+
+#: Peak resident bytes per pair of the dense network-simplex solve, measured by benchmarks/bench_lemon.py
+#: (``--memory``; results/transport/bench_lemon.txt): the float cost matrix, its integer copy, pylmcf's
+#: graph (edge lists, capacity, minimum and cost maps) and LEMON's simplex arrays; rounded up.
+BYTES_PER_PAIR = 150
+#: Cost scaling's bound on supplies: 2**60 made ``lmcf_cost_scaling`` run for minutes on 200 x 200 where
+#: 2**56 took 0.03 s (measured); 2**48 keeps a wide margin.
+COST_SCALING_MASS_BITS = 48
+
+
+def integer_masses(w: np.ndarray, bits: int) -> np.ndarray:
+    """``w / sum(w)`` as non-negative ``int64`` summing to exactly ``2**bits`` (largest remainder).
+
+    Parameters
+    ----------
+    w : array of float, shape (k,)
+        Non-negative masses with a positive total.
+    bits : int
+        The integer total is ``2**bits`` (``bits <= 61``).
+
+    Returns
+    -------
+    array of int64
+        Each entry within one unit of ``w_i / sum(w) * 2**bits``.
+    """
+    target = 1 << bits
+    scaled = np.asarray(w, float) / float(np.sum(w)) * float(target)
+    base = np.floor(scaled).astype(np.int64)
+    short = target - int(base.sum())  # a few units either way (float rounding of the scaled values)
+    order = np.argsort(-(scaled - base), kind="stable") if short > 0 else np.argsort(-base, kind="stable")
+    step = 1 if short > 0 else -1
+    while short != 0:
+        take = order[:min(abs(short), len(order))]
+        if step < 0:
+            take = take[base[take] > 0]
+        base[take] += step
+        short -= step * len(take)
+    return base
+
+
+def integer_costs(C: np.ndarray, bits: int) -> tuple[np.ndarray, float]:
+    """``(rint(C * K) as int64, K)`` with ``K = 2**bits / max(C)`` (``K = 1`` when every cost is 0)."""
+    cmax = float(np.max(C)) if np.size(C) else 0.0
+    K = float(2**bits) / cmax if cmax > 0 else 1.0
+    return np.rint(np.asarray(C, float) * K).astype(np.int64), K
+
+
+def a_priori_gap(n: int, m: int, total: float, cmax: float, mass_bits: int, cost_bits: int) -> float:
+    """An upper bound on ``upper - lower`` of the certified answer from the quantisation alone (module
+    docstring), doubled for the certificate's own rounding."""
+    return 2.0 * total * cmax * ((n + m) * 2.0**-mass_bits + 2.0**-cost_bits)
+
+
+def flows_to_plan(starts: np.ndarray, ends: np.ndarray, flows: np.ndarray, n: int, m: int, mass_bits: int,
+                  total: float):
+    """The plan (``scipy.sparse`` COO, real masses) of integer ``flows`` on the arcs ``starts[k] ->
+    n + ends[k]`` (sources first, then targets)."""
+    import scipy.sparse as sp
+
+    nz = np.flatnonzero(flows)
+    mass = flows[nz].astype(np.float64) * (total * 2.0**-mass_bits)
+    return sp.coo_array((mass, (np.asarray(starts)[nz].astype(np.int64), np.asarray(ends)[nz].astype(np.int64) - n)),
+                        shape=(n, m))
+
+
+def potentials_from_lemon(pi: np.ndarray, n: int, K: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(u, v)`` with ``u_i + v_j <= C_ij`` (to ``0.5 / K``) from LEMON's node potentials (its reduced cost
+    of ``i -> n + j`` is ``c_ij + pi_i - pi_{n+j} >= 0``)."""
+    pi = np.asarray(pi, dtype=np.float64) / K
+    return -pi[:n], pi[n:]
+
+
+def _dense_arcs(n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Arcs ``i -> n + j`` of the complete bipartite graph, sorted by (start, end), as ``int32``."""
+    starts = np.repeat(np.arange(n, dtype=np.int32), m)
+    ends = np.tile(np.arange(n, n + m, dtype=np.int32), n)
+    return starts, ends
+
+
+def _schema(mass_high: int):
+    return {
+        "cost_bits": Param(40, "int", "costs are rounded to integers of at most 2**cost_bits", low=8, high=50),
+        "mass_bits": Param(min(60, mass_high), "int", "masses are rounded to integers summing to 2**mass_bits",
+                           low=16, high=mass_high),
+        "polish": Param(True, "bool", "finish with POT ot.emd from LEMON's potentials when the quantisation "
+                        "could exceed the 1e-9 tolerance"),
+        "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
+        "time_limit": Param(None, "float", "seconds; checked between phases (LEMON cannot stop midway)",
+                             low=0, open_low=True, none=True),
+    }
+
+
+class _Lemon(TransportSolver):
+    """Shared dense quantise-solve-polish of the LEMON solvers (the module docstring)."""
+
+    requirements = ("pylmcf", "ot")
+    exact = True
+
+    def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
+        return within_memory(BYTES_PER_PAIR * problem.n * problem.m + 64 * (problem.n + problem.m), memory_bytes,
+                             "dense cost matrix, LEMON's graph and simplex arrays need about")
+
+    def _over(self, p, clock) -> bool:
+        return p["time_limit"] is not None and clock.seconds() > float(p["time_limit"])
+
+    def _solve(self, problem, p, clock):
+        n, m, total = problem.n, problem.m, problem.total
+        C = problem.cost_matrix()
+        cmax = float(C.max())
+        mass_bits, cost_bits = int(p["mass_bits"]), self._cost_bits(int(p["cost_bits"]), n + m)
+        supply = np.concatenate([integer_masses(problem.a, mass_bits), -integer_masses(problem.b, mass_bits)])
+        Ci, K = integer_costs(C, cost_bits)
+        starts, ends = _dense_arcs(n, m)
+        if self._over(p, clock):
+            return Answer(status="timeout", message=f"time_limit = {p['time_limit']} s reached before the solve")
+        flows, pi, info = self._run(n + m, starts, ends, supply, Ci.ravel(), 1 << mass_bits)
+        del Ci
+        plan = flows_to_plan(starts, ends, flows, n, m, mass_bits, total)
+        u, v = potentials_from_lemon(pi, n, K)
+        info.update({"mass_bits": mass_bits, "cost_bits": cost_bits, "polished": False})
+        bound = a_priori_gap(n, m, total, cmax, mass_bits, cost_bits)
+        cost = float((plan.data * C[plan.row, plan.col]).sum())
+        info["a_priori_gap"] = bound
+        if p["polish"] and bound > 0.25 * OPTIMAL_RTOL * cost and not self._over(p, clock):
+            return self._polish(problem, C, (u, v), info)
+        status = "timeout" if self._over(p, clock) else None
+        return Answer(plan=plan, potentials=(u, v), status=status, message=f"LEMON {self.algorithm}", info=info)
+
+    def _polish(self, problem, C, warm, info):
+        """POT's ``ot.emd`` on the real costs from LEMON's potentials (scaled to total 1)."""
+        import ot
+
+        t = problem.total
+        G, log = ot.emd(problem.a / t, problem.b / t, C, log=True, check_marginals=False,
+                        potentials_init=warm)
+        info["polished"] = True
+        warning = log.get("warning")
+        return Answer(plan=G * t, potentials=(np.asarray(log["u"], float), np.asarray(log["v"], float)),
+                      status="failed" if warning is not None and int(log.get("result_code", 1)) != 1 else None,
+                      message=f"LEMON {self.algorithm}, polished by ot.emd" + (f" ({warning})" if warning else ""),
+                      info=info)
+
+    def _cost_bits(self, bits: int, nodes: int) -> int:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def _run(self, nodes, starts, ends, supply, costs, total_units):  # pragma: no cover - overridden
+        raise NotImplementedError
+
+
+class Simplex(_Lemon):
+    """Exact W by LEMON's network simplex (``pylmcf.Graph``, block-search pivots) on the dense graph."""
+
+    name = "lemon-simplex"
+    algorithm = "network simplex"
+    schema = _schema(61)
+    parameters = defaults(schema)
+    description = "LEMON network simplex (pylmcf), dense graph, integer-quantised; certified on the real costs"
+
+    def _cost_bits(self, bits, nodes):
+        return bits
+
+    def _run(self, nodes, starts, ends, supply, costs, total_units):
+        import pylmcf
+
+        G = pylmcf.Graph(nodes, starts, ends)
+        G.set_node_supply(supply)
+        G.set_edge_capacities(np.full(len(starts), total_units, dtype=np.int64))
+        G.set_edge_costs(costs)
+        G.solve()
+        return G.result(), G.potentials(), {"algorithm": "network simplex"}
+
+
+class CostScaling(_Lemon):
+    """Exact W by LEMON's cost scaling (push-relabel, ``pylmcf.lmcf_cost_scaling``) on the dense graph.
+
+    Cost scaling multiplies costs by about ``16 (n + m)`` internally, so
+    ``cost_bits`` is capped at ``58 - log2(16 (n + m + 1))``; supplies at
+    ``2**48`` (:data:`COST_SCALING_MASS_BITS`).
+    """
+
+    name = "lemon-costscaling"
+    algorithm = "cost scaling"
+    schema = _schema(COST_SCALING_MASS_BITS)
+    parameters = defaults(schema)
+    description = "LEMON cost scaling (pylmcf), dense graph, integer-quantised; certified on the real costs"
+
+    def _cost_bits(self, bits, nodes):
+        return max(8, min(bits, 58 - math.ceil(math.log2(16 * (nodes + 1)))))
+
+    def _run(self, nodes, starts, ends, supply, costs, total_units):
+        from pylmcf.pylmcf_cpp import lmcf_cost_scaling
+
+        flows, pi = lmcf_cost_scaling(supply, starts.astype(np.int64), ends.astype(np.int64),
+                                      np.full(len(starts), total_units, dtype=np.int64), costs,
+                                      return_potentials=True)
+        return flows, pi, {"algorithm": "cost scaling"}
+
+
+SOLVERS = [Simplex, CostScaling]
