@@ -60,7 +60,8 @@ def integer_masses(w: np.ndarray, bits: int) -> np.ndarray:
     Returns
     -------
     array of int64
-        Each entry within one unit of ``w_i / sum(w) * 2**bits``.
+        Each entry within ``1 + 2**(bits - 52)`` units of ``w_i / sum(w) * 2**bits`` (one unit of rounding,
+        and the float rounding of the scaled value, ``4 u`` relative).
     """
     target = 1 << bits
     scaled = np.asarray(w, float) / float(np.sum(w)) * float(target)
@@ -87,7 +88,7 @@ def integer_costs(C: np.ndarray, bits: int) -> tuple[np.ndarray, float]:
 def a_priori_gap(n: int, m: int, total: float, cmax: float, mass_bits: int, cost_bits: int) -> float:
     """An upper bound on ``upper - lower`` of the certified answer from the quantisation alone (module
     docstring), doubled for the certificate's own rounding."""
-    return 2.0 * total * cmax * ((n + m) * 2.0**-mass_bits + 2.0**-cost_bits)
+    return 2.0 * total * cmax * ((n + m) * 2.0**-mass_bits + 2.0**-50 + 2.0**-cost_bits)
 
 
 def flows_to_plan(starts: np.ndarray, ends: np.ndarray, flows: np.ndarray, n: int, m: int, mass_bits: int,

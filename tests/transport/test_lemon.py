@@ -1,0 +1,129 @@
+"""The LEMON solvers (solvers/transport/lemon.py): exact W through pylmcf, certified on the real costs."""
+
+from __future__ import annotations
+
+import sys
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis_strategies import adversarial_transport_instances, transport_problems
+from transport_oracle import exact_w
+
+from otbench.errors import InputError
+from otbench.registry import list_solvers
+from otbench.transport import TransportProblem, solve
+from otbench.transport.result import OPTIMAL_RTOL
+
+pytest.importorskip("pylmcf")
+
+LEMON = ("lemon-simplex", "lemon-costscaling")
+FEW = settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def _lemon_module():
+    from otbench.registry import solver_class
+
+    return sys.modules[solver_class("lemon-simplex").__module__]
+
+
+@pytest.mark.parametrize("name", LEMON)
+@FEW
+@given(transport_problems(max_points=8))
+def test_lemon_agrees_with_emd_to_1e9(name, p):
+    """Each LEMON solver certifies the optimum and its value is emd's to 1e-9 relative."""
+    ref, r = solve(p, "emd"), solve(p, name)
+    assert r.status == "optimal", (r.message, r.gap)
+    assert abs(r.value - ref.value) <= OPTIMAL_RTOL * max(ref.value, 1e-300) + 1e-300, (r.value, ref.value)
+
+
+@pytest.mark.parametrize("name", LEMON)
+@FEW
+@given(adversarial_transport_instances())
+def test_lemon_interval_contains_the_exact_w(name, inst):
+    """On zero masses, duplicates, ties, single points and mixed scales the interval holds the rational W."""
+    p = inst.problem()
+    w = exact_w(p.x, p.a, p.y, p.b)
+    r = solve(p, name)
+    assert w.below(r.lower) and w.above(r.upper), (r.lower, r.upper, float(w.w))
+    if r.status == "optimal":
+        assert w.relative_error(r.value) <= OPTIMAL_RTOL
+
+
+@pytest.mark.parametrize("name", LEMON)
+def test_zero_masses_duplicates_and_single_points(name):
+    """Zero masses, a duplicated point and a single source: optimal and equal to emd to 1e-9."""
+    x = np.array([[0.0, 0.0], [0.3, 0.1], [0.3, 0.1], [5.0, 5.0]])
+    a = np.array([0.25, 0.5, 0.25, 0.0])
+    y = np.array([[0.3, 0.1], [1.0, 0.0], [0.0, 1.0]])
+    b = np.array([0.0, 0.6, 0.4])
+    for p in (TransportProblem(x, a, y, b), TransportProblem(x[:1], [1.0], y, b)):
+        ref, r = solve(p, "emd"), solve(p, name)
+        assert r.status == "optimal" and abs(r.value - ref.value) <= OPTIMAL_RTOL * ref.value, (r.value, ref.value)
+
+
+@pytest.mark.parametrize("name", LEMON)
+def test_identical_measures_are_polished_to_zero(name):
+    """W = 0 needs a gap of 0, beyond any integer quantisation: the ot.emd polish certifies it exactly."""
+    x = np.random.default_rng(3).random((15, 2))
+    p = TransportProblem(x, np.full(15, 1 / 15), x, np.full(15, 1 / 15))
+    r = solve(p, name)
+    assert (r.status, r.value, r.info["polished"]) == ("optimal", 0.0, True)
+    unpolished = solve(p, name, polish=False)
+    assert unpolished.lower <= 0.0 <= unpolished.upper and not unpolished.info["polished"]
+
+
+def test_quantisation_gap_is_measured_small():
+    """On 300 random points the certified relative gap of the quantised answer is far below 1e-9, unpolished."""
+    rng = np.random.default_rng(0)
+    a = rng.random(300) + 0.1
+    p = TransportProblem(rng.random((300, 2)), a, rng.random((280, 2)), np.full(280, a.sum() / 280))
+    r = solve(p, "lemon-simplex", polish=False)
+    assert r.status == "optimal" and r.gap <= 1e-11 * r.value, r.gap / r.value
+
+
+@given(st.lists(st.floats(0, 1e6), min_size=1, max_size=40).filter(lambda w: sum(w) > 0), st.integers(16, 61))
+@settings(max_examples=60, deadline=None)
+def test_integer_masses_sum_exactly_and_round_each_mass(w, bits):
+    """Integer masses are >= 0, sum to exactly 2**bits and are each within 1 + 2**(bits - 52) units of the
+    exact w_i / sum(w) * 2**bits (one unit of rounding plus the float rounding of the scaled value)."""
+    q = _lemon_module().integer_masses(np.array(w), bits)
+    assert q.dtype == np.int64 and (q >= 0).all() and int(q.sum()) == 2**bits
+    total = sum(Fraction(t) for t in w)
+    for wi, qi in zip(w, q):
+        assert abs(Fraction(wi) / total * 2**bits - int(qi)) <= 1 + 2.0 ** (bits - 52)
+
+
+@pytest.mark.parametrize("params", [{"cost_bits": 99}, {"mass_bits": 3}, {"time_limit": -1.0}, {"polish": 2}])
+def test_parameters_are_checked_before_work(params):
+    """A parameter outside its range is one InputError naming it."""
+    p = TransportProblem([[0.0, 0.0]], [1.0], [[1.0, 0.0]], [1.0])
+    with pytest.raises((InputError, TypeError), match=next(iter(params))):
+        solve(p, "lemon-simplex", **params)
+
+
+def test_cost_scaling_caps_its_mass_bits():
+    """Cost scaling refuses 2**60 supplies (measured to run for minutes), accepting at most 2**48."""
+    p = TransportProblem([[0.0, 0.0]], [1.0], [[1.0, 0.0]], [1.0])
+    with pytest.raises(InputError, match="mass_bits"):
+        solve(p, "lemon-costscaling", mass_bits=60)
+
+
+def test_time_limit_reached_is_a_timeout():
+    """A time_limit already spent when the graph is built ends as "timeout", never "optimal"."""
+    rng = np.random.default_rng(1)
+    p = TransportProblem(rng.random((50, 2)), np.ones(50), rng.random((50, 2)), np.ones(50))
+    assert solve(p, "lemon-simplex", time_limit=1e-9).status == "timeout"
+
+
+def test_unavailable_without_pylmcf(monkeypatch):
+    """Where pylmcf cannot be imported both solvers are listed unavailable and a solve is one InputError."""
+    monkeypatch.setitem(sys.modules, "pylmcf", None)
+    infos = {i.name: i for i in list_solvers("transport")}
+    for name in LEMON:
+        assert not infos[name].available and "pylmcf" in infos[name].reason
+    p = TransportProblem([[0.0, 0.0]], [1.0], [[1.0, 0.0]], [1.0])
+    with pytest.raises(InputError, match="unavailable"):
+        solve(p, "lemon-simplex")
