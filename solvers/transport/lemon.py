@@ -38,10 +38,11 @@ from otbench.transport.result import OPTIMAL_RTOL
 __all__ = ["integer_masses", "integer_costs", "a_priori_gap", "flows_to_plan", "potentials_from_lemon",
            "Simplex", "CostScaling", "SOLVERS", "BYTES_PER_PAIR"]
 
-#: Peak resident bytes per pair of the dense network-simplex solve, measured by benchmarks/bench_lemon.py
-#: (``--memory``; results/transport/bench_lemon.txt): the float cost matrix, its integer copy, pylmcf's
-#: graph (edge lists, capacity, minimum and cost maps) and LEMON's simplex arrays; rounded up.
-BYTES_PER_PAIR = 150
+#: Peak resident bytes per pair of the dense network-simplex solve: 181.5 B at 3000^2 pairs, measured by
+#: ``benchmarks/bench_lemon.py memory --n 3000`` (results/transport/bench_lemon.txt; ``emd``: 41.1 B in the
+#: same run): the float cost matrix, its integer copy, pylmcf's graph (edge lists, capacity, minimum and
+#: cost maps) and LEMON's simplex arrays. Rounded up.
+BYTES_PER_PAIR = 190
 #: Cost scaling's bound on supplies: 2**60 made ``lmcf_cost_scaling`` run for minutes on 200 x 200 where
 #: 2**56 took 0.03 s (measured); 2**48 keeps a wide margin.
 COST_SCALING_MASS_BITS = 48

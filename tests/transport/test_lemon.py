@@ -20,6 +20,7 @@ from otbench.transport.result import OPTIMAL_RTOL
 pytest.importorskip("pylmcf")
 
 LEMON = ("lemon-simplex", "lemon-costscaling")
+ALL = LEMON + ("lemon-shortlist",)
 FEW = settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -119,11 +120,30 @@ def test_time_limit_reached_is_a_timeout():
 
 
 def test_unavailable_without_pylmcf(monkeypatch):
-    """Where pylmcf cannot be imported both solvers are listed unavailable and a solve is one InputError."""
+    """Where pylmcf cannot be imported the three solvers are listed unavailable and a solve is one InputError."""
     monkeypatch.setitem(sys.modules, "pylmcf", None)
     infos = {i.name: i for i in list_solvers("transport")}
-    for name in LEMON:
+    for name in ALL:
         assert not infos[name].available and "pylmcf" in infos[name].reason
     p = TransportProblem([[0.0, 0.0]], [1.0], [[1.0, 0.0]], [1.0])
     with pytest.raises(InputError, match="unavailable"):
         solve(p, "lemon-simplex")
+
+
+@pytest.mark.parametrize("warm", [True, False])
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(transport_problems(max_points=8))
+def test_lemon_shortlist_agrees_with_emd_to_1e9(warm, p):
+    """lemon-shortlist, warm between rounds or rebuilt cold, certifies the optimum and equals emd to 1e-9."""
+    ref, r = solve(p, "emd"), solve(p, "lemon-shortlist", warm_start=warm, k=1)
+    assert abs(r.value - ref.value) <= OPTIMAL_RTOL * ref.value + 1e-300, (r.value, ref.value)
+    assert r.status == "optimal" or ref.value == 0.0, (r.status, r.message)
+
+
+def test_lemon_shortlist_continues_warm_from_the_pool():
+    """With k = 2 the first shortlist misses optimal arcs; arcs found in the pool are opened and re-solved warm."""
+    rng = np.random.default_rng(2)
+    p = TransportProblem(rng.random((300, 2)), np.ones(300), rng.random((300, 2)), np.ones(300))
+    r = solve(p, "lemon-shortlist", k=2, pool=10)
+    assert r.status == "optimal" and abs(r.value - solve(p, "emd").value) <= OPTIMAL_RTOL * r.value
+    assert r.info["rounds"] > 1 and r.info["warm_starts"] >= 1, r.info
