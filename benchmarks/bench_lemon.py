@@ -4,7 +4,8 @@ Three parts, each printing one table (the raw output is committed as results/tra
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/bench_lemon.py solvers
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/bench_lemon.py warm
-    python benchmarks/bench_lemon.py memory --n 2000   (one solve per process: its peak RSS)
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/bench_lemon.py shortlist
+    python benchmarks/bench_lemon.py memory --n 3000 [--solver emd]   (one solve per process: its peak RSS)
 
 ``solvers``: per instance (regenerated DOTmark at 32^2 and 64^2, uniform clouds of 1000 and 3000
 points, the bench's generators), the median wall time of 3 runs of POT's ``ot.emd2`` on ``ot.dist``
@@ -14,6 +15,9 @@ with each solver's status and certified relative gap. W1 (the Euclidean cost).
 ``warm``: one target point moved at a time (5 consecutive moves, as between steps of a run), on
 uniform clouds: pylmcf's ``Graph`` re-solved after ``set_edge_costs`` (warm restart from the retained
 basis) against a cold LEMON solve of the same graph and a cold ``ot.emd2``; medians.
+
+``shortlist``: ``emd-shortlist`` against ``lemon-shortlist`` (warm between rounds, and rebuilt cold) on
+uniform clouds of 3000 and 10^4 points and DOTmark 64^2; medians of 3.
 """
 
 from __future__ import annotations
@@ -139,6 +143,30 @@ def run_warm(args) -> None:
               flush=True)
 
 
+def run_shortlist(args) -> None:
+    from otbench.bench.transport.families import cloud_instance, dotmark_instance
+    from otbench.registry import get_solver
+
+    runs = (("emd-shortlist", {}), ("lemon-shortlist", {}), ("lemon-shortlist", {"warm_start": False}))
+    print(f"# part shortlist: median of {args.reps} wall times (s) of solve() with its certificate; "
+          "lemon-shortlist warm (pool graph) and cold (rebuilt each round)")
+    print(f"{'instance':34s} {'solver':30s} {'seconds':>8s} {'status':9s} {'gap':>9s} {'rounds':>6s} "
+          f"{'rebuilds':>8s} {'warm':>4s} {'vs_emd-shortlist':>16s}")
+    insts = [cloud_instance("uniform", 3000), cloud_instance("uniform", 10_000)]
+    insts += [dotmark_instance(c, 64) for c in args.classes_64]
+    for inst in insts:
+        p, base = inst.problem, None
+        for name, kw in runs:
+            solver = get_solver(name, **kw)
+            t, r = _median(lambda: solver.solve(p, keep_plan=False), args.reps)
+            base = t if base is None else base
+            gap = (r.upper - r.lower) / r.upper if r.upper > 0 else 0.0
+            label = name + ("" if not kw else " warm_start=False")
+            print(f"{inst.id:34s} {label:30s} {t:8.3f} {r.status:9s} {gap:9.1e} {r.info.get('rounds', 0):6d} "
+                  f"{r.info.get('rebuilds', '-')!s:>8s} {r.info.get('warm_starts', '-')!s:>4s} {t / base:16.2f}",
+                  flush=True)
+
+
 def run_memory(args) -> None:
     from otbench.bench.transport.families import cloud_instance
     from otbench.registry import get_solver
@@ -154,7 +182,7 @@ def run_memory(args) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("part", choices=["solvers", "warm", "memory"])
+    ap.add_argument("part", choices=["solvers", "warm", "shortlist", "memory"])
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--classes-64", nargs="*", default=["WhiteNoise", "GRFsmooth", "CauchyDensity"])
     ap.add_argument("--sizes", type=int, nargs="*", default=[1000, 3000])
@@ -163,7 +191,7 @@ def main(argv=None) -> int:
     ap.add_argument("--solver", default="lemon-simplex")
     args = ap.parse_args(argv)
     print(f"# python benchmarks/bench_lemon.py {' '.join(argv if argv is not None else sys.argv[1:])}")
-    {"solvers": run_solvers, "warm": run_warm, "memory": run_memory}[args.part](args)
+    {"solvers": run_solvers, "warm": run_warm, "shortlist": run_shortlist, "memory": run_memory}[args.part](args)
     return 0
 
 

@@ -46,6 +46,8 @@ BYTES_PER_PAIR = 190
 #: Cost scaling's bound on supplies: 2**60 made ``lmcf_cost_scaling`` run for minutes on 200 x 200 where
 #: 2**56 took 0.03 s (measured); 2**48 keeps a wide margin.
 COST_SCALING_MASS_BITS = 48
+#: LEMON indexes arcs by a 32-bit ``int``.
+MAX_ARCS = 2**31 - 1
 
 
 def integer_masses(w: np.ndarray, bits: int) -> np.ndarray:
@@ -146,6 +148,8 @@ class _Lemon(TransportSolver):
 
     def _solve(self, problem, p, clock):
         n, m, total = problem.n, problem.m, problem.total
+        if n * m > MAX_ARCS:
+            return Answer(status="failed", message=f"{n} x {m} arcs exceed LEMON's 32-bit arc index ({MAX_ARCS})")
         C = problem.cost_matrix()
         cmax = float(C.max())
         mass_bits, cost_bits = int(p["mass_bits"]), self._cost_bits(int(p["cost_bits"]), n + m)
@@ -154,7 +158,10 @@ class _Lemon(TransportSolver):
         starts, ends = _dense_arcs(n, m)
         if self._over(p, clock):
             return Answer(status="timeout", message=f"time_limit = {p['time_limit']} s reached before the solve")
-        flows, pi, info = self._run(n + m, starts, ends, supply, Ci.ravel(), 1 << mass_bits)
+        try:
+            flows, pi, info = self._run(n + m, starts, ends, supply, Ci.ravel(), 1 << mass_bits)
+        except (RuntimeError, ValueError, OverflowError) as exc:  # pylmcf's INFEASIBLE/UNBOUNDED or a range error
+            return Answer(status="failed", message=f"LEMON {self.algorithm}: {exc}")
         del Ci
         plan = flows_to_plan(starts, ends, flows, n, m, mass_bits, total)
         u, v = potentials_from_lemon(pi, n, K)
