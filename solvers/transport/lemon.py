@@ -33,6 +33,7 @@ import numpy as np
 
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
+from otbench.transport.problem import COSTS
 from otbench.transport.result import OPTIMAL_RTOL
 
 __all__ = ["integer_masses", "integer_costs", "a_priori_gap", "flows_to_plan", "potentials_from_lemon",
@@ -138,6 +139,7 @@ class _Lemon(TransportSolver):
 
     requirements = ("pylmcf", "ot")
     exact = True
+    costs = COSTS  # the dense matrix of the problem's cost (W1 or W2²), quantised the same way
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
         return within_memory(BYTES_PER_PAIR * problem.n * problem.m + 64 * (problem.n + problem.m), memory_bytes,

@@ -32,7 +32,7 @@ import numpy as np
 
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
-from otbench.transport.problem import pair_costs
+from otbench.transport.problem import COSTS, pair_costs
 from otbench.transport.result import OPTIMAL_RTOL
 
 #: The cost of a closed arc of the pool (module docstring); real integer costs stay below 2**cost_bits <= 2**44.
@@ -69,7 +69,7 @@ def _union(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _arc_costs(p, keys: np.ndarray) -> np.ndarray:
     """Real costs of the arcs ``keys = i * m + j`` (the problem's one cost formula)."""
     i, j = np.divmod(keys, p.m)
-    return pair_costs(p.x[i, 0] - p.y[j, 0], p.x[i, 1] - p.y[j, 1])
+    return pair_costs(p.x[i, 0] - p.y[j, 0], p.x[i, 1] - p.y[j, 1], p.power)
 
 
 def _candidates(p, u, v, per_row: int) -> np.ndarray:
@@ -112,6 +112,7 @@ class Solver(TransportSolver):
     name = "lemon-shortlist"
     requirements = ("pylmcf", "scipy")
     exact = True
+    costs = COSTS  # kNN shortlists and reduced costs of the problem's cost (W1 or W2²)
     schema = {
         "k": Param(20, "int", "nearest partners per point in the first shortlist", low=1, high=10**6),
         "pool": Param(3, "int", "the warm graph holds pool * k nearest partners, then pool * add_per_row arcs of "
@@ -143,7 +144,7 @@ class Solver(TransportSolver):
         n, m, total, scale = problem.n, problem.m, problem.total, problem.cost_scale
         k, max_full, warm = int(par["k"]), int(par["max_full_arcs"]), bool(par["warm_start"])
         mass_bits = int(par["mass_bits"])
-        K = float(2 ** int(par["cost_bits"])) / scale  # cost_scale bounds every cost between points with mass
+        K = float(2 ** int(par["cost_bits"])) / scale  # cost_scale (diameter ** power) bounds every cost
         supply = np.concatenate([lem.integer_masses(problem.a, mass_bits), -lem.integer_masses(problem.b, mass_bits)])
         units = 1 << mass_bits
         open_keys = sl.initial_arcs(problem, k, max_full)

@@ -34,7 +34,7 @@ def _lemon_module():
 @FEW
 @given(transport_problems(max_points=8))
 def test_lemon_agrees_with_emd_to_1e9(name, p):
-    """Each LEMON solver certifies the optimum and its value is emd's to 1e-9 relative."""
+    """Each LEMON solver certifies the optimum and its value is emd's to 1e-9 relative (both costs drawn)."""
     ref, r = solve(p, "emd"), solve(p, name)
     assert r.status == "optimal", (r.message, r.gap)
     assert abs(r.value - ref.value) <= OPTIMAL_RTOL * max(ref.value, 1e-300) + 1e-300, (r.value, ref.value)
@@ -44,9 +44,10 @@ def test_lemon_agrees_with_emd_to_1e9(name, p):
 @FEW
 @given(adversarial_transport_instances())
 def test_lemon_interval_contains_the_exact_w(name, inst):
-    """On zero masses, duplicates, ties, single points and mixed scales the interval holds the rational W."""
+    """On zero masses, duplicates, ties, single points and mixed scales, for W1 and W2², the interval holds the
+    rational W."""
     p = inst.problem()
-    w = exact_w(p.x, p.a, p.y, p.b)
+    w = exact_w(p.x, p.a, p.y, p.b, p.power)
     r = solve(p, name)
     assert w.below(r.lower) and w.above(r.upper), (r.lower, r.upper, float(w.w))
     if r.status == "optimal":
