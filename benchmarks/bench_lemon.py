@@ -10,7 +10,8 @@ Three parts, each printing one table (the raw output is committed as results/tra
 ``solvers``: per instance (regenerated DOTmark at 32^2 and 64^2, uniform clouds of 1000 and 3000
 points, the bench's generators), the median wall time of 3 runs of POT's ``ot.emd2`` on ``ot.dist``
 (called directly, no certificate) and of the registry's solvers (``solve()`` with its certificate),
-with each solver's status and certified relative gap. W1 (the Euclidean cost).
+with each solver's status and certified relative gap; ``--cost euclidean`` (W1, default) or
+``sqeuclidean`` (W2², POT's ``ot.dist`` metric of the same name).
 
 ``warm``: one target point moved at a time (5 consecutive moves, as between steps of a run), on
 uniform clouds: pylmcf's ``Graph`` re-solved after ``set_edge_costs`` (warm restart from the retained
@@ -36,19 +37,20 @@ SOLVERS = ("emd", "emd-shortlist", "lemon-simplex", "lemon-costscaling")
 COST_SCALING_MAX_PAIRS = 1100**2
 
 
-def _instances(classes_64):
+def _instances(classes_64, cost="euclidean"):
+    """``(id, problem)`` of the instances of the ``solvers`` part, with ``cost``."""
     from otbench.bench.transport.families import DOTMARK_CLASSES, cloud_instance, dotmark_instance
 
     out = [dotmark_instance(c, 32) for c in DOTMARK_CLASSES]
     out += [dotmark_instance(c, 64) for c in classes_64]
     out += [cloud_instance("uniform", 1000), cloud_instance("uniform", 3000)]
-    return out
+    return [(inst.id, inst.problem.with_cost(cost)) for inst in out]
 
 
 def _pot_dense(p):
     import ot
 
-    C = ot.dist(np.asarray(p.x), np.asarray(p.y), metric="euclidean")
+    C = ot.dist(np.asarray(p.x), np.asarray(p.y), metric=p.cost)  # "euclidean" or "sqeuclidean", as POT names them
     return float(ot.emd2(p.a, p.b, C, numItermax=100_000_000))
 
 
@@ -64,13 +66,12 @@ def _median(fn, reps):
 def run_solvers(args) -> None:
     from otbench.registry import get_solver
 
-    print(f"# part solvers: median of {args.reps} wall times (s); gap = certified (upper - lower) / upper")
+    print(f"# part solvers ({args.cost}): median of {args.reps} wall times (s); gap = certified (upper - lower) / upper")
     print(f"{'instance':34s} {'n':>5s} {'m':>5s} {'solver':18s} {'seconds':>8s} {'status':9s} {'gap':>9s} "
           f"{'value':>20s} {'vs_ot.emd2':>10s}")
-    for inst in _instances(args.classes_64):
-        p = inst.problem
+    for ident, p in _instances(args.classes_64, args.cost):
         t_pot, w_pot = _median(lambda: _pot_dense(p), args.reps)
-        print(f"{inst.id:34s} {p.n:5d} {p.m:5d} {'ot.emd2 (direct)':18s} {t_pot:8.3f} {'-':9s} {'-':>9s} "
+        print(f"{ident:34s} {p.n:5d} {p.m:5d} {'ot.emd2 (direct)':18s} {t_pot:8.3f} {'-':9s} {'-':>9s} "
               f"{w_pot:20.14g} {1.0:10.2f}", flush=True)
         for name in SOLVERS:
             if name == "lemon-costscaling" and p.n * p.m > COST_SCALING_MAX_PAIRS:
@@ -78,7 +79,7 @@ def run_solvers(args) -> None:
             solver = get_solver(name)
             t, r = _median(lambda: solver.solve(p), args.reps)
             gap = (r.upper - r.lower) / r.upper if r.upper > 0 else 0.0
-            print(f"{inst.id:34s} {p.n:5d} {p.m:5d} {name:18s} {t:8.3f} {r.status:9s} {gap:9.1e} "
+            print(f"{ident:34s} {p.n:5d} {p.m:5d} {name:18s} {t:8.3f} {r.status:9s} {gap:9.1e} "
                   f"{r.value:20.14g} {t / t_pot:10.2f}", flush=True)
 
 
@@ -147,7 +148,7 @@ def run_shortlist(args) -> None:
     from otbench.bench.transport.families import cloud_instance, dotmark_instance
     from otbench.registry import get_solver
 
-    runs = (("emd-shortlist", {}), ("lemon-shortlist", {}), ("lemon-shortlist", {"warm_start": False}))
+    runs = (("emd-shortlist", {}), ("lemon-shortlist", {"warm_start": True}), ("lemon-shortlist", {"warm_start": False}))
     print(f"# part shortlist: median of {args.reps} wall times (s) of solve() with its certificate; "
           "lemon-shortlist warm (pool graph) and cold (rebuilt each round)")
     print(f"{'instance':34s} {'solver':30s} {'seconds':>8s} {'status':9s} {'gap':>9s} {'rounds':>6s} "
@@ -161,7 +162,7 @@ def run_shortlist(args) -> None:
             t, r = _median(lambda: solver.solve(p, keep_plan=False), args.reps)
             base = t if base is None else base
             gap = (r.upper - r.lower) / r.upper if r.upper > 0 else 0.0
-            label = name + ("" if not kw else " warm_start=False")
+            label = name + "".join(f" {k}={v}" for k, v in kw.items())
             print(f"{inst.id:34s} {label:30s} {t:8.3f} {r.status:9s} {gap:9.1e} {r.info.get('rounds', 0):6d} "
                   f"{r.info.get('rebuilds', '-')!s:>8s} {r.info.get('warm_starts', '-')!s:>4s} {t / base:16.2f}",
                   flush=True)
@@ -184,6 +185,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("part", choices=["solvers", "warm", "shortlist", "memory"])
     ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--cost", default="euclidean", choices=["euclidean", "sqeuclidean"], help="solvers part: W1 or W2²")
     ap.add_argument("--classes-64", nargs="*", default=["WhiteNoise", "GRFsmooth", "CauchyDensity"])
     ap.add_argument("--sizes", type=int, nargs="*", default=[1000, 3000])
     ap.add_argument("--moves", type=int, default=5)

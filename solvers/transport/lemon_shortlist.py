@@ -16,7 +16,12 @@ of the pool gives it its real cost, and the re-solve continues from the
 previous basis (pylmcf's ``costs_changed`` path: potentials recomputed on the
 old tree, primal simplex from there). A violated arc outside the pool rebuilds
 the graph on the pool plus those candidates (a cold solve; ``info["rebuilds"]``).
-``warm_start = False`` rebuilds every round (the cold baseline).
+``warm_start = False`` (the default) rebuilds the graph on the shortlist every
+round, a cold solve: measured faster than the warm pool graph on uniform clouds
+of 3000 and 10^4 points and DOTmark 64^2 (``benchmarks/bench_lemon.py
+shortlist``, results/transport/bench_lemon.txt: the pool graph is several times
+the shortlist, most violated arcs fall outside it, and a warm re-solve of the
+pool is not faster than a cold solve of the shortlist).
 
 Costs and masses are quantised as in solvers/transport/lemon.py (the sibling
 file's public functions); the certificate (base class) decides "optimal".
@@ -125,7 +130,8 @@ class Solver(TransportSolver):
         "max_full_arcs": Param(20_000_000, "int", "arcs of heavy points' full rows at most", low=1, high=2**62),
         "cost_bits": Param(40, "int", "costs are rounded to integers of at most 2**cost_bits", low=8, high=44),
         "mass_bits": Param(60, "int", "masses are rounded to integers summing to 2**mass_bits", low=16, high=61),
-        "warm_start": Param(True, "bool", "continue each round from the previous basis (False: rebuild, cold)"),
+        "warm_start": Param(False, "bool", "continue each round from the previous basis on a pool graph (measured "
+                            "slower than rebuilding: results/transport/bench_lemon.txt)"),
         "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
         "time_limit": Param(None, "float", "seconds after which no new round starts", low=0, open_low=True,
                              none=True),

@@ -145,6 +145,6 @@ def test_lemon_shortlist_continues_warm_from_the_pool():
     """With k = 2 the first shortlist misses optimal arcs; arcs found in the pool are opened and re-solved warm."""
     rng = np.random.default_rng(2)
     p = TransportProblem(rng.random((300, 2)), np.ones(300), rng.random((300, 2)), np.ones(300))
-    r = solve(p, "lemon-shortlist", k=2, pool=10)
+    r = solve(p, "lemon-shortlist", k=2, pool=10, warm_start=True)
     assert r.status == "optimal" and abs(r.value - solve(p, "emd").value) <= OPTIMAL_RTOL * r.value
     assert r.info["rounds"] > 1 and r.info["warm_starts"] >= 1, r.info
