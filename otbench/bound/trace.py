@@ -13,7 +13,8 @@ then, step after step, certifies the true W of each series (``docs/bound.md``):
     the reference; the bound is :func:`otbench.bound.team.team_bound`.
 
 Each step's W is first bounded by the interval the last exact solve carries
-(:class:`otbench.transport.carry.CarriedCertificate`); a solve (any registered
+(:class:`otbench.bound.incremental.IncrementalCertificate`, which c-transforms
+only the rows that changed); a solve (any registered
 exact transport solver) happens only where that interval leaves the verdict
 (``W <= bound`` or not) open or is wider than ``rtol`` of W (``team_rtol`` for
 the team's series, whose bound is far enough from W that 1 % tells it).
@@ -31,12 +32,13 @@ import numpy as np
 from .._checks import check_choice, check_int
 from ..errors import InputError
 from ..transport.carry import CarriedCertificate
+from .incremental import IncrementalCertificate
 from ..transport.problem import TransportProblem
 from .observer import check_exact_solver, verdict
 from .team import TEAM_READINGS, team_bound, team_masses
 
 __all__ = ["Recorder", "BoundTrace", "bound_trace", "agent_series", "team_series", "team_bound_table",
-           "check_rtol", "certify_series", "sweep_statistics", "SERIES", "COLUMNS"]
+           "check_rtol", "certify_series", "sweep_statistics", "SERIES", "COLUMNS", "CARRIES"]
 
 #: Every series a trace can hold: the per-agent literal reading and the team's two.
 SERIES = ("literal",) + TEAM_READINGS
@@ -309,7 +311,10 @@ def _solve(problem, solver, carried, quick: bool = False):
     res = solve(problem, solver, **params)
     if res.plan is None or res.potentials is None:
         raise RuntimeError(f"solver {solver!r} returned no plan or potentials to carry: {res.message}")
-    carried.keep(problem, res.plan, res.potentials[1])
+    if isinstance(carried, IncrementalCertificate):
+        carried.keep(problem, res.plan, res.potentials)
+    else:
+        carried.keep(problem, res.plan, res.potentials[1])
     return res
 
 
@@ -327,8 +332,14 @@ def _settled(lower, upper, bound, tol, rtol) -> tuple[bool, bool, bool]:
     return decided and upper - lower <= rtol * abs(upper), decided, violation
 
 
+#: How the interval is carried from one step to the next: ``"incremental"`` (:class:`IncrementalCertificate`:
+#: only new and moved rows c-transformed) or ``"full"`` (:class:`~otbench.transport.carry.CarriedCertificate`:
+#: c-transforms over all pairs at every step, the method before; kept for the benchmark's comparison).
+CARRIES = ("incremental", "full")
+
+
 def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, tol: float = 1e-9,
-                   quick: bool = True, on_row=None) -> list[dict[str, Any]]:
+                   quick: bool = True, on_row=None, carry: str = "incremental") -> list[dict[str, Any]]:
     """Certify each item's W: the carried interval, a quick re-solve, or an exact solve, the first that decides.
 
     1. The interval carried from the last solve (:class:`CarriedCertificate`).
@@ -353,6 +364,8 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
         Try the one-round re-solve (:data:`QUICK`) first.
     on_row : callable, optional
         Called with each row once it is certified.
+    carry : {"incremental", "full"}
+        How the interval is carried between solves (:data:`CARRIES`).
 
     Returns
     -------
@@ -361,8 +374,10 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
     """
     from ..registry import get_solver
 
+    check_choice("carry", carry, CARRIES)
+
     can_quick = quick and "max_rounds" in get_solver(solver).parameters
-    carried, out = CarriedCertificate(), []
+    carried, out = (IncrementalCertificate() if carry == "incremental" else CarriedCertificate()), []
     for it in items:
         t0 = time.perf_counter()
         lower, upper = carried.interval(it.problem)
@@ -458,7 +473,8 @@ class BoundTrace:
 
 
 def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-shortlist", rtol: float = 2e-3,
-                team_rtol: float = 1e-2, every: int = 1, progress=None, **explore_kw) -> BoundTrace:
+                team_rtol: float = 1e-2, every: int = 1, progress=None, carry: str = "incremental",
+                **explore_kw) -> BoundTrace:
     """Run ``scenario`` once and certify the true W beside each bound at every (``every``-th) step.
 
     Parameters
@@ -480,6 +496,8 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     progress : callable, optional
         ``progress(done, total)`` after each row is certified (``total`` is
         known once the exploration has run).
+    carry : {"incremental", "full"}
+        How intervals are carried between solves (:func:`certify_series`).
     **explore_kw
         Passed to :func:`otbench.explore`.
 
@@ -497,6 +515,7 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     check_rtol("rtol", rtol)
     check_rtol("team_rtol", team_rtol)
     check_exact_solver(solver)
+    check_choice("carry", carry, CARRIES)
     if explore_kw.get("w_ub_every", 1) != 1:
         raise InputError(f"w_ub_every must be 1 for a trace (W_UB at every step), got {explore_kw['w_ub_every']!r}")
     explore_kw["w_ub_every"] = 1
@@ -520,7 +539,8 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     for s in series:
         t1 = time.perf_counter()
         for g in groups[s]:
-            rows += certify_series(g, solver=solver, rtol=rtol if s == "literal" else team_rtol, on_row=on_row)
+            rows += certify_series(g, solver=solver, rtol=rtol if s == "literal" else team_rtol, on_row=on_row,
+                                   carry=carry)
         seconds[s] = time.perf_counter() - t1
     seconds["certify"] = sum(seconds[s] for s in series)
     frame = pd.DataFrame(rows, columns=list(COLUMNS))

@@ -146,9 +146,10 @@ def test_every_keeps_each_series_last_step():
 
 
 @pytest.mark.parametrize("kw, match", [({"rtol": 1.5}, "rtol"), ({"team_rtol": -1.0}, "team_rtol"),
-                                       ({"series": ("share",)}, "series"), ({"every": 0}, "every")])
+                                       ({"series": ("share",)}, "series"), ({"every": 0}, "every"),
+                                       ({"carry": "fast"}, "carry")])
 def test_bad_arguments_are_refused_before_any_work(kw, match):
-    """An out-of-range rtol, an unknown series or every < 1 is one ValueError naming the field."""
+    """An out-of-range rtol, an unknown series or carry, or every < 1 is one ValueError naming the field."""
     sc = otbench.paper_scenario().replace(M=20, N=20)
     with pytest.raises(ValueError, match=match):
         bound_trace(sc, **kw)

@@ -1,0 +1,123 @@
+"""A carried certificate updated one step at a time: only the rows that changed are c-transformed.
+
+:class:`otbench.transport.carry.CarriedCertificate` bounds every step from the
+last solve by c-transforms over all pairs (``u = v^c`` then ``v = u^c``, for
+two candidate ``v``): four ``n x m`` passes per step. Along a run, though, a
+step changes few rows (a robot point is added, one unspent mass per agent
+moves); the others keep their point, so their ``u_i`` stays exactly feasible
+against the same ``v``. :class:`IncrementalCertificate` keeps an exactly
+feasible pair ``(u, v)`` (``u_i + v_j <= C_ij`` for every pair, the
+certificate's rounding-down c-transforms) and per step
+
+* gives the new and moved rows ``u_i = v^c_i`` (one pass over those rows);
+* where a row with mass moved, also tries ``v`` shifted on the columns the row
+  is most tightly attached to by the change of their distance to it (as the
+  transport layer's carry does), and makes it feasible at the cost of the
+  columns whose ``v_j`` rose: ``u_i <- min(u_i, min_{j in S+} (C_ij - v_j))``
+  (for the other columns ``v_j`` did not rise, so the old ``u_i`` stays
+  feasible); the shifted columns then take ``v_j <- max(v_j, u^c_j)`` (each of
+  the two is feasible against ``u``, so their maximum is);
+* keeps the better pair (weak duality: :func:`~otbench.transport.certificate.dual_value`)
+  as the start of the next step.
+
+The plan side is the transport layer's: the last solve's plan, rows matched by
+index, rounded onto the new marginals (a feasible plan, an upper bound). Both
+bounds are the certificate module's theorems; only the work is smaller.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..transport.certificate import (as_coo_parts, c_transform_rows, dual_value, feasible_potentials,
+                                     round_to_marginals, upper_bound)
+from ..transport.problem import TransportProblem, cost_between
+
+__all__ = ["IncrementalCertificate"]
+
+
+def _rows_against(x: np.ndarray, y: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``u_i = min_j (C_ij - v_j)`` rounded down, for the points ``x`` against ``y`` (masses play no part)."""
+    if len(x) == 0:
+        return np.empty(0)
+    q = TransportProblem(x, np.full(len(x), 1.0 / len(x)), y, np.full(len(y), 1.0 / len(y)))
+    return c_transform_rows(q, v)
+
+
+class IncrementalCertificate:
+    """The last solve's plan and an exactly feasible ``(u, v)``, updated step by step.
+
+    Rows are identified by index, as in :class:`otbench.transport.carry.CarriedCertificate`:
+    row ``i`` of the next problem is row ``i`` of the last one (its point may
+    have moved, its mass changed), rows past it are new; the samples (``y``,
+    ``b``) never change. Same interface: :attr:`ready`, :meth:`keep`,
+    :meth:`interval`, :meth:`plan_init`.
+    """
+
+    def __init__(self) -> None:
+        self.x: np.ndarray | None = None  # the points (u, v) are feasible for
+        self.u: np.ndarray | None = None
+        self.v: np.ndarray | None = None
+        self.rows = self.cols = self.mass = None  # the last solve's plan
+
+    @property
+    def ready(self) -> bool:
+        """Whether a solve has been carried."""
+        return self.v is not None
+
+    def keep(self, problem: TransportProblem, plan, potentials) -> None:
+        """Carry ``plan`` and the solve's exactly feasible ``potentials = (u, v)`` of ``problem``
+        (a :class:`~otbench.transport.result.TransportResult`'s, made feasible by its certificate)."""
+        u, v = potentials
+        if u is None or v is None:
+            raise ValueError("potentials must be an exactly feasible pair (u, v), as a certified result holds")
+        self.x = np.array(problem.x)
+        self.u, self.v = np.array(u, dtype=np.float64), np.array(v, dtype=np.float64)
+        self.rows, self.cols, self.mass = as_coo_parts(plan)
+
+    def _plan_for(self, problem: TransportProblem):
+        import scipy.sparse as sp
+
+        keep = self.rows < problem.n
+        return sp.coo_array((self.mass[keep], (self.rows[keep], self.cols[keep])), shape=(problem.n, problem.m))
+
+    def _moved_rows(self, problem: TransportProblem) -> tuple[np.ndarray, np.ndarray]:
+        """``(changed, moved)``: rows that are new or whose point moved, and the moved ones that carry mass."""
+        n_old = min(len(self.x), problem.n)
+        moved = np.flatnonzero(np.any(self.x[:n_old] != problem.x[:n_old], axis=1))
+        changed = np.concatenate([moved, np.arange(n_old, problem.n)])
+        return changed, moved[problem.a[moved] > 0]
+
+    def _shifted(self, problem: TransportProblem, moved: np.ndarray):
+        """The shifted candidate ``(u, v)`` for the rows ``moved`` (see the module docstring)."""
+        y, v = problem.y, self.v
+        old, new = cost_between(self.x[moved], y), cost_between(problem.x[moved], y)
+        reduced = old - v[None, :]
+        reduced -= reduced.min(axis=1, keepdims=True)
+        attached = np.argmin(reduced, axis=0)
+        return feasible_potentials(problem, v=v + (new - old)[attached, np.arange(problem.m)])
+
+    def interval(self, problem: TransportProblem) -> tuple[float, float]:
+        """``(lower, upper)`` on ``W(problem)`` (``(-inf, inf)`` before any solve); the better dual pair is
+        kept for the next step."""
+        if not self.ready:
+            return -np.inf, np.inf
+        upper, _ = upper_bound(problem, round_to_marginals(problem, self._plan_for(problem))[0])
+        changed, moved = self._moved_rows(problem)
+        u = np.empty(problem.n)
+        n_old = min(len(self.x), problem.n)
+        u[:n_old] = self.u[:n_old]
+        u[changed] = _rows_against(problem.x[changed], problem.y, self.v)
+        best, lower = (u, self.v), dual_value(problem, u, self.v)
+        if len(moved):
+            cand = self._shifted(problem, moved)
+            low2 = dual_value(problem, *cand)
+            if low2 > lower:
+                best, lower = cand, low2
+        self.u, self.v = best
+        self.x = np.array(problem.x)
+        return max(lower, 0.0), upper
+
+    def plan_init(self, problem: TransportProblem):
+        """The carried plan's support as a plan on ``problem`` (a warm start for a shortlist solver)."""
+        return self._plan_for(problem) if self.ready else None
