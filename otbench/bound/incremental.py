@@ -12,11 +12,9 @@ certificate's rounding-down c-transforms) and per step
 * gives the new and moved rows ``u_i = v^c_i`` (one pass over those rows);
 * where a row with mass moved, also tries ``v`` shifted on the columns the row
   is most tightly attached to by the change of their distance to it (as the
-  transport layer's carry does), and makes it feasible at the cost of the
-  columns whose ``v_j`` rose: ``u_i <- min(u_i, min_{j in S+} (C_ij - v_j))``
-  (for the other columns ``v_j`` did not rise, so the old ``u_i`` stays
-  feasible); the shifted columns then take ``v_j <- max(v_j, u^c_j)`` (each of
-  the two is feasible against ``u``, so their maximum is);
+  transport layer's carry does), made feasible over all pairs by c-transforms
+  (:func:`~otbench.transport.certificate.feasible_potentials`: two passes,
+  where the full carry makes four a step);
 * keeps the better pair (weak duality: :func:`~otbench.transport.certificate.dual_value`)
   as the start of the next step.
 
@@ -29,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
 from ..transport.certificate import (as_coo_parts, c_transform_rows, dual_value, feasible_potentials,
                                      round_to_marginals, upper_bound)
 from ..transport.problem import TransportProblem, cost_between
@@ -70,7 +69,7 @@ class IncrementalCertificate:
         (a :class:`~otbench.transport.result.TransportResult`'s, made feasible by its certificate)."""
         u, v = potentials
         if u is None or v is None:
-            raise ValueError("potentials must be an exactly feasible pair (u, v), as a certified result holds")
+            raise InputError("potentials must be an exactly feasible pair (u, v), as a certified result holds")
         self.x = np.array(problem.x)
         self.u, self.v = np.array(u, dtype=np.float64), np.array(v, dtype=np.float64)
         self.rows, self.cols, self.mass = as_coo_parts(plan)
