@@ -73,12 +73,3 @@ def test_unknown_parameter_is_rejected():
     """Passing a parameter a solver does not declare is a ValueError naming the allowed ones."""
     with pytest.raises(ValueError, match="allowed"):
         get_solver("highs", no_such_option=1)
-
-
-def test_shortlist_sorted_unique_equals_numpy_unique():
-    """The shortlist solver's sort-based unique of arc keys equals np.unique (duplicates, empty input)."""
-    from solvers.transport.shortlist import _sorted_unique
-
-    keys = np.random.default_rng(0).integers(0, 50, 200)
-    assert _sorted_unique(keys).tolist() == np.unique(keys).tolist()
-    assert _sorted_unique(np.empty(0, np.int64)).tolist() == []

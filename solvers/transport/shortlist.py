@@ -6,78 +6,13 @@ import time
 
 import numpy as np
 
-from otbench.transport.certificate import certify, northwest_corner, reduced_cost_violations
-from otbench.transport.coarse import grid_cells, multiscale_arcs  # noqa: F401  (grid_cells: used by the tests)
+from otbench.transport.arcs import absent, base_arcs, initial_arcs, sorted_unique  # noqa: F401  (initial_arcs: the tests)
+from otbench.transport.certificate import certify, reduced_cost_violations
+from otbench.transport.coarse import grid_cells
 from otbench.transport.problem import COSTS, TransportProblem, pair_costs
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, TransportSolver, within_memory
 from otbench.transport.result import OPTIMAL_RTOL
-
-
-def _sorted_unique(keys: np.ndarray) -> np.ndarray:
-    """``np.unique`` of integer keys by one sort (numpy 2.4's hash-based ``unique`` measured 70x slower here)."""
-    s = np.sort(keys)
-    return s[np.concatenate([[True], s[1:] != s[:-1]])] if len(s) else s
-
-
-def _knn_arcs(src: np.ndarray, dst: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """For every point of ``src``, its ``k`` nearest points of ``dst``: ``(src index, dst index)``."""
-    from scipy.spatial import cKDTree
-
-    k = min(k, len(dst))
-    _, idx = cKDTree(dst).query(src, k=k)
-    idx = np.asarray(idx, dtype=np.int64).reshape(len(src), k)
-    return np.repeat(np.arange(len(src), dtype=np.int64), k), idx.ravel()
-
-
-def _heavy(mass: np.ndarray, nn_mass: np.ndarray, limit: int) -> np.ndarray:
-    """Points whose mass exceeds what their k nearest partners hold, heaviest first, at most ``limit``."""
-    idx = np.flatnonzero(mass > nn_mass)
-    return idx[np.argsort(-mass[idx], kind="stable")][:limit]
-
-
-def initial_arcs(p: TransportProblem, k: int, max_full: int, plan_init=None, cells: int = 0) -> np.ndarray:
-    """Arc keys ``i * m + j`` of the first shortlist.
-
-    kNN from both sides, the full rows (columns) of the heavy points, a
-    north-west-corner plan along ``x`` (so that the shortlist always holds a
-    feasible plan) and the support of ``plan_init`` if given. With
-    ``cells > 0`` the kNN arcs are replaced by :func:`multiscale_arcs` (at most
-    ``max_full`` of them); the heavy points are still found from their kNN.
-    """
-    n, m = p.n, p.m
-    ri, rj = _knn_arcs(p.x, p.y, k)
-    cj, ci = _knn_arcs(p.y, p.x, k)
-    keys = [multiscale_arcs(p, cells, max_full)] if cells > 0 else [ri * m + rj, ci * m + cj]
-    nn_row = np.bincount(ri, p.b[rj], minlength=n)
-    nn_col = np.bincount(cj, p.a[ci], minlength=m)
-    for i in _heavy(p.a, nn_row, max(0, max_full // max(m, 1))):
-        keys.append(i * m + np.arange(m, dtype=np.int64))
-    for j in _heavy(p.b, nn_col, max(0, max_full // max(n, 1))):
-        keys.append(np.arange(n, dtype=np.int64) * m + j)
-    return _sorted_unique(np.concatenate(keys + _base_arcs(p, plan_init)))
-
-
-def _base_arcs(p: TransportProblem, plan_init=None) -> list[np.ndarray]:
-    """Arcs every first shortlist holds: a north-west-corner plan along ``x`` (feasibility) and ``plan_init``'s
-    support."""
-    m = p.m
-    oi = np.argsort(p.x[:, 0], kind="stable")
-    oj = np.argsort(p.y[:, 0], kind="stable")
-    wi, wj, _ = northwest_corner(p.a[oi], p.b[oj])
-    keys = [oi[wi] * m + oj[wj]]
-    if plan_init is not None:
-        keys.append(np.asarray(plan_init[0], np.int64) * m + np.asarray(plan_init[1], np.int64))
-    return keys
-
-
-def _absent(keys: np.ndarray, candidates: np.ndarray) -> np.ndarray:
-    """The sorted distinct ``candidates`` not in ``keys`` (sorted and distinct): a binary search, no re-sort
-    of ``keys`` (``np.setdiff1d`` sorts both sides every round)."""
-    if len(keys) == 0:
-        return _sorted_unique(candidates)
-    at = np.minimum(np.searchsorted(keys, candidates), len(keys) - 1)
-    return _sorted_unique(candidates[keys[at] != candidates])
 
 
 def _sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int, warm=None):
@@ -208,14 +143,14 @@ def _multilevel_start(sub: TransportProblem, par, clock, cells: int):
         q = _coarsen_big(sub, t, big_y)
         tol = float(par["tol"]) * q.cost_scale
         u, v = _transfer(q, pot, big_y)
-        keys = _sorted_unique(np.concatenate([_reduced_cost_arcs(q, u, v, k)] + _base_arcs(q)))
+        keys = sorted_unique(np.concatenate([_reduced_cost_arcs(q, u, v, k)] + base_arcs(q)))
         out = _rounds(q, keys, (u, v), par, clock, tol, gap_stop=LEVEL_GAP)
         u, v = _transfer(q, out["u"] if big_y else out["v"], big_y)
         pot = u if big_y else v
         levels.append({"n": q.n, "m": q.m, "rounds": out["rounds"], "arcs": len(out["keys"]),
                        "seconds": round(clock.seconds(), 3)})
     u, v = _transfer(sub, pot, big_y)
-    return _sorted_unique(np.concatenate([_reduced_cost_arcs(sub, u, v, k)])), (u, v), levels
+    return sorted_unique(np.concatenate([_reduced_cost_arcs(sub, u, v, k)])), (u, v), levels
 
 
 def _level_gap(q: TransportProblem, G, v) -> float:
@@ -243,7 +178,7 @@ def _rounds(q: TransportProblem, keys: np.ndarray, warm, par, clock, tol: float,
             break
         vr, vc, worst = reduced_cost_violations(q, u, v, tol, per_row=int(par["add_per_row"]))
         times.append((round(t1 - t0, 4), round(time.perf_counter() - t1, 4)))
-        new = _absent(keys, vr * q.m + vc)
+        new = absent(keys, vr * q.m + vc)
         added.append(len(new))
         # none new: the violations (if any) are on shortlisted arcs, at the simplex's own tolerance;
         # the certificate decides whether the value is optimal
@@ -348,7 +283,7 @@ class Solver(TransportSolver):
         if par["init"] == "multilevel":
             keys, warm, levels = _multilevel_start(sub, par, clock, cells)
             if keys is not None:
-                keys = _sorted_unique(np.concatenate([keys] + _base_arcs(sub, plan_init)))
+                keys = sorted_unique(np.concatenate([keys] + base_arcs(sub, plan_init)))
         if keys is None:
             keys = initial_arcs(sub, k, max_full, plan_init, _auto_cells(cells, sub) if par["init"] == "multiscale" else 0)
         out = _rounds(sub, keys, warm, par, clock, float(par["tol"]) * sub.cost_scale)

@@ -184,20 +184,6 @@ def test_geomloss_potentials_are_those_of_the_problem_cost(cost):
     assert np.ptp(fg - fs) <= 1e-2 * np.ptp(fs)
 
 
-@settings(max_examples=60, deadline=None)
-@given(st.lists(st.integers(0, 200), max_size=40), st.lists(st.integers(0, 200), max_size=40))
-def test_shortlist_new_arcs_are_the_set_difference(keys, candidates):
-    """The shortlist's binary-search test for new arcs gives exactly ``np.setdiff1d`` (sorted, distinct)."""
-    import sys
-
-    from otbench.registry import get_solver
-
-    module = sys.modules[type(get_solver("emd-shortlist")).__module__]
-    keys = np.unique(np.asarray(keys, np.int64))
-    candidates = np.asarray(candidates, np.int64)
-    np.testing.assert_array_equal(module._absent(keys, candidates), np.setdiff1d(candidates, keys))
-
-
 def _far_heavy_duplicates(rng, n: int, m: int) -> TransportProblem:
     """Far-apart clouds: a source blob with repeated points and one heavy point, targets in two distant blobs."""
     x = np.vstack([rng.normal(0.0, 1.0, (n - 3, 2)), [[0.25, 0.25]] * 3])

@@ -1,0 +1,83 @@
+"""Shortlists of arcs for the sparse exact solvers: the first arcs of a shortlist, and set operations on arc keys.
+
+An arc ``(i, j)`` is the key ``i * m + j``; shortlists are sorted arrays of distinct keys. The sparse exact
+solvers (``emd-shortlist``, ``lemon-shortlist``) start from :func:`initial_arcs` and grow by the arcs that
+the all-pairs dual check (:func:`otbench.transport.certificate.reduced_cost_violations`) finds violated. These
+only choose arcs to start from: the values come from the certificate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .certificate import northwest_corner
+from .coarse import multiscale_arcs
+from .problem import TransportProblem
+
+__all__ = ["sorted_unique", "knn_arcs", "initial_arcs", "base_arcs", "absent"]
+
+
+def sorted_unique(keys: np.ndarray) -> np.ndarray:
+    """``np.unique`` of integer keys by one sort (numpy 2.4's hash-based ``unique`` measured 70x slower here)."""
+    s = np.sort(keys)
+    return s[np.concatenate([[True], s[1:] != s[:-1]])] if len(s) else s
+
+
+def knn_arcs(src: np.ndarray, dst: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """For every point of ``src``, its ``k`` nearest points of ``dst``: ``(src index, dst index)``."""
+    from scipy.spatial import cKDTree
+
+    k = min(k, len(dst))
+    _, idx = cKDTree(dst).query(src, k=k)
+    idx = np.asarray(idx, dtype=np.int64).reshape(len(src), k)
+    return np.repeat(np.arange(len(src), dtype=np.int64), k), idx.ravel()
+
+
+def _heavy(mass: np.ndarray, nn_mass: np.ndarray, limit: int) -> np.ndarray:
+    """Points whose mass exceeds what their k nearest partners hold, heaviest first, at most ``limit``."""
+    idx = np.flatnonzero(mass > nn_mass)
+    return idx[np.argsort(-mass[idx], kind="stable")][:limit]
+
+
+def initial_arcs(p: TransportProblem, k: int, max_full: int, plan_init=None, cells: int = 0) -> np.ndarray:
+    """Arc keys ``i * m + j`` of the first shortlist.
+
+    kNN from both sides, the full rows (columns) of the heavy points, a
+    north-west-corner plan along ``x`` (so that the shortlist always holds a
+    feasible plan) and the support of ``plan_init`` if given. With
+    ``cells > 0`` the kNN arcs are replaced by :func:`multiscale_arcs` (at most
+    ``max_full`` of them); the heavy points are still found from their kNN.
+    """
+    n, m = p.n, p.m
+    ri, rj = knn_arcs(p.x, p.y, k)
+    cj, ci = knn_arcs(p.y, p.x, k)
+    keys = [multiscale_arcs(p, cells, max_full)] if cells > 0 else [ri * m + rj, ci * m + cj]
+    nn_row = np.bincount(ri, p.b[rj], minlength=n)
+    nn_col = np.bincount(cj, p.a[ci], minlength=m)
+    for i in _heavy(p.a, nn_row, max(0, max_full // max(m, 1))):
+        keys.append(i * m + np.arange(m, dtype=np.int64))
+    for j in _heavy(p.b, nn_col, max(0, max_full // max(n, 1))):
+        keys.append(np.arange(n, dtype=np.int64) * m + j)
+    return sorted_unique(np.concatenate(keys + base_arcs(p, plan_init)))
+
+
+def base_arcs(p: TransportProblem, plan_init=None) -> list[np.ndarray]:
+    """Arcs every first shortlist holds: a north-west-corner plan along ``x`` (feasibility) and ``plan_init``'s
+    support."""
+    m = p.m
+    oi = np.argsort(p.x[:, 0], kind="stable")
+    oj = np.argsort(p.y[:, 0], kind="stable")
+    wi, wj, _ = northwest_corner(p.a[oi], p.b[oj])
+    keys = [oi[wi] * m + oj[wj]]
+    if plan_init is not None:
+        keys.append(np.asarray(plan_init[0], np.int64) * m + np.asarray(plan_init[1], np.int64))
+    return keys
+
+
+def absent(keys: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+    """The sorted distinct ``candidates`` not in ``keys`` (sorted and distinct): a binary search, no re-sort
+    of ``keys`` (``np.setdiff1d`` sorts both sides every round)."""
+    if len(keys) == 0:
+        return sorted_unique(candidates)
+    at = np.minimum(np.searchsorted(keys, candidates), len(keys) - 1)
+    return sorted_unique(candidates[keys[at] != candidates])
