@@ -88,12 +88,17 @@ class Support:
 
     def potentials_in(self, pots):
         """Potentials ``(u, v)`` of the full problem restricted to the support (each may be ``None``)."""
-        if pots is None or self.whole:
+        if pots is None:
             return pots
-        u, v = pots
-        u = None if u is None else _potential("u", u, self.full.n)[self.rows]
-        v = None if v is None else _potential("v", v, self.full.m)[self.cols]
-        return u, v
+        try:
+            u, v = pots
+        except (TypeError, ValueError):
+            raise InputError("potentials_init must be a pair (u, v) of arrays (either may be None)") from None
+        u = None if u is None else _potential("u", u, self.full.n)
+        v = None if v is None else _potential("v", v, self.full.m)
+        if self.whole:
+            return u, v
+        return (None if u is None else u[self.rows]), (None if v is None else v[self.cols])
 
     def plan_out(self, plan: Any):
         """A plan of the support as a plan of the full problem (zero rows and columns for the dropped points)."""
@@ -116,9 +121,14 @@ class Support:
 
 
 def _potential(name: str, p: Any, k: int) -> np.ndarray:
-    arr = np.asarray(p, dtype=np.float64).reshape(-1)
+    try:
+        arr = np.asarray(p, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise InputTypeError(f"potentials_init: {name} must be an array of numbers: {exc}") from None
     if arr.shape != (k,):
         raise InputError(f"potentials_init: {name} must have shape ({k},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"potentials_init: {name} must be finite (no NaN or inf)")
     return arr
 
 

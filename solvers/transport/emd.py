@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from otbench.errors import InputError
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
 from otbench.transport.problem import COSTS
@@ -35,6 +36,11 @@ class Solver(TransportSolver):
     }
     parameters = defaults(schema)
     description = "POT ot.emd (network simplex), dense cost matrix; certified by c-transformed duals"
+
+    def check(self, params):
+        init = params.get("potentials_init")
+        if init is not None and (not isinstance(init, (tuple, list)) or len(init) != 2 or any(w is None for w in init)):
+            raise InputError("potentials_init: emd starts from a pair (u, v), both given")
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
         return within_memory(BYTES_PER_PAIR * problem.n * problem.m + 64 * (problem.n + problem.m), memory_bytes,

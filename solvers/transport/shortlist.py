@@ -10,6 +10,7 @@ from otbench.transport.arcs import absent, base_arcs, initial_arcs, sorted_uniqu
 from otbench.transport.certificate import certify, reduced_cost_violations
 from otbench.transport.coarse import grid_cells
 from otbench.transport.problem import COSTS, TransportProblem, pair_costs
+from otbench.errors import InputError
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, TransportSolver, within_memory
 from otbench.transport.result import OPTIMAL_RTOL
@@ -254,6 +255,8 @@ class Solver(TransportSolver):
                                low=1, high=2**62),
         "max_iter": Param(1_000_000_000, "int", "network simplex iterations per solve", low=1, high=2**62),
         "plan_init": Param(None, "value", "a plan whose support joins the first shortlist"),
+        "potentials_init": Param(None, "value", "(u, v) to start the first sparse solve from, in the problem's "
+                                 "units (e.g. the previous answer's potentials)"),
         "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
         "time_limit": Param(None, "float", "seconds after which no new round starts", low=0, open_low=True,
                              none=True),
@@ -265,6 +268,11 @@ class Solver(TransportSolver):
     }
     parameters = defaults(schema)
     description = "POT ot.emd on a sparse kNN shortlist of arcs + all-pairs dual check (no dense matrix)"
+
+    def check(self, params):
+        init = params.get("potentials_init")
+        if init is not None and (not isinstance(init, (tuple, list)) or len(init) != 2 or any(w is None for w in init)):
+            raise InputError("potentials_init: emd-shortlist starts from a pair (u, v), both given")
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
         need = 8 * 2 * 4 * (self.params["k"] + 2) * (problem.n + problem.m) + 8 * 2**20 * 8
@@ -286,6 +294,9 @@ class Solver(TransportSolver):
                 keys = sorted_unique(np.concatenate([keys] + base_arcs(sub, plan_init)))
         if keys is None:
             keys = initial_arcs(sub, k, max_full, plan_init, _auto_cells(cells, sub) if par["init"] == "multiscale" else 0)
+        if warm is None and par["potentials_init"] is not None:
+            u0, v0 = par["potentials_init"]
+            warm = (np.asarray(u0, float) / problem.cost_scale, np.asarray(v0, float) / problem.cost_scale)
         out = _rounds(sub, keys, warm, par, clock, float(par["tol"]) * sub.cost_scale)
         info = {"rounds": out["rounds"], "arcs": int(len(out["keys"])), "added": out["added"],
                 "round_seconds": out["times"], "init": par["init"]}

@@ -334,3 +334,22 @@ def test_every_transport_parameter_has_a_schema_entry():
         for key, spec in cls.schema.items():
             assert spec.kind in KINDS and spec.doc, (info.name, key)
             spec.check(info.name, key, spec.default)  # (every default is allowed)
+
+
+def test_shortlist_from_given_potentials_reaches_the_same_certified_optimum():
+    """emd-shortlist started from the potentials of the previous problem (one target point moved, as between two
+    steps of a run) reaches the cold solve's certified optimum; malformed starts are refused before any work."""
+    rng = np.random.default_rng(11)
+    x, y = rng.random((300, 2)), rng.random((200, 2))
+    first = solve(TransportProblem.from_arrays(x, None, y, None), "emd-shortlist")
+    y2 = y.copy()
+    y2[17] = rng.random(2)
+    p2 = TransportProblem.from_arrays(x, None, y2, None)
+    cold = solve(p2, "emd-shortlist")
+    warm = solve(p2, "emd-shortlist", potentials_init=first.potentials)
+    assert cold.status == warm.status == "optimal"
+    assert warm.lower <= cold.value <= warm.upper and abs(warm.value - cold.value) <= 1e-9 * cold.value
+    for bad in ((first.potentials[0], None), (first.potentials[0][:-1], first.potentials[1]),
+                (np.full(300, np.nan), first.potentials[1]), "uv"):
+        with pytest.raises(ValueError, match="potentials_init"):
+            solve(p2, "emd-shortlist", potentials_init=bad)
