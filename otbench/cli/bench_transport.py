@@ -4,14 +4,20 @@ Form::
 
     otbench bench transport --out DIR [--quick] [--families LIST] [--solvers LIST] [--sizes LIST]
                   [--repeats R] [--time-limit S] [--cell-budget S] [--run-cap S] [--total-budget S]
-                  [--warmup W] [--seed S] [--progress | --no-progress]
+                  [--warmup W] [--seed S] [--costs LIST] [--dotmark-dir DIR] [--dotmark-pairs K]
+                  [--progress | --no-progress]
 
 ``--families`` names families of :data:`otbench.bench.transport.families.FAMILIES`;
 ``--solvers`` transport solvers (``otbench solvers``); ``--sizes`` is a
 comma-separated list of ``GROUP=SIZE`` (groups ``inloop`` (step t), ``uniform``,
 ``gmm`` (n = m), ``dotmark`` (resolution r)) or plain ``SIZE`` (= both cloud
 groups), e.g. ``--sizes 1000,10000,dotmark=32,inloop=1000``. A group not named
-keeps its default sizes.
+keeps its default sizes. ``--costs`` names costs (``euclidean``: W1,
+``sqeuclidean``: W2²; default both, ``--quick`` Euclidean only). ``--dotmark-dir``
+is DOTmark's data folder (``<Class>/data<RES>_<ID>.csv``): the real images join
+as the family ``dotmark-files`` (group ``dotmark-files``: resolutions 32 ... 512),
+``--dotmark-pairs`` standard pairs per class (default 1); every file it needs is
+read and checked before anything runs.
 """
 
 from __future__ import annotations
@@ -24,7 +30,7 @@ from ..errors import InputError
 
 __all__ = ["add_arguments", "parse_sizes", "cmd_transport"]
 
-_GROUPS = ("inloop", "uniform", "gmm", "dotmark")
+_GROUPS = ("inloop", "uniform", "gmm", "dotmark", "dotmark-files")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,6 +40,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="transport: an approximate solver's budgets stop growing past a run this long")
     parser.add_argument("--total-budget", type=float, metavar="S",
                         help="transport: no further solver cell starts after this many seconds")
+    parser.add_argument("--costs", help="transport: comma-separated costs, euclidean (W1), sqeuclidean (W2²) "
+                                        "(default both; --quick: euclidean)")
+    parser.add_argument("--dotmark-dir", type=Path, metavar="DIR",
+                        help="transport: DOTmark's data folder (<Class>/data<RES>_<ID>.csv): adds the dotmark-files "
+                             "family")
+    parser.add_argument("--dotmark-pairs", type=int, metavar="K",
+                        help="transport: standard pairs per class and resolution of dotmark-files (1..45, default 1)")
 
 
 def parse_sizes(text: str) -> dict[str, tuple[int, ...]]:
@@ -74,7 +87,7 @@ def _command(args: argparse.Namespace) -> str:
     if args.quick:
         words.append("--quick")
     for flag in ("families", "solvers", "sizes", "repeats", "time_limit", "cell_budget", "run_cap", "total_budget",
-                 "seed"):
+                 "seed", "costs", "dotmark_dir", "dotmark_pairs"):
         v = getattr(args, flag, None)
         if v is not None:
             words += ["--" + flag.replace("_", "-"), f"{v:g}" if isinstance(v, float) else str(v)]
@@ -85,6 +98,7 @@ def _command(args: argparse.Namespace) -> str:
 
 def _options(args: argparse.Namespace) -> dict:
     from .._checks import check_float, check_int
+    from ..bench.transport.axes import check_costs
     from ..bench.transport.bench import check_families, solver_infos
 
     opts: dict = {"quick": args.quick, "warmup": check_int("--warmup", args.warmup, low=0),
@@ -92,9 +106,19 @@ def _options(args: argparse.Namespace) -> dict:
     families = _names("--families", args.families)
     if families is not None:
         try:
-            opts["families"] = check_families(families)
+            opts["families"] = check_families(families, args.dotmark_dir)
         except ValueError as exc:
             raise InputError(f"--families: {exc}") from None
+    costs = _names("--costs", args.costs)
+    if costs is not None:
+        try:
+            opts["costs"] = check_costs(costs)
+        except ValueError as exc:
+            raise InputError(f"--{exc}") from None
+    if args.dotmark_dir is not None:
+        opts["dotmark_dir"] = args.dotmark_dir
+    if args.dotmark_pairs is not None:
+        opts["dotmark_pairs"] = check_int("--dotmark-pairs", args.dotmark_pairs, low=1, high=45)
     solvers = _names("--solvers", args.solvers)
     if solvers is not None:
         try:

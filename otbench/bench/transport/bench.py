@@ -61,7 +61,9 @@ from ...errors import InputError, InputTypeError
 from ...transport.base import DEFAULT_MEMORY_BYTES
 from ..harness import COMMON_COLUMNS, Cell, Run, check_common, frame, guard
 from ..machine import MACHINE_COLUMNS
-from .families import FAMILIES, make_instances
+from .axes import DEFAULT_COST, FILE_FAMILY, check_costs, check_file_options, with_cost
+from .axes import check_families as _check_families
+from .families import make_instances
 from .worker import WORKER_KIND
 
 __all__ = [
@@ -75,9 +77,10 @@ _S, _F, _I, _NI, _B, _NB = "str", "float64", "int64", "Int64", "bool", "boolean"
 TRANSPORT_COLUMNS = {
     **COMMON_COLUMNS,
     "role": _S,  # "solver" (a measured solver) or "reference" (the extra W* solve)
-    "family": _S,  # one of otbench.bench.transport.families.FAMILIES
+    "family": _S,  # one of otbench.bench.transport.axes.BENCH_FAMILIES
+    "cost": _S,  # the problem's cost: "euclidean" (W1) or "sqeuclidean" (W2²)
     "n": _I, "m": _I,  # source and target points
-    "gen_size": _I,  # the generator's size argument: step t (in-loop), n (clouds), resolution r (dotmark)
+    "gen_size": _I,  # the generator's size argument: step t (in-loop), n (clouds), resolution r (dotmark, files)
     "size_class": _S,  # "paper", "1e4" or "" (SIZE_CLASSES)
     "exact": _B,  # the solver's own claim
     "sample": _I,  # index in the solver's schedule (exact solvers: 0)
@@ -115,8 +118,8 @@ TARGETS = (1e-2, 1e-4, 0.0)
 #: The report's two sizes: which generator size of each family group is "paper" and which "1e4"
 #: (in-loop: every step captured from the paper's own run, N = 1600, M = 3000).
 SIZE_CLASSES = {
-    "paper": {"uniform": 1600, "gmm": 1600, "dotmark": 32},
-    "1e4": {"uniform": 10_000, "gmm": 10_000, "dotmark": 128},
+    "paper": {"uniform": 1600, "gmm": 1600, "dotmark": 32, FILE_FAMILY: 32},
+    "1e4": {"uniform": 10_000, "gmm": 10_000, "dotmark": 128, FILE_FAMILY: 128},
 }
 
 _QUICK_SCENARIO = {"N": 120, "M": 60}
@@ -124,19 +127,20 @@ _QUICK_SCENARIO = {"N": 120, "M": 60}
 _DEFAULTS = {
     "full": dict(
         sizes={"inloop": (250, 1000), "uniform": (100, 316, 1000, 1600, 3162, 10000),
-               "gmm": (316, 1600, 10000), "dotmark": (32, 64, 128)},
-        repeats=3, time_limit=25.0, cell_budget=25.0, run_cap=5.0, total_budget=1800.0),
+               "gmm": (316, 1600, 10000), "dotmark": (32, 64, 128), FILE_FAMILY: (32, 64, 128)},
+        costs=("euclidean", "sqeuclidean"), repeats=3, time_limit=25.0, cell_budget=25.0, run_cap=5.0, total_budget=1800.0),
     "quick": dict(
-        sizes={"inloop": (30,), "uniform": (30, 60), "gmm": (40,), "dotmark": (8,)},
-        repeats=1, time_limit=20.0, cell_budget=6.0, run_cap=1.0, total_budget=math.inf),
+        sizes={"inloop": (30,), "uniform": (30, 60), "gmm": (40,), "dotmark": (8,), FILE_FAMILY: (32,)},
+        costs=("euclidean",), repeats=1, time_limit=20.0, cell_budget=6.0, run_cap=1.0, total_budget=math.inf),
 }
 
 
 def default_settings(quick: bool = False) -> dict[str, Any]:
-    """The default ``sizes`` (per family group), ``repeats``, ``time_limit``, ``cell_budget``, ``run_cap``, ``total_budget``.
+    """The default ``sizes`` (per family group), ``costs``, ``repeats``, ``time_limit``, ``cell_budget``, ``run_cap``,
+    ``total_budget``.
 
     ``sizes`` maps ``"inloop"`` (steps ``t``), ``"uniform"``, ``"gmm"``
-    (``n = m``) and ``"dotmark"`` (resolutions) to tuples.
+    (``n = m``), ``"dotmark"`` and ``"dotmark-files"`` (resolutions) to tuples.
     """
     d = _DEFAULTS["quick" if quick else "full"]
     return {**d, "sizes": dict(d["sizes"])}
@@ -255,21 +259,19 @@ def solver_infos(solvers: Sequence[str] | None) -> list:
     return infos if solvers is None else pick_solvers(infos, solvers, "transport solver")
 
 
-def check_families(families: Sequence[str] | None) -> tuple[str, ...]:
-    """The family names asked for (``None``: every one of :data:`~otbench.bench.transport.families.FAMILIES`), checked.
+def check_families(families: Sequence[str] | None, dotmark_dir=None) -> tuple[str, ...]:
+    """The family names asked for, checked (:func:`otbench.bench.transport.axes.check_families`).
+
+    ``None`` is every generated family of
+    :data:`~otbench.bench.transport.families.FAMILIES`, and ``dotmark-files``
+    when ``dotmark_dir`` is given.
 
     Raises
     ------
     InputError
-        On an unknown or repeated name, or none.
+        On an unknown or repeated name, none, or ``dotmark-files`` without a folder.
     """
-    if families is None:
-        return FAMILIES
-    families = (families,) if isinstance(families, str) else tuple(families)
-    bad = [f for f in families if f not in FAMILIES]
-    if bad or not families or len(set(families)) != len(families):
-        raise InputError(f"families must be distinct names among {', '.join(FAMILIES)}; got {list(families)}")
-    return families
+    return _check_families(families, dotmark_dir)
 
 
 def _check_sizes(sizes, defaults: dict) -> dict[str, tuple[int, ...]]:
@@ -284,17 +286,19 @@ def _check_sizes(sizes, defaults: dict) -> dict[str, tuple[int, ...]]:
         v = (v,) if isinstance(v, int) else tuple(v)
         if not v:
             raise InputError(f"sizes[{k!r}] must hold at least one size")
-        out[k] = tuple(sorted({check_int(f"sizes[{k!r}] (each)", s, low=2 if k == "dotmark" else 1) for s in v}))
+        low = 2 if k in ("dotmark", FILE_FAMILY) else 1
+        out[k] = tuple(sorted({check_int(f"sizes[{k!r}] (each)", s, low=low) for s in v}))
     return out
 
 
-def _instances(families, sizes, seed: int, scenario) -> list[tuple[str, int, list, float]]:
+def _instances(families, sizes, seed: int, scenario, costs=(DEFAULT_COST,), files=None) -> list[tuple]:
     """``(family, size, instances, seconds, gen_size, size_class)`` per cell group (size: the largest
-    ``max(n, m)``), in run order.
+    ``max(n, m)``), one group per cost (:func:`~otbench.bench.transport.axes.with_cost`), in run order.
 
     The report's size classes run first (paper, then 1e4), then the rest by
-    size; the DOTmark groups (eight instances each) come after all others, so
-    that a ``total_budget`` cuts them first.
+    size, each cost after the other; the DOTmark groups (eight or ten instances
+    each) come after all others, so that a ``total_budget`` cuts them first.
+    ``files`` holds the loaded ``dotmark-files`` instances by resolution.
     """
     from .families import inloop_instances
 
@@ -313,15 +317,17 @@ def _instances(families, sizes, seed: int, scenario) -> list[tuple[str, int, lis
             continue
         for s in sizes[f]:
             t0 = time.perf_counter()
-            insts = make_instances(f, s, seed=seed)
+            insts = files[s] if f == FILE_FAMILY else make_instances(f, s, seed=seed)
             groups.append((f, max(i.size for i in insts), insts, time.perf_counter() - t0, s, size_class(f, s)))
     order = {"paper": 0, "1e4": 1, "": 2}
-    return sorted(groups, key=lambda g: (g[0] == "dotmark", order[g[5]], g[1]))
+    groups = [(f, size, [with_cost(i, c) for i in insts], secs, s, klass)
+              for c in costs for f, size, insts, secs, s, klass in groups]
+    return sorted(groups, key=lambda g: (g[0] in ("dotmark", FILE_FAMILY), order[g[5]], g[1]))
 
 
 def _payload_problem(inst) -> tuple:
     p = inst.problem
-    return (np.asarray(p.x), np.asarray(p.a), np.asarray(p.y), np.asarray(p.b))
+    return (np.asarray(p.x), np.asarray(p.a), np.asarray(p.y), np.asarray(p.b), p.cost)
 
 
 def _cell_for(info, cls, family: str, size: int, insts: list, gen_seconds: float, gen_size: int, klass: str, *,
@@ -343,7 +349,7 @@ def _cell_for(info, cls, family: str, size: int, insts: list, gen_seconds: float
         ok, why = (True, "") if obj is None else obj.fits(inst.problem, memory_bytes)
         for j, pt in enumerate(points):
             k = (inst.id, j)
-            per_instance[k] = {"family": family, "n": inst.problem.n, "m": inst.problem.m,
+            per_instance[k] = {"family": family, "cost": inst.problem.cost, "n": inst.problem.n, "m": inst.problem.m,
                                "params": json.dumps(pt, sort_keys=True),
                                "epsilon": float(pt.get("epsilon", math.nan)),
                                "budget": float(pt.get(budget_key, math.nan)) if budget_key else math.nan,
@@ -362,17 +368,22 @@ def _cell_for(info, cls, family: str, size: int, insts: list, gen_seconds: float
             "exact": True if info is None else bool(info.exact), "role": role}
     payload = {"solver": name, "problems": problems, "points": points, "budget_key": budget_key,
                "solver_time_limit": "time_limit" in params and not (info is None or info.exact),  # (approximate only)
-               "run_cap": float(run_cap), "warmup": warmup,
+               "run_cap": float(run_cap), "warmup": warmup, "cost": insts[0].problem.cost if insts else DEFAULT_COST,
                "time_limit": float(time_limit)}
     cell = Cell(WORKER_KIND, name, size, keys, payload, base, per_instance)
     return cell, refused
 
 
 def _checked_options(d: dict, families, sizes, repeats, warmup: int, time_limit, cell_budget, run_cap,
-                     total_budget, memory_bytes: float, seed: int) -> dict[str, Any]:
-    """The bench's options checked one after another (``d``'s defaults where None), by name."""
-    families = check_families(families)
+                     total_budget, memory_bytes: float, seed: int, costs=None, dotmark_dir=None,
+                     dotmark_pairs: int = 1) -> dict[str, Any]:
+    """The bench's options checked one after another (``d``'s defaults where None), by name.
+
+    The ``dotmark-files`` family's files are read and checked here, before any solve.
+    """
+    families = check_families(families, dotmark_dir)
     sizes = _check_sizes(sizes, d["sizes"])
+    costs = d["costs"] if costs is None else check_costs(costs)
     repeats = d["repeats"] if repeats is None else repeats
     time_limit = d["time_limit"] if time_limit is None else time_limit
     cell_budget = d["cell_budget"] if cell_budget is None else cell_budget
@@ -382,9 +393,10 @@ def _checked_options(d: dict, families, sizes, repeats, warmup: int, time_limit,
     check_common(repeats, warmup, time_limit, cell_budget)
     check_float("memory_bytes", memory_bytes, low=0.0, low_open=True)
     seed = check_int("seed", seed, low=0)
-    return dict(families=families, sizes=sizes, repeats=repeats, warmup=warmup, time_limit=time_limit,
+    files = check_file_options(dotmark_dir, sizes[FILE_FAMILY], dotmark_pairs) if FILE_FAMILY in families else {}
+    return dict(families=families, sizes=sizes, costs=costs, repeats=repeats, warmup=warmup, time_limit=time_limit,
                 cell_budget=cell_budget, run_cap=run_cap, total_budget=total_budget, memory_bytes=memory_bytes,
-                seed=seed)
+                seed=seed, files=files)
 
 
 def _bench_scenario(scenario, quick: bool):
@@ -404,7 +416,7 @@ def _transport_cells(run: _TransportRun, infos: list, scenario, o: dict[str, Any
     order = sorted(infos, key=lambda i: (not i.exact, i.name))
     run.started = time.monotonic()
     run.progress.cell("generating instances")
-    groups = _instances(o["families"], o["sizes"], o["seed"], scenario)
+    groups = _instances(o["families"], o["sizes"], o["seed"], scenario, o["costs"], o["files"])
     opts = {k: o[k] for k in ("repeats", "warmup", "run_cap", "memory_bytes", "time_limit")}
     for family, size, insts, secs, gen_size, klass in groups:
         for info in order:
@@ -421,18 +433,21 @@ def bench_transport(families: Sequence[str] | None = None, *, sizes: Mapping[str
                     solvers: Sequence[str] | None = None, repeats: int | None = None, warmup: int = 1,
                     time_limit: float | None = None, cell_budget: float | None = None, run_cap: float | None = None,
                     total_budget: float | None = None, memory_bytes: float = DEFAULT_MEMORY_BYTES, seed: int = 0,
-                    scenario=None, quick: bool = False, progress: bool | None = None,
+                    costs: Sequence[str] | None = None, dotmark_dir: str | os.PathLike | None = None,
+                    dotmark_pairs: int = 1, scenario=None, quick: bool = False, progress: bool | None = None,
                     checkpoint: Callable[[Any], None] | None = None, command: str = ""):
     """Accuracy against time of every transport solver on every problem family (module docstring).
 
     Parameters
     ----------
     families : sequence of str, optional
-        Any of :data:`~otbench.bench.transport.families.FAMILIES` (default all).
+        Any of :data:`~otbench.bench.transport.axes.BENCH_FAMILIES` (default:
+        every generated family, and ``dotmark-files`` when ``dotmark_dir`` is given).
     sizes : mapping, optional
         Per family group, overriding :func:`default_settings`: ``"inloop"``
         (steps t of agent 0), ``"uniform"``, ``"gmm"`` (n = m), ``"dotmark"``
-        (resolutions r, one image pair per class).
+        (resolutions r, one image pair per class), ``"dotmark-files"``
+        (DOTmark resolutions, ``dotmark_pairs`` pairs per class).
     solvers : sequence of str, optional
         Transport solver names (default every registered one, available or not).
     repeats : int, optional
@@ -455,6 +470,15 @@ def bench_transport(families: Sequence[str] | None = None, *, sizes: Mapping[str
         Memory budget handed to each solver's ``fits`` (and to ``"exact"``'s choice).
     seed : int
         Seed of the clouds and images.
+    costs : sequence of str, optional
+        Every instance is solved once per cost (``"euclidean"``: W1,
+        ``"sqeuclidean"``: W2²; default both; quick: Euclidean only).
+    dotmark_dir : path, optional
+        DOTmark's data folder (``<Class>/data<RES>_<ID>.csv``,
+        :mod:`~otbench.bench.transport.dotmark_files`): the ``dotmark-files``
+        family joins the bench. Every file needed is read and checked first.
+    dotmark_pairs : int
+        Standard pairs per class and resolution of ``dotmark-files`` (the first ``k`` of 45; default 1).
     scenario : Scenario, optional
         Scenario of the in-loop families (default the paper's; quick: the paper's
         map with ``N = 120, M = 60``).
@@ -469,7 +493,7 @@ def bench_transport(families: Sequence[str] | None = None, *, sizes: Mapping[str
         for the W* solves that no exact solver of the bench provided.
     """
     o = _checked_options(default_settings(quick), families, sizes, repeats, warmup, time_limit, cell_budget, run_cap,
-                         total_budget, memory_bytes, seed)
+                         total_budget, memory_bytes, seed, costs, dotmark_dir, dotmark_pairs)
     infos = solver_infos(solvers)
     scenario = _bench_scenario(scenario, quick)
     run = _TransportRun("transport", columns=TRANSPORT_COLUMNS, time_limit=o["time_limit"], cell_budget=o["cell_budget"], warmup=warmup,

@@ -27,7 +27,7 @@ import numpy as np
 from ...errors import InputError
 from ..tables import format_seconds, machine_md, md_table, slopes_table, write_table
 from .bench import SIZE_CLASSES, TARGETS, TRANSPORT_OK, bench_transport
-from .hits import EXACT_RTOL, hits_frame
+from .hits import EXACT_RTOL, cost_panels, costed, hits_frame
 from .profiles import performance_profile, time_to_target
 
 __all__ = ["read_combined", "combine_runs", "target_label", "hits_frame", "fastest_table", "answer_table", "profiles", "report_markdown", "write_report",
@@ -119,7 +119,7 @@ def _best_in(hits, target: float) -> dict[str, Any] | None:
 
 
 def fastest_table(table, classes=None):
-    """The one-table answer: per family and size class, the fastest solver to reach 1e-2, 1e-4 and the exact value.
+    """The one-table answer: per family, cost and size class, the fastest solver to reach 1e-2, 1e-4 and the exact value.
 
     "Reach" means a run whose relative error to W* is at most the target
     (the exact value: at most 1e-9 with a certified interval) on every instance
@@ -133,7 +133,7 @@ def fastest_table(table, classes=None):
     Returns
     -------
     pandas.DataFrame
-        Columns ``family``, ``size_class``, ``sizes`` (the n x m range),
+        Columns ``family``, ``cost``, ``size_class``, ``sizes`` (the n x m range),
         ``instances``, ``target``, ``solver`` ("" if none reached it everywhere),
         ``seconds``, ``rss_peak``, ``runner_up``, ``runner_up_seconds``, and the
         same for the fastest approximate (non-exact) solver: ``approximate``,
@@ -148,9 +148,11 @@ def fastest_table(table, classes=None):
     else:
         masks = {c: (big >= lo) & (big <= hi) for c, (lo, hi) in classes.items()}
     rows = []
-    for fam in dict.fromkeys(table.loc[table["role"] == "solver", "family"]):
+    table = costed(table)
+    solver_rows = table[table["role"] == "solver"]
+    for fam, cost in dict.fromkeys(zip(solver_rows["family"], solver_rows["cost"])):
         for cls, mask in masks.items():
-            h = hits[(hits["family"] == fam).to_numpy() & mask]
+            h = hits[(hits["family"] == fam).to_numpy() & (hits["cost"] == cost).to_numpy() & mask]
             if not len(h):
                 continue
             dims = sorted({(int(a), int(b)) for a, b in zip(h["n"], h["m"])})
@@ -158,13 +160,14 @@ def fastest_table(table, classes=None):
             for target in TARGETS:
                 best = _best_in(h, target) or {"solver": "", "instances": h["instance"].nunique()}
                 approx = _best_in(h[~h["exact"].astype(bool)], target) or {}
-                rows.append({"family": fam, "size_class": cls, "sizes": sizes, "target": target_label(target),
+                rows.append({"family": fam, "cost": cost, "size_class": cls, "sizes": sizes,
+                             "target": target_label(target),
                              **{k: best.get(k, np.nan if k.endswith(("seconds", "peak")) else "")
                                 for k in ("solver", "seconds", "rss_peak", "instances", "runner_up",
                                           "runner_up_seconds")},
                              "approximate": approx.get("solver", ""), "approximate_seconds": approx.get("seconds", np.nan),
                              "approximate_rss_peak": approx.get("rss_peak", np.nan)})
-    cols = ["family", "size_class", "sizes", "instances", "target", "solver", "seconds", "rss_peak", "runner_up",
+    cols = ["family", "cost", "size_class", "sizes", "instances", "target", "solver", "seconds", "rss_peak", "runner_up",
             "runner_up_seconds", "approximate", "approximate_seconds", "approximate_rss_peak"]
     return pd.DataFrame(rows, columns=cols)
 
@@ -192,9 +195,11 @@ def _mem(b: float) -> str:
 
 
 def fastest_markdown(fast) -> str:
-    """The one-table answer (:func:`answer_table`) as markdown: per family and size, the fastest solver to each target."""
+    """The one-table answer (:func:`answer_table`) as markdown: per family, cost and size, the fastest solver to each
+    target."""
     rows = []
-    for (fam, cls), g in fast.groupby(["family", "size_class"], sort=False):
+    fast = costed(fast)
+    for (fam, cost, cls), g in fast.groupby(["family", "cost", "size_class"], sort=False):
         cells = []
         for target in ("1e-02", "1e-04", "exact"):
             r = g[g["target"] == target]
@@ -207,11 +212,11 @@ def fastest_markdown(fast) -> str:
         a = a.iloc[0] if len(a) else None
         cells.append(f"`{a['approximate']}` {format_seconds(a['approximate_seconds'])}"
                      if a is not None and a["approximate"] else "none on every instance")
-        rows.append([fam, f"{cls} ({g['sizes'].iloc[0]}, {int(g['instances'].iloc[0])} inst.)", *cells])
+        rows.append([fam, cost, f"{cls} ({g['sizes'].iloc[0]}, {int(g['instances'].iloc[0])} inst.)", *cells])
     if not rows:
         return "(No instance of this run falls in a size class.)"
-    return md_table(["family", "size (n×m, instances)", "fastest to 1e-2", "fastest to 1e-4", "fastest to exact",
-                      "fastest approximate solver to 1e-2"], rows, align="llllll")
+    return md_table(["family", "cost", "size (n×m, instances)", "fastest to 1e-2", "fastest to 1e-4",
+                     "fastest to exact", "fastest approximate solver to 1e-2"], rows, align="lllllll")
 
 
 def _checks_md(table) -> str:
@@ -293,7 +298,9 @@ def report_markdown(table, *, notes: str | None = None, figure_prefix: str = "")
         "## The answer: fastest solver per family and accuracy", "",
         "Size classes: *paper* = every in-loop W^k(t) captured from the paper's run (N = 1600 samples against "
         "t + 1 or, for `team`, a group's worth of robot points), clouds with n = m = 1600, DOTmark-style pairs at "
-        "32² pixels; *1e4* = clouds with n = m = 10⁴, DOTmark-style pairs at 128² (≈ 1.6·10⁴ pixels). "
+        "32² pixels (the real DOTmark files, `dotmark-files`, too); *1e4* = clouds with n = m = 10⁴, DOTmark pairs "
+        "at 128² (≈ 1.6·10⁴ pixels). Each cost is its own row: `euclidean` (W1) and `sqeuclidean` (W2², the "
+        "value of the squared-distance cost). "
         "A solver counts when it reaches the target on every instance of the cell; time "
         "is the median over instances of its cheapest run that does, memory the largest peak RSS of those runs "
         "(the whole child process, about 250 MiB of it Python, numpy, scipy and POT).", "",
@@ -301,7 +308,7 @@ def report_markdown(table, *, notes: str | None = None, figure_prefix: str = "")
         "## Performance profiles (Dolan–Moré, over every instance)", "", _profiles_md(profiles(t)), "",
         "## Exact solvers: fitted slopes of time against size", "",
         "Least squares of log10(median time) on log10(max(n, m)), per family, over the sizes where the solver "
-        "certified the optimum and no call timed out (at least three sizes).", "", _slopes_section(t), "",
+        "certified the optimum and no call timed out (at least three sizes).", "", _slopes_section(cost_panels(t)), "",
         "## Checks", "", _checks_md(t), "",
     ]
     for name, caption in (("transport_error_time.png", "relative error against time, per family"),
@@ -356,12 +363,12 @@ def write_report(out_dir: str | os.PathLike, table=None, *, figures: bool = True
     write_atomic(out / "transport_fastest.csv", lambda p: fast.to_csv(p, index=False))
     written["fastest"] = out / "transport_fastest.csv"
     if figures:
-        written.update(_figures(table, out))
+        written.update(_figures(cost_panels(table), out))  # (a family's W2² rows: their own panels)
     text = report_markdown(table, notes=notes)
     write_atomic(out / "report.md", lambda p: p.write_text(text, encoding="utf-8"))
     written["report"] = out / "report.md"
     if html:
-        page = html_report(table, fast, profiles(table), notes=notes)
+        page = html_report(cost_panels(table), fast, profiles(table), notes=notes)
         write_atomic(out / "report.html", lambda p: p.write_text(page, encoding="utf-8"))
         written["html"] = out / "report.html"
     return written
@@ -375,13 +382,14 @@ def run_and_write(out_dir: str | os.PathLike, *, report: bool = True, **options:
     (DataFrame, dict of str to Path)
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
 
     def checkpoint(frame) -> None:
         if len(frame):
+            out.mkdir(parents=True, exist_ok=True)
             write_table(frame, out, "transport.partial")
 
-    table = bench_transport(checkpoint=checkpoint, **options)
+    table = bench_transport(checkpoint=checkpoint, **options)  # (bad options raise before anything is written)
+    out.mkdir(parents=True, exist_ok=True)
     written = write_table(table, out, "transport")
     for ext in ("parquet", "csv"):
         (out / f"transport.partial.{ext}").unlink(missing_ok=True)

@@ -41,7 +41,7 @@ class TransportWorker:
 
     Built from the payload of :func:`otbench.bench.transport.bench.bench_transport`'s
     cells (the solver's name, ``"exact"`` for the reference solves, the problems'
-    arrays, the schedule); ``measure(((instance, sample), repeat))`` times one
+    arrays and cost, the schedule); ``measure(((instance, sample), repeat))`` times one
     call and records its certified interval and peak memory.
     """
 
@@ -53,7 +53,7 @@ class TransportWorker:
         if self.solver is not None:
             for mod in type(self.solver).requirements:
                 importlib.import_module(mod)
-        self.problems = {k: TransportProblem(*arrs) for k, arrs in p["problems"].items()}
+        self.problems = {k: TransportProblem(*arrs[:4], cost=arrs[4]) for k, arrs in p["problems"].items()}
         self.points = p["points"]  # sample index -> params
         self.budget_key = p["budget_key"]
         self.solver_time_limit = p["solver_time_limit"]
@@ -63,7 +63,8 @@ class TransportWorker:
         self.history: dict[tuple, list] = {}  # (instance, other params) -> [(budget, seconds), ...]
         self.time_limit = p["time_limit"]
         rng = np.random.default_rng(5)
-        self.warm = TransportProblem(rng.random((10, 2)), np.full(10, 0.1), rng.random((12, 2)), np.full(12, 1 / 12))
+        self.warm = TransportProblem(rng.random((10, 2)), np.full(10, 0.1), rng.random((12, 2)), np.full(12, 1 / 12),
+                                     cost=p.get("cost", "euclidean"))  # (the cell's cost: its kernels are compiled)
 
     def _call(self, problem, params: dict):
         from ...transport.solve import solve
