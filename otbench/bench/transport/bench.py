@@ -128,7 +128,8 @@ _DEFAULTS = {
     "full": dict(
         sizes={"inloop": (250, 1000), "uniform": (100, 316, 1000, 1600, 3162, 10000),
                "gmm": (316, 1600, 10000), "dotmark": (32, 64, 128), FILE_FAMILY: (32, 64, 128)},
-        costs=("euclidean", "sqeuclidean"), repeats=3, time_limit=25.0, cell_budget=25.0, run_cap=5.0, total_budget=1800.0),
+        costs=("euclidean", "sqeuclidean"),
+        repeats=3, time_limit=25.0, cell_budget=25.0, run_cap=5.0, total_budget=1800.0),
     "quick": dict(
         sizes={"inloop": (30,), "uniform": (30, 60), "gmm": (40,), "dotmark": (8,), FILE_FAMILY: (32,)},
         costs=("euclidean",), repeats=1, time_limit=20.0, cell_budget=6.0, run_cap=1.0, total_budget=math.inf),

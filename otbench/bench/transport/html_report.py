@@ -107,14 +107,16 @@ def figures(table, profiles):
 def _table_html(fast) -> str:
     from ..tables import format_seconds
 
-    head = "<tr><th>family</th><th>cost</th><th>size</th><th>target</th><th>fastest</th><th>time</th><th>peak RSS</th>" \
+    head = "<tr><th>family</th><th>cost</th>" \
+           "<th>size</th><th>target</th><th>fastest</th><th>time</th><th>peak RSS</th>" \
            "<th>runner-up</th><th>fastest approximate</th><th>its time</th></tr>"
     body = []
     for _, r in fast.iterrows():
         mem = r["rss_peak"]
         mem = f"{mem / 2**20:.0f} MiB" if isinstance(mem, float) and np.isfinite(mem) else "-"
         body.append("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in (
-            r["family"], r.get("cost", "euclidean"), f"{r['size_class']} ({r['sizes']})", r["target"], r["solver"] or "none on every instance",
+            r["family"], r.get("cost", "euclidean"),
+            f"{r['size_class']} ({r['sizes']})", r["target"], r["solver"] or "none on every instance",
             format_seconds(r["seconds"]), mem, r["runner_up"] or "-", r["approximate"] or "none on every instance",
             format_seconds(r["approximate_seconds"]))) + "</tr>")
     return f'<table id="fastest">{head}{"".join(body)}</table>'

@@ -21,7 +21,8 @@ from typing import Any
 from ...errors import InputError
 from ..harness import check_sizes
 
-__all__ = ["EXACT_FAMILY", "EXACT_SIZES", "EXACT_LIMITS", "exact_solvers", "exact_options", "bench_exact",
+__all__ = ["EXACT_FAMILY", "EXACT_COSTS", "EXACT_SIZES", "EXACT_LIMITS", "exact_solvers", "exact_options",
+           "bench_exact",
            "run_exact"]
 
 #: The family the exact preset runs on.
@@ -29,6 +30,9 @@ EXACT_FAMILY = "uniform"
 
 #: Sizes (``n = m``) of the exact preset, full and ``quick``.
 EXACT_SIZES = {"full": (100, 300, 1000, 1600, 3300, 5000, 10000), "quick": (50, 100, 200)}
+
+#: The costs of the exact preset (the former exact-W bench's: W1; ``costs=...`` overrides it).
+EXACT_COSTS = ("euclidean",)
 
 #: Repeats and limits of the exact preset, full and ``quick`` (those of the former exact-W bench).
 EXACT_LIMITS = {"full": dict(repeats=3, time_limit=90.0, cell_budget=90.0),
@@ -80,7 +84,7 @@ def exact_options(sizes: Sequence[int] | None = None, *, solvers: Sequence[str] 
                              f"got {solvers!r}")
     kind = "quick" if quick else "full"
     sizes = check_sizes(EXACT_SIZES[kind] if sizes is None else sizes)
-    return {**EXACT_LIMITS[kind], "families": (EXACT_FAMILY,), "sizes": {EXACT_FAMILY: sizes},
+    return {**EXACT_LIMITS[kind], "families": (EXACT_FAMILY,), "sizes": {EXACT_FAMILY: sizes}, "costs": EXACT_COSTS,
             "solvers": list(known if solvers is None else solvers), "quick": quick, **options}
 
 

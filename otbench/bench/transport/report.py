@@ -119,7 +119,7 @@ def _best_in(hits, target: float) -> dict[str, Any] | None:
 
 
 def fastest_table(table, classes=None):
-    """The one-table answer: per family, cost and size class, the fastest solver to reach 1e-2, 1e-4 and the exact value.
+    """The one-table answer: per family, cost and size class, the fastest solver to 1e-2, 1e-4 and the exact value.
 
     "Reach" means a run whose relative error to W* is at most the target
     (the exact value: at most 1e-9 with a certified interval) on every instance
@@ -167,7 +167,8 @@ def fastest_table(table, classes=None):
                                           "runner_up_seconds")},
                              "approximate": approx.get("solver", ""), "approximate_seconds": approx.get("seconds", np.nan),
                              "approximate_rss_peak": approx.get("rss_peak", np.nan)})
-    cols = ["family", "cost", "size_class", "sizes", "instances", "target", "solver", "seconds", "rss_peak", "runner_up",
+    cols = ["family", "cost", "size_class", "sizes", "instances", "target", "solver", "seconds", "rss_peak",
+            "runner_up",
             "runner_up_seconds", "approximate", "approximate_seconds", "approximate_rss_peak"]
     return pd.DataFrame(rows, columns=cols)
 
