@@ -2,6 +2,8 @@
 
 =========================  ==============================================================
 :mod:`.families`           seeded generators of the problem families
+:mod:`.dotmark_files`      the real DOTmark images, read from a folder (family ``dotmark-files``)
+:mod:`.axes`               the bench's cost axis and the real-file family's options
 :mod:`.worker`             the child's side of a cell (one solver on one cell's problems)
 :mod:`.bench`              :func:`~.bench.bench_transport`: the table (on the harness of :mod:`otbench.bench.harness`)
 :mod:`.presets`            ``otbench bench exact``: the exact solvers on uniform clouds

@@ -23,7 +23,12 @@ How a solver is sampled
   given ``run_cap`` (exact solvers never get a time budget: they run to their
   certificate or the ``time_limit``).
 
-Every row records the answer ``value`` and its certified interval
+Every instance is solved once per cost of ``costs`` (W1 and W2², :mod:`.axes`:
+a squared-cost instance's id ends in ``"@sqeuclidean"``), and the real DOTmark
+images (family ``dotmark-files``, :mod:`.dotmark_files`) join when
+``dotmark_dir`` is given.
+
+Every row records its ``cost``, the answer ``value`` and its certified interval
 ``[lower, upper]`` (:class:`~otbench.transport.TransportResult`), the raw
 plan's marginal violation, the time, and the peak resident memory of the call
 (``rss_peak``: Linux ``VmHWM`` after resetting it through
