@@ -55,11 +55,13 @@ _VERBS = {
             "`otbench bench exact`).", None),
     "transport": ("accuracy against time of every transport solver on instance families",
                   "Run every available transport solver (or --solvers) on the instance families (--families: "
-                  "uniform and GMM clouds, DOTmark-style images, in-loop measures of a run), each answer certified, "
+                  "uniform and GMM clouds, DOTmark-style images, in-loop measures of a run; DOTmark's own files with "
+                  "--dotmark-dir), for each cost of --costs, each answer certified, "
                   "and write transport.parquet, report.md, report.html and plots (error against time, performance "
                   "profiles, time against size). --quick took 309 s on a busy machine (results/cli_verbs.txt).",
                   "comma-separated SIZE or GROUP=SIZE values, GROUP one of uniform, gmm (points a side), dotmark "
-                  "(image side), inloop (robot points of the run); a bare SIZE sets uniform and gmm; e.g. "
+                  "(image side), dotmark-files (DOTmark resolution, with --dotmark-dir), inloop (robot points of "
+                  "the run); a bare SIZE sets uniform and gmm; e.g. "
                   "1000,dotmark=32,inloop=1000"),
     "report": ("rebuild DIR/report.md and the plots from the table(s) in DIR",
                "Rebuild report.md and the plots of a bench folder (steplp, exact, explore or transport) from the "
