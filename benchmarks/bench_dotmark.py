@@ -33,6 +33,7 @@ import os
 import platform
 import resource
 import shlex
+import statistics
 import subprocess
 import sys
 import time
@@ -179,13 +180,13 @@ def _summary(rows) -> None:
         pairs = [(r, pot.get((r["class"], r["res"], r["cost"], r["pair"]))) for r in ok
                  if (r["res"], r["cost"]) == (res, cost)]
         secs = sorted(r["seconds"] for r, _ in pairs)
-        line = (f"# {res}² {cost}: otbench median {secs[len(secs) // 2]:.2f} s, max {secs[-1]:.2f} s, "
+        line = (f"# {res}² {cost}: otbench median {statistics.median(secs):.2f} s, max {secs[-1]:.2f} s, "
                 f"max peak RSS {max(r['rss_mb'] for r, _ in pairs):.0f} MB "
                 f"(+{max(r['rss_mb'] - r['rss_before_mb'] for r, _ in pairs):.0f} MB over the child before the solve)")
         ratios = sorted(q["seconds"] / r["seconds"] for r, q in pairs if q is not None)
         if ratios:
             agree = max(abs(r["value"] - q["value"]) / abs(r["value"]) for r, q in pairs if q is not None)
-            line += (f"; ot.emd2 time / otbench time: min {ratios[0]:.2f}, median {ratios[len(ratios) // 2]:.2f}, "
+            line += (f"; ot.emd2 time / otbench time: min {ratios[0]:.2f}, median {statistics.median(ratios):.2f}, "
                      f"max {ratios[-1]:.2f} over {len(ratios)} pairs; values agree to {agree:.1e} relative")
         print(line)
 
