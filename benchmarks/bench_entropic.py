@@ -12,11 +12,13 @@ against the exact solver's time, measured in the same run.
 
 Each solver's grid runs in its own child process (single-threaded: ``OMP_NUM_THREADS=1``,
 ``torch.set_num_threads(1)``), so that a 10^4 x 10^4 dense kernel's memory is returned and a
-solver without a ``time_limit`` parameter can be stopped (its\nsettings so far are kept): solvers that take ``time_limit`` get the
+solver without a ``time_limit`` parameter can be stopped (its settings so far are kept): solvers
+that take ``time_limit`` get the
 per-solve cap, the others are killed at the cap plus a grace (row status ``killed``). Times are
 medians of ``--repeats`` solves where the first is under 10 s, else one solve::
 
-    OMP_NUM_THREADS=1 python benchmarks/bench_entropic.py > results/transport/bench_entropic.txt
+    OMP_NUM_THREADS=1 python benchmarks/bench_entropic.py --sizes 1600 > results/transport/bench_entropic.txt
+    OMP_NUM_THREADS=1 python benchmarks/bench_entropic.py --sizes 10000 --grace 120 >> ...
     python benchmarks/bench_entropic.py --sizes 400 --quick      # a smoke run (a minute)
 """
 
@@ -32,20 +34,26 @@ import sys
 import time
 
 #: The settings swept per entropic solver: (size class, parameters); size class "small" runs at
-#: n <= 2000 only, "all" at every size (a 10^4 dense kernel costs ~10 s per POT iteration here).
+#: n <= 2000 only, "large" above, "all" at every size (a 10^4 dense kernel costs ~10 s per POT
+#: sinkhorn-log iteration and ~7 s per GeomLoss iteration on this shared machine).
 GRIDS = {
-    "sinkhorn-log": [("all", {"epsilon": 1e-2, "max_iter": 100}), ("small", {"epsilon": 1e-3, "max_iter": 1000}),
-                     ("small", {"epsilon": 1e-4, "max_iter": 1000})],
+    "sinkhorn-log": [("small", {"epsilon": 1e-2, "max_iter": 100}),
+                     ("large", {"epsilon": 1e-2, "max_iter": 100, "chunk": 5}),
+                     ("small", {"epsilon": 1e-3, "max_iter": 1000}), ("small", {"epsilon": 1e-4, "max_iter": 1000})],
     "sinkhorn-eps-scaling": [("small", {"epsilon": 1e-3, "max_iter": 5, "inner_iter": 10}),
                              ("small", {"epsilon": 1e-4, "max_iter": 10, "inner_iter": 10})],
-    "greenkhorn": [("small", {"epsilon": 1e-2, "max_iter": 10_000}), ("small", {"epsilon": 3e-3, "max_iter": 100_000})],
+    "greenkhorn": [("small", {"epsilon": 1e-2, "max_iter": 10_000}),
+                   ("small", {"epsilon": 3e-3, "max_iter": 100_000})],
     "screenkhorn": [("small", {"epsilon": 1e-2, "max_iter": 1000}), ("small", {"epsilon": 1e-3, "max_iter": 1000})],
     "geomloss": [("small", {"epsilon": 1e-3, "scaling": 0.9}), ("small", {"epsilon": 1e-3, "scaling": 0.97}),
-                 ("all", {"epsilon": 1e-4, "scaling": 0.9}), ("small", {"epsilon": 1e-4, "scaling": 0.97}),
-                 ("all", {"epsilon": 1e-5, "scaling": 0.9}), ("small", {"epsilon": 1e-5, "scaling": 0.97})],
+                 ("small", {"epsilon": 1e-4, "scaling": 0.9}), ("small", {"epsilon": 1e-4, "scaling": 0.97}),
+                 ("small", {"epsilon": 1e-5, "scaling": 0.9}), ("small", {"epsilon": 1e-5, "scaling": 0.97}),
+                 ("large", {"epsilon": 1e-3, "scaling": 0.5})],
 }
 QUICK = {k: v[:1] for k, v in GRIDS.items()}
 TOLERANCES = (1e-2, 1e-4)
+#: Largest relative width of the exact solver's certified interval accepted as the reference W.
+REFERENCE_WIDTH = 1e-6
 SMALL = 2000
 
 
@@ -80,10 +88,10 @@ def child(cell: dict) -> None:
         if "time_limit" in get_solver(name).schema:
             params["time_limit"] = cell["cap"]
         # warm-up (untimed): the same solver on a 6-point problem pays the imports and the numba kernels' compile
-        _one(cell["solver"], _problem(cell["family"], 6, cell["cost"]), params)
-        runs = [_one(cell["solver"], problem, params)]
+        _one(name, _problem(cell["family"], 6, cell["cost"]), params)
+        runs = [_one(name, problem, params)]
         if runs[0]["solve_s"] + runs[0]["cert_s"] < 10:
-            runs += [_one(cell["solver"], problem, params) for _ in range(cell["repeats"] - 1)]
+            runs += [_one(name, problem, params) for _ in range(cell["repeats"] - 1)]
         out = dict(runs[0])
         out["solve_s"] = statistics.median(r["solve_s"] for r in runs)
         out["cert_s"] = statistics.median(r["cert_s"] for r in runs)
@@ -158,9 +166,10 @@ def header(args, argv) -> list[str]:
             f"machine: {cpu}, {os.cpu_count()} cores SHARED with other work (load average at start "
             f"{os.getloadavg()[0]:.1f}): absolute times are inflated, ratios within this run are the figure",
             f"versions: python {platform.python_version()}, numpy {numpy.__version__}, POT {ot.__version__}{extra}",
-            "every solver's grid single-threaded in its own process, each setting after an untimed warm-up solve of 6 points; time = solve without the certificate (median of "
-            f"{args.repeats} where under 10 s); entropic cap {args.cap:g} s at n <= {SMALL}, {args.cap_large:g} s above "
-            f"(exact: {args.cap_exact:g} s)",
+            "every solver's grid single-threaded in its own process, each setting after an untimed warm-up solve "
+            "of 6 points; time = solve without the certificate (median of "
+            f"{args.repeats} where under 10 s); entropic cap {args.cap:g} s at n <= {SMALL}, "
+            f"{args.cap_large:g} s above (exact: {args.cap_exact:g} s)",
             "err = |value - W| / W (value: the rounded plan's cost, >= W); lo-err = (W - lower) / W; "
             "width = (upper - lower) / W; W = the exact solver's certified value"]
 
@@ -200,6 +209,7 @@ def main(argv=None) -> int:
         for n in args.sizes:
             for cost in args.costs:
                 summary.append(_block(args, grids, names, family, n, cost, fmt))
+                print("  -> " + summary[-1], flush=True)
     print("\nsummary: fastest entropic setting with err <= tol (solve time, same run), against the exact solver")
     for line in summary:
         print(line)
@@ -214,11 +224,14 @@ def _block(args, grids, names, family, n, cost, fmt) -> str:
     print(fmt.format(family, n, cost, "exact:" + ex.get("solver", "?"), "-", ex["status"], f"{ex['solve_s']:.3f}",
                      f"{ex['cert_s']:.2f}", "-", "-", f"{(ex['upper'] - ex['lower']) / ex['value']:.1e}"
                      if "value" in ex else "-", ex["runs"]), flush=True)
-    if "value" not in ex or ex["status"] != "optimal":
+    # the reference: the exact solver's certified value, "optimal" (width <= 1e-9) or, when its interval is not
+    # closed to 1e-9, certified to REFERENCE_WIDTH relative (far below the 1e-2 / 1e-4 targets; said in the line)
+    if "value" not in ex or (ex["upper"] - ex["lower"]) > REFERENCE_WIDTH * ex["lower"]:
         return f"{family} n={n} {cost}: no certified exact value ({ex['status']}: {ex.get('message', '')})"
     W, rows = ex["value"], []
     for name in names:
-        grid = [params for size_class, params in grids[name] if size_class == "all" or n <= SMALL]
+        grid = [params for size_class, params in grids[name]
+                if size_class == "all" or (size_class == "small") == (n <= SMALL)]
         if not grid:
             continue
         for params, r in zip(grid, run_cell({**base, "solver": name, "grid": grid})):
@@ -228,7 +241,8 @@ def _block(args, grids, names, family, n, cost, fmt) -> str:
                              f"{r['cert_s']:.2f}", f"{err:.1e}", f"{lo:.1e}", f"{width:.1e}", r["runs"]), flush=True)
             if r["status"] in ("killed", "crashed"):
                 print(f"    ({r['message']})", flush=True)
-    parts = [f"{family} n={n} {cost} (W = {W:.10g}): exact {ex['solver']} {ex['solve_s']:.3f} s"]
+    parts = [f"{family} n={n} {cost} (W = {W:.10g}, certified width {(ex['upper'] - ex['lower']) / W:.1e}): "
+             f"exact {ex['solver']} {ex['status']} {ex['solve_s']:.3f} s"]
     for tol in TOLERANCES:
         hits = [(r["solve_s"], name, params) for name, params, r, err in rows if err <= tol]
         if hits:
