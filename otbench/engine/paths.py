@@ -258,9 +258,10 @@ REFERENCE_MAX_H = 7
 #: Seconds to compile each path's kernels for a run (numba's cache empty): the medians of
 #: benchmarks/bench_compile.py for the paper preset (results/bench_compile.txt; they drift by a quarter on this host).
 COMPILE_SECONDS = {"indexed": 19.0, "compiled": 22.0}
-#: Seconds that loading cached kernels costs before the first step: importing numba and loading the kernels
-#: (results/bench_startup_s6.txt: 0.20-0.26 s and 0.34-0.47 s on a busy core; about 0.45 s together on a quiet one).
-LOAD_SECONDS = 0.45
+#: Seconds that loading cached kernels costs before the first step: importing numba, setting up its CPU target
+#: (which imports scipy.linalg) and loading the kernels: the medians of the stages "import numba" (0.22 s) and
+#: "kernel load" (0.43 s) of benchmarks/bench_startup.py on one core (results/bench_startup.txt).
+LOAD_SECONDS = 0.65
 
 
 class AutoChoice(NamedTuple):
