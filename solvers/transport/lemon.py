@@ -249,7 +249,7 @@ class CostScaling(_Lemon):
 
 
 # ---------------------------------------------------------------------------
-# lemon-shortlist. Exact W on a growing shortlist of arcs with LEMON's network simplex as the inner solve, warm between rounds.
+# lemon-shortlist. Exact W on a growing shortlist of arcs with LEMON's network simplex as the inner solve.
 #
 # The loop of ``emd-shortlist`` (solvers/transport/shortlist.py: a kNN shortlist,
 # an all-pairs check of the reduced costs ``C_ij - u_i - v_j``, violated arcs
@@ -353,7 +353,7 @@ class Shortlist(TransportSolver):
                              none=True),
     }
     parameters = defaults(schema)
-    description = "LEMON network simplex (pylmcf) on a kNN shortlist + all-pairs dual check, warm between rounds"
+    description = "LEMON network simplex (pylmcf) on a kNN shortlist + all-pairs dual check (warm_start: on a pool graph)"
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
         arcs = 2 * self.params["pool"] * (self.params["k"] + 2) * (problem.n + problem.m)
