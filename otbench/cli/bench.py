@@ -58,7 +58,7 @@ _VERBS = {
                   "uniform and GMM clouds, DOTmark-style images, in-loop measures of a run; DOTmark's own files with "
                   "--dotmark-dir), for each cost of --costs, each answer certified, "
                   "and write transport.parquet, report.md, report.html and plots (error against time, performance "
-                  "profiles, time against size). --quick took 309 s on a busy machine (results/cli_verbs.txt).",
+                  "profiles, time against size). --quick took 179 s on a busy machine (results/cli_verbs.txt).",
                   "comma-separated SIZE or GROUP=SIZE values, GROUP one of uniform, gmm (points a side), dotmark "
                   "(image side), dotmark-files (DOTmark resolution, with --dotmark-dir), inloop (robot points of "
                   "the run); a bare SIZE sets uniform and gmm; e.g. "
