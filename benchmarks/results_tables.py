@@ -1,0 +1,225 @@
+"""The measured tables of the docs pages, printed from the committed raw files under ``results/`` (no run, no solve).
+
+Not a test: a script with one function per table; each reads its raw file(s) and returns the markdown block
+(a line naming the command, machine, date and commit of the measurement, then the table) that the docs page
+holds verbatim between ``<!-- table: NAME -->`` and ``<!-- /table -->``; ``tests/test_results_tables.py``
+re-makes every block from the committed files and fails on any difference::
+
+    python benchmarks/results_tables.py startup        # docs/results-engine.md, from results/bench_startup.txt
+    python benchmarks/results_tables.py transport      # docs/transport.md, from results/bench_transport/
+    python benchmarks/results_tables.py entropic       # docs/transport.md, from results/transport/bench_entropic.txt
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+from decimal import ROUND_HALF_UP, Decimal
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _r(value: float | str, places: int) -> str:
+    """``value`` rounded half up to ``places`` decimals, from its decimal text (``0.345`` -> ``0.35``)."""
+    return str(Decimal(str(value)).quantize(Decimal(1).scaleb(-places), rounding=ROUND_HALF_UP))
+
+
+def _startup_median(text: str, label: str) -> float:
+    m = re.search(re.escape(label) + r"\s+wall median ([\d.]+) s", text)
+    if m is None:
+        raise ValueError(f"results/bench_startup.txt: no 'wall median' line for {label!r}")
+    return float(m.group(1))
+
+
+def _cold(text: str, which: str) -> tuple[float, str, float, float]:
+    m = re.search(r"run 0, " + re.escape(which) + r"\s+([\d.]+) s end to end .*?; path '([^']+)', "
+                  r"compile_seconds ([\d.]+), wall_seconds ([\d.]+)", text)
+    if m is None:
+        raise ValueError(f"results/bench_startup.txt: no cold 'run 0, {which}' line")
+    return float(m.group(1)), m.group(2), float(m.group(3)), float(m.group(4))
+
+
+def startup(root: Path = ROOT) -> str:
+    """The start-up table of ``docs/results-engine.md`` from ``results/bench_startup.txt``."""
+    text = (root / "results" / "bench_startup.txt").read_text()
+    head = text.splitlines()[0]
+    m = re.match(r"# (.+?)\s+\(run (\S+) (\S+) UTC, commit (\w+); (.+)\)$", head)
+    if m is None:
+        raise ValueError("results/bench_startup.txt: first line is not '# COMMAND (run DATE TIME UTC, commit C; ...)'")
+    command, day, hours, commit, load = m.groups()
+    machine = text.splitlines()[1]
+    auto_s, auto_path, auto_compile, _ = _cold(text, "auto")
+    idx_s, _, idx_compile, _ = _cold(text, "--path indexed")
+    warm = re.search(r"last warm run: path '([^']+)', compile_seconds ([\d.]+), wall_seconds ([\d.]+)", text)
+    if warm is None:
+        raise ValueError("results/bench_startup.txt: no 'last warm run' line")
+    fig = _startup_median(text, "otbench explore (paper, with figure)")
+    nofig = _startup_median(text, "otbench explore --no-figure")
+    version = _startup_median(text, "otbench --version")
+    compiled = "nothing compiled" if auto_compile == 0 else f"compiling {auto_compile:.1f} s"
+    rows = [
+        "| `otbench explore --out DIR` (paper preset) | wall | target |",
+        "| --- | --- | --- |",
+        f"| first run on a fresh machine (empty numba cache), with figure | **{_r(auto_s, 2)} s** (path `{auto_path}`: "
+        f"{compiled}) | under 6 s: **{'met' if auto_s < 6 else 'not met'}** |",
+        f"| the same, forcing `--path indexed` (compiling) | {_r(idx_s, 1)} s (compiling {_r(idx_compile, 1)} s) | |",
+        f"| warm (kernels in numba's cache), with figure | **{_r(fig, 2)} s** (path `{warm.group(1)}`: loading the kernels "
+        f"{_r(warm.group(2), 2)} s, the engine {_r(warm.group(3), 2)} s) | under 1.5 s: "
+        f"**{'met' if fig < 1.5 else 'not met'}** |",
+        f"| warm, `--no-figure` | {_r(nofig, 2)} s | |",
+        f"| `otbench --version` | {_r(version, 2)} s | |",
+    ]
+    caption = (f"`{command}` on {machine} ({load}), {day} {hours} UTC, commit {commit}; "
+               "medians of the runs, each a fresh process timed from outside (`results/bench_startup.txt`):")
+    return caption + "\n\n" + "\n".join(rows)
+
+
+def transport(root: Path = ROOT) -> str:
+    """The transport bench's answer table (fastest solver per family, size and accuracy) from ``results/bench_transport/``.
+
+    The table is ``otbench.bench.transport.report``'s one-table answer of the combined runs (the main run and
+    ``runs/*/``), as ``otbench bench report results/bench_transport`` writes it into ``report.md``.
+    """
+    from otbench.bench.transport.report import answer_table, fastest_markdown, read_combined
+
+    folder = root / "results" / "bench_transport"
+    table = read_combined(folder)
+    runs = sorted(set(table["run_id"])) if "run_id" in table.columns else []
+    report = (folder / "report.md").read_text()
+    machine = re.search(r"^- Machine: (.+?)\.$", report, re.M)
+    measured = re.search(r"^Measured (\S+) ", report, re.M)
+    if machine is None or measured is None:
+        raise ValueError("results/bench_transport/report.md: no 'Measured DATE' or '- Machine:' line")
+    commit = re.search(r"otbench \S+ \(git ([\w+]+)\)", report)
+    caption = (f"`otbench bench transport --out results/bench_transport` plus the supplementary runs of "
+               f"`results/bench_transport/runs/` ({len(runs) or 'its'} runs, commands in `report.md`), "
+               f"{measured.group(1)}, commit {commit.group(1) if commit else 'unrecorded'}, on {machine.group(1)}")
+    lines = fastest_markdown(answer_table(table)).strip().splitlines()
+    cells = [line.split(" | ") for line in lines]
+    if all(c[1].strip() in ("", "cost", "---") for c in cells):  # no cost recorded: tables written before the cost axis
+        lines = [" | ".join(c[:1] + c[2:]) for c in cells]
+        caption += "; every row is W1 (these tables predate the cost column)"
+    return caption + ":\n\n" + "\n".join(lines)
+
+
+_ROW = re.compile(r"^(\w+)\s+(\d+) (euclidean|sqeuclidean)\s+(\S+)\s+(-|.+?)\s+(optimal|approximate|crashed|\w+)\s+"
+                  r"(\S+)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\d+)$")
+
+
+def _entropic_runs(text: str) -> list[dict]:
+    runs = []
+    for block in text.split("# ===== run ")[1:]:
+        head = dict(re.findall(r"^(command|date|machine): (.+)$", block, re.M))
+        cap = re.search(r"entropic cap (\d+) s at n <= (\d+), (\d+) s above", block)
+        rows = []
+        for line in block.splitlines():
+            m = _ROW.match(line.strip())
+            if m:
+                fam, n, cost, solver, setting, status, solve, _cert, err, lo, width, _runs = m.groups()
+                rows.append({"n": int(n), "cost": cost, "solver": solver, "setting": setting, "status": status,
+                             "solve": float(solve), "err": _num(err), "lo": _num(lo), "width": _num(width)})
+        runs.append({**head, "cap": tuple(int(c) for c in cap.groups()) if cap else None, "rows": rows})
+    return runs
+
+
+def _num(cell: str) -> float:
+    return math.nan if cell == "-" else float(cell)
+
+
+def _pct(v: float) -> str:
+    """``v`` as a percentage with two significant figures and no exponent (0.4 -> '40', 0.0099 -> '0.99')."""
+    p = v * 100
+    digits = 1 - math.floor(math.log10(abs(p)))
+    return f"{round(p, digits):.{max(digits, 0)}f}"
+
+
+def _eps(x: str) -> str:
+    mant, _, exp = f"{float(x):.0e}".partition("e")
+    return f"{mant}e{int(exp)}"
+
+
+def _setting(row: dict, cap: tuple | None) -> str:
+    name = "GeomLoss" if row["solver"] == "geomloss" else f"`{row['solver']}`"
+    params = dict(p.split("=", 1) for p in row["setting"].split())
+    parts = [f"{name} ε {_eps(params['epsilon'])}"] + [f"{k} {v}" for k, v in params.items()
+                                                        if k not in ("epsilon", "max_iter", "inner_iter", "chunk")]
+    if cap is not None and row["solve"] > (cap[0] if row["n"] <= cap[1] else cap[2]):
+        parts.append("capped")
+    return ", ".join(parts) + f", {_r(row['solve'], 1)} s"
+
+
+def entropic(root: Path = ROOT) -> str:
+    """The entropic-against-exact table of ``docs/transport.md`` from ``results/transport/bench_entropic.txt``.
+
+    Per (n, cost), the last run of the file whose exact solve did not crash gives the row: the exact solver and its
+    time, how many entropic settings reached a value within 1e-2 of W, the best value (smallest ``err``) and the
+    best lower bound (smallest ``lo-err``) with their settings.
+    """
+    runs = _entropic_runs((root / "results" / "transport" / "bench_entropic.txt").read_text())
+    chosen: dict[tuple[int, str], tuple[dict, list[dict]]] = {}
+    for run in runs:
+        for key in sorted({(r["n"], r["cost"]) for r in run["rows"]}):
+            rows = [r for r in run["rows"] if (r["n"], r["cost"]) == key]
+            if any(r["solver"].startswith("exact:") and r["status"] != "crashed" for r in rows):
+                chosen[key] = (run, rows)
+    lines = ["| n × m, cost | exact (certified) | entropic settings within 1e-2 | best entropic value "
+             "| best entropic lower bound | run |", "| --- | --- | --- | --- | --- | --- |"]
+    for (n, cost), (run, rows) in sorted(chosen.items()):
+        exact = next(r for r in rows if r["solver"].startswith("exact:"))
+        ent = [r for r in rows if not r["solver"].startswith("exact:")]
+        ex = f"`{exact['solver'].split(':', 1)[1]}` {_r(exact['solve'], 2)} s"
+        if exact["status"] != "optimal":
+            ex += f" (width {exact['width']:.1e}: not closed to 1e-9)".replace("e-0", "e-")
+        good = sum(r["err"] <= 1e-2 for r in ent)
+        best = min(ent, key=lambda r: r["err"])
+        low = min(ent, key=lambda r: r["lo"])
+        low_cell = f"{_pct(low['lo'])} % below W (" + ("same run" if low is best else _setting(low, run["cap"])) + ")"
+        size = "1600²" if n == 1600 else ("10⁴" if n == 10000 else f"{n}²")
+        lines.append(f"| {size}, {'W1' if cost == 'euclidean' else 'W2²'} | {ex} | "
+                     f"{'none' if good == 0 else good} of {len(ent)} | {_pct(best['err'])} % off "
+                     f"({_setting(best, run['cap'])}) | {low_cell} | {runs.index(run) + 1} |")
+    heads = "; ".join(f"run {i + 1}: `{r['command']}`, {r['date']}" for i, r in enumerate(runs))
+    loads = ", ".join(re.search(r"load average at start ([\d.]+)", r.get("machine", "")).group(1) for r in runs)
+    machine = runs[-1].get("machine", "").split(",")[0]
+    caption = (f"From `results/transport/bench_entropic.txt` ({heads}; {machine}, 2 cores shared with other work, "
+               f"load average at the start of each run {loads}: absolute times inflated, ratios within a run are "
+               "the figure; every solve single-threaded):")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+TABLES = {"startup": startup, "transport": transport, "entropic": entropic}
+#: The docs pages that hold the tables, each between ``<!-- table: NAME -->`` and ``<!-- /table -->``.
+PAGES = ("docs/results-engine.md", "docs/transport.md", "docs/transport-families.md")
+BLOCK = re.compile(r"<!-- table: (\w+) -->\n\n(.*?)\n\n<!-- /table -->", re.S)
+
+
+def stale_blocks(page: str, root: Path = ROOT) -> list[str]:
+    """The names of the table blocks of ``page`` (a page's text) that differ from what their function prints.
+
+    A block whose name is not in :data:`TABLES` is reported too.
+    """
+    made: dict[str, str] = {}
+    stale = []
+    for name, block in BLOCK.findall(page):
+        if name not in TABLES:
+            stale.append(name)
+            continue
+        if name not in made:
+            made[name] = TABLES[name](root)
+        if block != made[name]:
+            stale.append(name)
+    return stale
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("table", choices=sorted(TABLES))
+    args = p.parse_args(argv)
+    print(TABLES[args.table]())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
