@@ -8,6 +8,9 @@ re-makes every block from the committed files and fails on any difference::
     python benchmarks/results_tables.py startup        # docs/results-engine.md, from results/bench_startup.txt
     python benchmarks/results_tables.py transport      # docs/transport.md, from results/bench_transport/
     python benchmarks/results_tables.py entropic       # docs/transport.md, from results/transport/bench_entropic.txt
+    python benchmarks/results_tables.py dotmark        # docs/transport-families.md, results/transport/dotmark_real*.txt
+    python benchmarks/results_tables.py dotmark128     # docs/transport-families.md, results/transport/dotmark_real_128.txt
+    python benchmarks/results_tables.py --write        # rewrite every block of the pages from the raw files
 """
 
 from __future__ import annotations
@@ -189,7 +192,91 @@ def entropic(root: Path = ROOT) -> str:
     return caption + "\n\n" + "\n".join(lines)
 
 
-TABLES = {"startup": startup, "transport": transport, "entropic": entropic}
+_DOT = re.compile(r"^(\w+)\s+(\d+) (euclidean|sqeuclidean)\s+(otbench|pot)\s+(\S+)\s+(\d+)x(\d+)\s+(\w+)\s+W=(\S+)\s+"
+                  r"([\d.]+) s\s+(\d+) MB \(\+(\d+)\)(?: gap (\S+) \[([\w-]+)\])?")
+
+
+def _dotmark_file(path: Path) -> tuple[list[dict], list[tuple[str, str]]]:
+    """The solve lines of a ``bench_dotmark.py`` output and its (command, date) headers."""
+    rows, heads, command = [], [], None
+    for line in path.read_text().splitlines():
+        if line.startswith("# python "):
+            command = line[2:]
+        elif command is not None and re.match(r"# \d{4}-\d\d-\d\d ", line):
+            heads.append((command, line[2:].split(",")[0]))
+            command = None
+        m = _DOT.match(line)
+        if m:
+            cls, res, cost, who, pair, n, mm, status, w, sec, rss, plus, gap, solver = m.groups()
+            rows.append({"class": cls, "res": int(res), "cost": cost, "who": who, "pair": pair, "n": int(n),
+                         "m": int(mm), "status": status, "seconds": float(sec), "rss": int(rss),
+                         "gap": None if gap is None else float(gap), "solver": solver})
+    return rows, heads
+
+
+def _median(values: list[float]) -> float:
+    v = sorted(values)
+    return v[len(v) // 2] if len(v) % 2 else (v[len(v) // 2 - 1] + v[len(v) // 2]) / 2
+
+
+def _secs(x: float) -> str:
+    """Seconds, two decimals under 10 s and one above (half up from the decimal text)."""
+    return f"{_r(round(x, 6), 2 if x < 10 else 1)} s"
+
+
+def _cost(cost: str) -> str:
+    return "W1" if cost == "euclidean" else "W2²"
+
+
+def _heads_md(path: str, heads: list[tuple[str, str]]) -> str:
+    return f"`{path}`: " + "; ".join(f"`{c}`, {d}" for c, d in heads)
+
+
+def dotmark(root: Path = ROOT) -> str:
+    """The real DOTmark summary of ``docs/transport-families.md`` (32² and 64²) from ``results/transport/dotmark_real.txt``.
+
+    Per resolution and cost: how many class pairs the default exact solver certified optimal, the relative gaps
+    where it did not, the median (and range) of its time and its largest peak RSS, and the median (and range)
+    over the pairs of POT's ``ot.emd2``'s time over its time, where the file has both.
+    """
+    rows, heads = _dotmark_file(root / "results" / "transport" / "dotmark_real.txt")
+    lines = ["| resolution, cost | class pairs | certified optimal | not certified: gap (class) | default solver: time "
+             "median (min–max) | largest peak RSS | `ot.emd2` time / default's, median (min–max) |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for res, cost in sorted({(r["res"], r["cost"]) for r in rows}, key=lambda k: (k[0], k[1] != "euclidean")):
+        ours = [r for r in rows if (r["res"], r["cost"], r["who"]) == (res, cost, "otbench")]
+        pot = {r["class"]: r["seconds"] for r in rows if (r["res"], r["cost"], r["who"]) == (res, cost, "pot")}
+        bad = [f"{r['gap']:.1e} ({r['class']})".replace("e-0", "e-") for r in ours if r["status"] != "optimal"]
+        times = [r["seconds"] for r in ours]
+        solvers = ", ".join(f"`{s}`" for s in sorted({r["solver"] for r in ours}))
+        ratios = [pot[r["class"]] / r["seconds"] for r in ours if r["class"] in pot]
+        ratio = (f"{_median(ratios):.2f} ({min(ratios):.2f}–{max(ratios):.2f}, {len(ratios)} pairs)"
+                 if ratios else "not run")
+        lines.append(f"| {res}², {_cost(cost)} | {len(ours)} | {sum(r['status'] == 'optimal' for r in ours)} | "
+                     f"{', '.join(bad) or 'none'} | {solvers} {_secs(_median(times))} ({_secs(min(times))}–{_secs(max(times))}) | "
+                     f"{max(r['rss'] for r in ours)} MB | {ratio} |")
+    caption = (f"From {_heads_md('results/transport/dotmark_real.txt', heads)} (pair 1001-1002 of every class, one "
+               "solve per child process, single-threaded, on this project's 2-core machine shared with other jobs: "
+               "times are rough; the medians are over the file's lines; the file records no commit):")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+def dotmark128(root: Path = ROOT) -> str:
+    """The 128² real DOTmark solves of ``docs/transport-families.md``, one row per solve, from ``dotmark_real_128.txt``."""
+    rows, heads = _dotmark_file(root / "results" / "transport" / "dotmark_real_128.txt")
+    lines = ["| class | cost | n × m | status (relative gap) | solver | time | peak RSS |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        gap = f"{r['gap']:.1e}".replace("e-0", "e-")
+        lines.append(f"| {r['class']} | {_cost(r['cost'])} | {r['n']} × {r['m']} | {r['status']} ({gap}) | "
+                     f"`{r['solver']}` | {_secs(r['seconds'])} | {r['rss']} MB |")
+    caption = (f"From {_heads_md('results/transport/dotmark_real_128.txt', heads)} (pair 1001-1002, one solve per "
+               "child process, single-threaded, on the same shared 2-core machine: times are rough; no commit recorded):")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+TABLES = {"startup": startup, "transport": transport, "entropic": entropic, "dotmark": dotmark,
+          "dotmark128": dotmark128}
 #: The docs pages that hold the tables, each between ``<!-- table: NAME -->`` and ``<!-- /table -->``.
 PAGES = ("docs/results-engine.md", "docs/transport.md", "docs/transport-families.md")
 BLOCK = re.compile(r"<!-- table: (\w+) -->\n\n(.*?)\n\n<!-- /table -->", re.S)
@@ -213,11 +300,30 @@ def stale_blocks(page: str, root: Path = ROOT) -> list[str]:
     return stale
 
 
+def write_pages(root: Path = ROOT) -> list[str]:
+    """Rewrite every table block of :data:`PAGES` from the raw files; the pages that changed."""
+    changed = []
+    for page in PAGES:
+        path = root / page
+        text = path.read_text()
+        new = BLOCK.sub(lambda m: f"<!-- table: {m.group(1)} -->\n\n{TABLES[m.group(1)](root)}\n\n<!-- /table -->", text)
+        if new != text:
+            path.write_text(new)
+            changed.append(page)
+    return changed
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("table", choices=sorted(TABLES))
+    p.add_argument("table", nargs="?", choices=sorted(TABLES))
+    p.add_argument("--write", action="store_true", help="rewrite the table blocks of the docs pages")
     args = p.parse_args(argv)
-    print(TABLES[args.table]())
+    if args.write:
+        print("\n".join(f"rewrote {page}" for page in write_pages()) or "every block is up to date")
+    elif args.table:
+        print(TABLES[args.table]())
+    else:
+        p.error("name a table or give --write")
     return 0
 
 
