@@ -6,6 +6,7 @@ holds verbatim between ``<!-- table: NAME -->`` and ``<!-- /table -->``; ``tests
 re-makes every block from the committed files and fails on any difference::
 
     python benchmarks/results_tables.py startup        # docs/results-engine.md, from results/bench_startup.txt
+    python benchmarks/results_tables.py rcomm          # docs/results-engine.md, from results/sweep_paper_rcomm/
     python benchmarks/results_tables.py transport      # docs/transport.md, from results/bench_transport/
     python benchmarks/results_tables.py entropic       # docs/transport.md, from results/transport/bench_entropic.txt
     python benchmarks/results_tables.py dotmark        # docs/transport-families.md, results/transport/dotmark_real*.txt
@@ -77,6 +78,27 @@ def startup(root: Path = ROOT) -> str:
     caption = (f"`{command}` on {machine} ({load}), {day} {hours} UTC, commit {commit}; "
                "medians of the runs, each a fresh process timed from outside (`results/bench_startup.txt`):")
     return caption + "\n\n" + "\n".join(rows)
+
+
+def rcomm(root: Path = ROOT) -> str:
+    """The communication-range table of ``docs/results-engine.md`` from ``results/sweep_paper_rcomm/results.parquet``.
+
+    Per ``r_comm``: the runs, T's minimum, median and maximum, and the share of runs with T < 1.5·M/n_a.
+    """
+    import pandas as pd
+
+    d = pd.read_parquet(root / "results" / "sweep_paper_rcomm" / "results.parquet")
+    d = d[d["status"] == "done"]
+    lines = ["| r_comm | runs | T min | T median | T max | share with T < 1.5·M/n_a |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for r, g in d.groupby("param_r_comm"):
+        label = "∞" if math.isinf(r) else (f"{r:g} (the paper's)" if r == 100 else f"{r:g}")
+        share = (g["T"] < 1.5 * g["M"] / g["n_agents"]).mean()
+        lines.append(f"| {label} | {len(g)} | {g['T'].min()} | {g['T'].median():g} | {g['T'].max()} | {share:.2f} |")
+    commits = sorted({str(c) for c in d["git_commit"]})
+    caption = (f"`otbench sweep sweeps/paper_rcomm.toml` (`results/sweep_paper_rcomm/`: {len(d)} runs done, "
+               f"{d['seconds'].sum():.0f} s of task time; commit recorded by the runner: {', '.join(commits)}):")
+    return caption + "\n\n" + "\n".join(lines)
 
 
 def transport(root: Path = ROOT) -> str:
@@ -275,7 +297,7 @@ def dotmark128(root: Path = ROOT) -> str:
     return caption + "\n\n" + "\n".join(lines)
 
 
-TABLES = {"startup": startup, "transport": transport, "entropic": entropic, "dotmark": dotmark,
+TABLES = {"startup": startup, "rcomm": rcomm, "transport": transport, "entropic": entropic, "dotmark": dotmark,
           "dotmark128": dotmark128}
 #: The docs pages that hold the tables, each between ``<!-- table: NAME -->`` and ``<!-- /table -->``.
 PAGES = ("docs/results-engine.md", "docs/transport.md", "docs/transport-families.md")
