@@ -7,6 +7,8 @@ re-makes every block from the committed files and fails on any difference::
 
     python benchmarks/results_tables.py startup        # docs/results-engine.md, from results/bench_startup.txt
     python benchmarks/results_tables.py rcomm          # docs/results-engine.md, from results/sweep_paper_rcomm/
+    python benchmarks/results_tables.py planner        # docs/results-engine.md, from results/bench_planner.txt
+    python benchmarks/results_tables.py scale          # docs/results-engine.md, from results/bench_scale.txt
     python benchmarks/results_tables.py transport      # docs/transport.md, from results/bench_transport/
     python benchmarks/results_tables.py entropic       # docs/transport.md, from results/transport/bench_entropic.txt
     python benchmarks/results_tables.py dotmark        # docs/transport-families.md, results/transport/dotmark_real*.txt
@@ -98,6 +100,59 @@ def rcomm(root: Path = ROOT) -> str:
     commits = sorted({str(c) for c in d["git_commit"]})
     caption = (f"`otbench sweep sweeps/paper_rcomm.toml` (`results/sweep_paper_rcomm/`: {len(d)} runs done, "
                f"{d['seconds'].sum():.0f} s of task time; commit recorded by the runner: {', '.join(commits)}):")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+def _sig(x: float) -> str:
+    """Two decimals under 10, three significant figures under 1000, a whole number above (half up)."""
+    if x < 10:
+        return _r(round(x, 6), 2)
+    if x < 1000:
+        return str(Decimal(str(x)).quantize(Decimal(1).scaleb(-(2 - math.floor(math.log10(x)))), rounding=ROUND_HALF_UP))
+    return _r(round(x, 6), 0)
+
+
+def _machine(text: str) -> str:
+    keys = dict(re.findall(r"^  (python|processor|numpy|numba|cores available)\s+(.+)$", text, re.M))
+    return (f"{keys.get('processor', '?')}, {keys.get('cores available', '?')} core(s) available, python "
+            f"{keys.get('python', '?')}, numpy {keys.get('numpy', '?')}, numba {keys.get('numba', '?')}")
+
+
+def planner(root: Path = ROOT) -> str:
+    """The planner table of ``docs/results-engine.md`` (median µs per call against h) from ``results/bench_planner.txt``."""
+    text = (root / "results" / "bench_planner.txt").read_text()
+    rows = re.findall(r"^\s*(\d+)\s+([\d.]+) \([^)]*\)\s+([\d.]+) \(", text, re.M)
+    if not rows:
+        raise ValueError("results/bench_planner.txt: no 'h  brute (numba)  dp (numba)' rows")
+    hs = [h for h, _, _ in rows]
+    brute = [_sig(float(b)) for _, b, _ in rows]
+    dp = [_sig(float(d)) for _, _, d in rows]
+    last = "brute" if float(rows[-1][1]) < float(rows[-1][2]) else "dp"
+    (brute if last == "brute" else dp)[-1] = f"**{(brute if last == 'brute' else dp)[-1]}**"
+    lines = ["| h | " + " | ".join(hs) + " |", "| --- | " + " | ".join("---" for _ in hs) + " |",
+             "| brute force, h! orderings (numba) | " + " | ".join(brute) + " |",
+             "| Held–Karp + exact search (numba) | " + " | ".join(dp) + " |"]
+    caption = (f"`python benchmarks/bench_planner.py` (`results/bench_planner.txt`; {_machine(text)}; the file "
+               "records no date or commit), median µs per call over 7 passes:")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+def scale(root: Path = ROOT) -> str:
+    """The per-agent-step-against-N table of ``docs/results-engine.md`` from ``results/bench_scale.txt``."""
+    text = (root / "results" / "bench_scale.txt").read_text()
+    rows = re.findall(r"^\s+(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)us\s+([\d.]+)us\s+([\d.na]+)us\s+(\S+)$", text, re.M)
+    slope = re.search(r"indexed ([\d.]+), W_UB every step ([\d.]+), all distances ([\d.]+)", text)
+    if not rows or slope is None:
+        raise ValueError("results/bench_scale.txt: no per-N rows or no 'fitted slope' line")
+    lines = ["| N | T | agent-steps | indexed (default) | W_UB at every step | all N distances kept (a watched run) |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for n, t, steps, idx, wub, alld, _same in rows:
+        alls = "(not run)" if alld == "nan" else f"{_sig(float(alld))} µs"
+        lines.append(f"| {int(n):,} | {int(t):,} | {int(steps):,} | {_sig(float(idx))} µs | {_sig(float(wub))} µs | {alls} |")
+    a, b, c = (_r(x, 2) for x in slope.groups())
+    lines.append(f"| **fitted slope of log(time) on log(N)** | | | **{a}** | {b} | {c} |")
+    caption = (f"`python benchmarks/bench_scale.py` (`results/bench_scale.txt`; {_machine(text)}; the file records "
+               "no date or commit), medians of 3 runs:")
     return caption + "\n\n" + "\n".join(lines)
 
 
@@ -297,7 +352,7 @@ def dotmark128(root: Path = ROOT) -> str:
     return caption + "\n\n" + "\n".join(lines)
 
 
-TABLES = {"startup": startup, "rcomm": rcomm, "transport": transport, "entropic": entropic, "dotmark": dotmark,
+TABLES = {"startup": startup, "rcomm": rcomm, "planner": planner, "scale": scale, "transport": transport, "entropic": entropic, "dotmark": dotmark,
           "dotmark128": dotmark128}
 #: The docs pages that hold the tables, each between ``<!-- table: NAME -->`` and ``<!-- /table -->``.
 PAGES = ("docs/results-engine.md", "docs/transport.md", "docs/transport-families.md")
