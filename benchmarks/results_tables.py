@@ -7,6 +7,7 @@ re-makes every block from the committed files and fails on any difference::
 
     python benchmarks/results_tables.py startup        # docs/results-engine.md, from results/bench_startup.txt
     python benchmarks/results_tables.py rcomm          # docs/results-engine.md, from results/sweep_paper_rcomm/
+    python benchmarks/results_tables.py engine_ab      # docs/results-engine.md, from results/bench_engine_ab_s7.txt
     python benchmarks/results_tables.py planner        # docs/results-engine.md, from results/bench_planner.txt
     python benchmarks/results_tables.py scale          # docs/results-engine.md, from results/bench_scale.txt
     python benchmarks/results_tables.py transport      # docs/transport.md, from results/bench_transport/
@@ -110,6 +111,44 @@ def _sig(x: float) -> str:
     if x < 1000:
         return str(Decimal(str(x)).quantize(Decimal(1).scaleb(-(2 - math.floor(math.log10(x)))), rounding=ROUND_HALF_UP))
     return _r(round(x, 6), 0)
+
+
+_AB_TREE = re.compile(r"^  (this tree|baseline) .*\n\s+median ([\d.]+) ms \(min ([\d.]+),", re.M)
+
+
+def engine_ab(root: Path = ROOT) -> str:
+    """The interleaved engine A/B table of ``docs/results-engine.md`` from ``results/bench_engine_ab_s7.txt``.
+
+    One row per run of the file against the baseline its first line names (a run with its own command line,
+    against another baseline, is left out): the run's heading, both trees' medians and minima, and the ratio with
+    its range over the rounds.
+    """
+    text = (root / "results" / "bench_engine_ab_s7.txt").read_text()
+    head = text.splitlines()[0]
+    base = re.search(r"--baseline <checkout of (\w+)", head)
+    if base is None:
+        raise ValueError("results/bench_engine_ab_s7.txt: the first line names no '--baseline <checkout of C'")
+    lines = [f"| run (paper preset, seed 36, greedy, default path; time, rounds) | before ({base.group(1)}) "
+             "| this tree | ratio |", "| --- | --- | --- | --- |"]
+    for section in re.split(r"^## ", text, flags=re.M)[1:]:
+        title = section.splitlines()[0]
+        if re.search(r"^taskset ", section, re.M):
+            continue
+        trees = {name: (med, low) for name, med, low in _AB_TREE.findall(section)}
+        ratio = re.search(r"this tree / baseline: ([\d.]+) \(median of all runs\); per round (.+)$", section, re.M)
+        rounds = re.search(r"(\d+) rounds x (\d+) timed runs", section)
+        steps = re.search(r"T = (\d+), agent-steps (\d+)", section)
+        if len(trees) != 2 or ratio is None or rounds is None or steps is None:
+            raise ValueError(f"results/bench_engine_ab_s7.txt: run {title!r} lacks a tree, ratio or rounds line")
+        per = [float(x) for x in ratio.group(2).split(",")]
+        (bm, bl), (tm, tl) = trees["baseline"], trees["this tree"]
+        lines.append(f"| {title.split('. ', 1)[1]}; {rounds.group(1)} rounds (T = {steps.group(1)}, "
+                     f"{steps.group(2)} agent-steps) | {bm} ms median (min {bl}) | {tm} ms (min {tl}) | "
+                     f"{ratio.group(1)} (per round {min(per):.2f}–{max(per):.2f}) |")
+    caption = (f"`taskset -c 0 python benchmarks/bench_engine_ab.py --baseline <checkout of {base.group(1)}> --rounds R "
+               "--repeats 7` (`results/bench_engine_ab_s7.txt`: runs of one day, the file names its UTC times, not the "
+               "date; each row's time and commit in its first cell; this project's 2-core machine, pinned to core 0):")
+    return caption + "\n\n" + "\n".join(lines)
 
 
 def _machine(text: str) -> str:
@@ -352,7 +391,7 @@ def dotmark128(root: Path = ROOT) -> str:
     return caption + "\n\n" + "\n".join(lines)
 
 
-TABLES = {"startup": startup, "rcomm": rcomm, "planner": planner, "scale": scale, "transport": transport, "entropic": entropic, "dotmark": dotmark,
+TABLES = {"startup": startup, "rcomm": rcomm, "engine_ab": engine_ab, "planner": planner, "scale": scale, "transport": transport, "entropic": entropic, "dotmark": dotmark,
           "dotmark128": dotmark128}
 #: The docs pages that hold the tables, each between ``<!-- table: NAME -->`` and ``<!-- /table -->``.
 PAGES = ("docs/results-engine.md", "docs/transport.md", "docs/transport-families.md")
