@@ -215,12 +215,7 @@ def transport(root: Path = ROOT) -> str:
     caption = (f"`otbench bench transport --out results/bench_transport` plus the supplementary runs of "
                f"`results/bench_transport/runs/` ({len(runs) or 'its'} runs, commands in `report.md`), "
                f"{measured.group(1)}, commit {commit.group(1) if commit else 'unrecorded'}, on {machine.group(1)}")
-    lines = fastest_markdown(answer_table(table)).strip().splitlines()
-    cells = [line.split(" | ") for line in lines]
-    if all(c[1].strip() in ("", "cost", "---") for c in cells):  # no cost recorded: tables written before the cost axis
-        lines = [" | ".join(c[:1] + c[2:]) for c in cells]
-        caption += "; every row is W1 (these tables predate the cost column)"
-    return caption + ":\n\n" + "\n".join(lines)
+    return caption + ":\n\n" + fastest_markdown(answer_table(table)).strip()
 
 
 _ROW = re.compile(r"^(\w+)\s+(\d+) (euclidean|sqeuclidean)\s+(\S+)\s+(-|.+?)\s+(optimal|approximate|crashed|\w+)\s+"

@@ -174,22 +174,24 @@ def _compare_tail(rows: Sequence[Mapping[str, Any]]) -> str:
 
 
 #: Columns of a ``transport`` task's row.
-TRANSPORT_ROW_COLUMNS = ("family", "solver", "n", "m", "instances", "rows", "statuses", "certified_rows", "w_star",
-                         "best_rel_error", "solver_seconds_median", "rss_peak_max_mb", "message")
+TRANSPORT_ROW_COLUMNS = ("family", "cost", "solver", "n", "m", "instances", "rows", "statuses", "certified_rows",
+                         "w_star", "best_rel_error", "solver_seconds_median", "rss_peak_max_mb", "message")
 
 
 def _transport_row(sc, params: Mapping[str, Any], index: int) -> dict:
-    """One ``otbench bench transport`` cell (family x size x solver x seed), summarised in one row."""
+    """One ``otbench bench transport`` cell (family x cost x size x solver x seed), summarised in one row."""
     import statistics
 
     from ..bench.transport.bench import bench_transport
 
     family, solver = params.get("family", "uniform"), params.get("solver", "emd-shortlist")
+    cost = params.get("cost", "euclidean")
     group = "inloop" if family.startswith("inloop-") else family
     limit = float(params.get("time_limit", 600.0))
     df = bench_transport([family], sizes={group: (int(params.get("size", 1000)),)}, solvers=[solver],
                          repeats=int(params.get("repeats", 1)), time_limit=limit, cell_budget=limit,
-                         total_budget=1e9, seed=int(params.get("seed", 0)), scenario=sc, progress=False)
+                         total_budget=1e9, seed=int(params.get("seed", 0)), costs=[cost], scenario=sc,
+                         progress=False)
     rows = df[df["role"] == "solver"]
     if rows.empty:
         raise RuntimeError(f"the transport bench returned no row for {solver!r} on {family!r}")
@@ -199,7 +201,8 @@ def _transport_row(sc, params: Mapping[str, Any], index: int) -> dict:
         return None if v is None or v != v else float(v)
 
     msgs = [m for m in rows["message"].astype(str) if m and m != "nan"]
-    return {"family": family, "solver": solver, "n": int(rows["n"].iloc[0]), "m": int(rows["m"].iloc[0]),
+    return {"family": family, "cost": cost, "solver": solver, "n": int(rows["n"].iloc[0]),
+            "m": int(rows["m"].iloc[0]),
             "instances": int(rows["instance"].nunique()), "rows": len(rows),
             "statuses": ",".join(sorted(set(rows["status"].astype(str)))),
             "certified_rows": int((rows["status"] == "optimal").sum()), "w_star": num(rows["w_star"].iloc[0]),
@@ -236,7 +239,7 @@ KINDS: dict[str, TaskKind] = {k.name: k for k in (
     TaskKind("compare", ("every", "strategy", "radius", "eps"), _compare_row, COMPARE_COLUMNS,
              "| configuration | tasks | done | failed | timeout | pending | W1 min | W1 median | W1 max "
              "| coverage median |", _compare_tail, 4),
-    TaskKind("transport", ("solver", "family", "size", "repeats", "time_limit"), _transport_row,
+    TaskKind("transport", ("solver", "family", "cost", "size", "repeats", "time_limit"), _transport_row,
              TRANSPORT_ROW_COLUMNS,
              "| configuration | tasks | done | failed | timeout | pending | certified rows / rows "
              "| best relative error (max over tasks) | solver seconds median | peak RSS max (MB) |",

@@ -26,7 +26,7 @@ DEFAULT_MAX_TASKS = 100_000
 _INT_KEYS = ("seed", "N", "M", "h", "max_candidates", "n_agents", "every", "size", "repeats")
 _FLOAT_KEYS = ("r0", "delta", "u_max", "dt", "r_comm", "rtol", "team_rtol", "radius", "eps", "time_limit")
 _STR_KEYS = ("neighbours", "motion", "comm", "bound", "solver", "definition", "strategy", "family",
-             "series")
+             "series", "cost")
 _BOOL_KEYS = ("finished_agents_communicate",)
 _POINTS_KEYS = ("starts",)
 
@@ -131,6 +131,8 @@ def _norm_value(key: str, i: int, v: Any) -> Any:
             raise InputTypeError(f"{name} must be a string, got {v!r}")
         if key == "series":
             _check_series(name, v)
+        if key == "cost":
+            _check_cost(name, v)
         return v
     if key in _BOOL_KEYS:
         if not isinstance(v, bool):
@@ -152,6 +154,13 @@ def _check_series(name: str, value: str) -> None:
     names = [x.strip() for x in value.split(",")]
     if not names or any(x not in SERIES for x in names) or len(set(names)) < len(names):
         raise InputError(f"{name} must be distinct comma-separated names among {', '.join(SERIES)}, got {value!r}")
+
+
+def _check_cost(name: str, value: str) -> None:
+    from ..transport.problem import COSTS
+
+    if value not in COSTS:
+        raise InputError(f"{name} must be one of {', '.join(COSTS)}, got {value!r}")
 
 
 def _axis(key: str, spec: Any) -> tuple | range:

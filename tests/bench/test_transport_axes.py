@@ -67,6 +67,13 @@ def test_tables_without_a_cost_column_read_as_euclidean():
     assert costed(pd.DataFrame({"family": ["uniform"]}))["cost"].tolist() == ["euclidean"]
 
 
+def test_empty_or_missing_costs_of_older_rows_read_as_euclidean():
+    """Rows of a combined table whose cost is empty (an older table's column read back) or missing count as W1;
+    recorded costs are kept."""
+    t = pd.DataFrame({"family": ["a", "b", "c"], "cost": ["", None, "sqeuclidean"]})
+    assert costed(t)["cost"].tolist() == ["euclidean", "euclidean", "sqeuclidean"]
+
+
 def _break(root, how: str):
     p = image_path(root, "GRFsmooth", 32, 1002)
     if how == "missing":

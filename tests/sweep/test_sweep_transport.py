@@ -39,6 +39,16 @@ def test_transport_grid_keys_parse_and_belong_to_transport_only():
         parse_sweep({"task": "transport", "grid": {"size": "big"}})
 
 
+def test_transport_cost_key_parses_and_unknown_costs_are_refused():
+    """cost takes the transport layer's cost names (one task per cost) and refuses any other before any work."""
+    spec = parse_sweep({"task": "transport", "grid": {"cost": ["euclidean", "sqeuclidean"], "solver": "emd"}})
+    assert spec.n_tasks == 2 and spec.grid["cost"] == ("euclidean", "sqeuclidean")
+    with pytest.raises(ValueError, match=r"grid.cost\[0\] must be one of euclidean, sqeuclidean, got 'manhattan'"):
+        parse_sweep({"task": "transport", "grid": {"cost": "manhattan"}})
+    with pytest.raises(ValueError, match="grid.cost applies only to task = 'transport'"):
+        parse_sweep({"task": "explore", "grid": {"cost": "euclidean"}})
+
+
 def test_transport_sweep_on_cluster_matches_a_direct_solve_and_resumes(tmp_path: Path):
     """A transport sweep (two solvers on one seeded cloud) on a real cluster records both cells certified with the
     W that a direct dense emd solve of the same seeded instance gives (1e-9 relative); a re-run finds nothing

@@ -14,10 +14,14 @@ EXACT_RTOL = 1e-9
 
 def costed(table):
     """``table`` with a ``cost`` column (``"euclidean"`` where missing: tables written before the cost axis)."""
-    if "cost" in table.columns and not table["cost"].isna().any():
+    missing = table["cost"].isna() | (table["cost"].astype(str) == "") if "cost" in table.columns else None
+    if missing is not None and not missing.any():
         return table
     t = table.copy()
-    t["cost"] = t["cost"].fillna("euclidean") if "cost" in t.columns else "euclidean"
+    if missing is None:
+        t["cost"] = "euclidean"
+    else:
+        t.loc[missing, "cost"] = "euclidean"
     return t
 
 
