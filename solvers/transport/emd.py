@@ -8,6 +8,7 @@ from otbench.errors import InputError
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
 from otbench.transport.problem import COSTS
+from otbench.transport.tree import support_potentials
 
 
 #: Peak resident bytes per pair of a dense solve, measured: 40.2, 40.8 and 41.0 B at 1500^2, 3000^2, 5000^2 pairs
@@ -20,7 +21,9 @@ BYTES_PER_PAIR = 44
 class Solver(TransportSolver):
     """Exact W by ``ot.emd`` on the dense ``n x m`` cost matrix.
 
-    The potentials POT returns are made feasible by c-transforms (the lower
+    The potentials POT returns are solved again on the plan's support
+    (:func:`~otbench.transport.tree.support_potentials`: POT's carry the
+    rounding of every pivot) and made feasible by c-transforms (the lower
     bound); the plan's cost is the upper bound; ``status == "optimal"`` only
     when the two agree to a relative 1e-9.
     """
@@ -57,10 +60,14 @@ class Solver(TransportSolver):
         G, log = ot.emd(unit.a, unit.b, C, numItermax=int(p["max_iter"]), log=True, check_marginals=False, **kw)
         del C
         G *= problem.total
+        # POT's potentials carry the rounding of every pivot (9e-12 of the cost scale on the 32² DOTmark pair,
+        # W2²): solved again on the plan's support, in the problem's units, they are as exact as the costs
+        rows, cols = np.nonzero(G)
+        u, v = support_potentials(problem, rows, cols, np.asarray(log["u"], float) * s, np.asarray(log["v"], float) * s)
         warning = log.get("warning")
         status = "failed" if warning is not None and int(log.get("result_code", 1)) != 1 else None
         if warning is not None and "iteration" in str(warning).lower():
             status = "timeout"
-        return Answer(plan=G, potentials=(np.asarray(log["u"], float) * s, np.asarray(log["v"], float) * s),
+        return Answer(plan=G, potentials=(u, v),
                       status=status, message=str(warning or "network simplex optimal"),
                       info={"pot_cost": float(log["cost"]) * s * problem.total})

@@ -281,6 +281,7 @@ class Solver(TransportSolver):
     def _solve(self, problem, par, clock):
         from otbench.transport.base import Answer
         from otbench.transport.certificate import as_coo_parts
+        from otbench.transport.tree import support_potentials
 
         cells = _init_cells(par)
         # POT's simplex has absolute tolerances: solve at cost scale 1 and total 1
@@ -303,7 +304,12 @@ class Solver(TransportSolver):
         if par["init"] == "multilevel":
             info["levels"] = levels
         status, open_status, msg = _outcome(out, par, clock)
-        return Answer(plan=out["G"] * problem.total, potentials=(None, out["v"] * problem.cost_scale), status=status,
+        G = out["G"] * problem.total
+        # POT's potentials carry the rounding of every pivot: solved again on the plan's support, in the
+        # problem's units (exact for integer costs), they certify what the basis is worth
+        rows, cols, _ = as_coo_parts(G)
+        pots = support_potentials(problem, rows, cols, out["u"] * problem.cost_scale, out["v"] * problem.cost_scale)
+        return Answer(plan=G, potentials=(None, pots[1]), status=status,
                       open_status=open_status, message=msg, iterations=out["rounds"], info=info)
 
 

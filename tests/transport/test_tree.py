@@ -1,0 +1,43 @@
+"""Potentials solved again on a plan's support (otbench/transport/tree.py) and the W2² certificates they close."""
+
+import numpy as np
+import pytest
+
+from otbench.transport.problem import TransportProblem, cost_between
+from otbench.transport.tree import support_potentials
+
+
+def _white_noise(k: int, seed: int) -> TransportProblem:
+    g = np.stack(np.meshgrid(np.arange(k), np.arange(k), indexing="ij"), -1).reshape(-1, 2).astype(float)
+    rng = np.random.default_rng(seed)
+    a, b = rng.random(k * k), rng.random(k * k)
+    return TransportProblem(g, a / a.sum(), g, b / b.sum(), cost="sqeuclidean")
+
+
+def test_support_potentials_are_tight_on_a_forest_and_keep_each_roots_offset():
+    """On integer costs the recomputed potentials satisfy u_i + v_j = C_ij exactly on every arc of a forest,
+    each component keeping its root's given potential, and a point on no arc keeping its own."""
+    x = np.array([[0.0, 0.0], [1.0, 0.0], [5.0, 2.0], [9.0, 9.0]])
+    y = np.array([[0.0, 1.0], [3.0, 0.0], [6.0, 2.0], [2.0, 2.0]])
+    p = TransportProblem(x, np.full(4, 0.25), y, np.full(4, 0.25), cost="sqeuclidean")
+    rows, cols = np.array([0, 1, 1, 2]), np.array([0, 0, 1, 2])  # components {x0,x1,y0,y1}, {x2,y2}; x3, y3 alone
+    u0, v0 = np.array([0.5, 7.0, -3.0, 11.0]), np.array([1.0, 2.0, 4.0, -8.0])
+    u, v = support_potentials(p, rows, cols, u0, v0)
+    C = cost_between(x, y, 2)
+    assert np.array_equal(u[rows] + v[cols], C[rows, cols])
+    assert (u[0], u[2], u[3], v[3]) == (0.5, -3.0, 11.0, -8.0)
+
+
+def test_emd_certifies_w2_on_a_white_noise_grid_where_pots_own_potentials_do_not():
+    """32² random grid masses, squared cost (DOTmark WhiteNoise's kind): POT's potentials, made feasible, leave
+    a relative gap of 1.8e-9 (> 1e-9); re-solved on the plan's support they close it, so emd says optimal."""
+    pytest.importorskip("ot")
+    from otbench.transport import solve
+
+    p = _white_noise(32, 0)
+    r = solve(p, "emd")
+    assert r.status == "optimal"
+    assert r.upper - r.lower <= 1e-10 * r.lower
+    C = p.cost_matrix()
+    u, v = r.potentials
+    assert np.all(C - u[:, None] - v[None, :] >= 0)  # the certificate's potentials stay exactly feasible
