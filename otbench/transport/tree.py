@@ -21,11 +21,20 @@ better ones.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .problem import TransportProblem, pair_costs
 
-__all__ = ["support_potentials"]
+__all__ = ["support_potentials", "balance_components"]
+
+#: Rounds of "find the violated pairs, shift the components" in :func:`balance_components`.
+BALANCE_ROUNDS = 8
+#: Pairs of least reduced cost per row and per column that each round adds to the constraints.
+NEAR_PAIRS = 20
+#: Relaxation sweeps per round (the longest chain of components a shift travels along).
+BALANCE_SWEEPS = 1000
 
 
 def _forest(n_nodes: int, a: np.ndarray, b: np.ndarray):
@@ -85,3 +94,63 @@ def support_potentials(problem: TransportProblem, rows, cols, u0, v0) -> tuple[n
         return pot[:n].copy(), pot[n:].copy()
     return out[:n], out[n:]
 
+
+
+def components(n: int, m: int, rows, cols) -> np.ndarray:
+    """The component of each of the ``n + m`` nodes (rows, then columns) in the graph of the arcs."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
+    g = sp.coo_array((np.ones(len(rows)), (rows, cols + n)), shape=(n + m, n + m)).tocsr()
+    return connected_components(g, directed=False)[1]
+
+
+def balance_components(problem: TransportProblem, rows, cols, u, v) -> tuple[np.ndarray, np.ndarray]:
+    """Shift each component of the arcs' graph (``u += d_k`` on its rows, ``v -= d_k`` on its columns) so that
+    the pairs between components are feasible, when no negative cycle forbids it.
+
+    A degenerate basis (an assignment: the support is a perfect matching) leaves
+    the components' offsets to the solver's drifted potentials. The shifts keep
+    ``u_i + v_j`` on every arc, and, when each component carries as much mass
+    out as in (the support of a plan on the marginals), the dual value. The
+    constraints ``d_k - d_l <= C_ij - u_i - v_j`` (``i`` in ``k``, ``j`` in
+    ``l``) are difference constraints: ``d`` is a shortest-path distance from
+    a virtual source, found by Bellman-Ford sweeps over the pairs of least reduced cost of each row and column
+    (:func:`~otbench.transport.certificate.reduced_cost_violations`,
+    :data:`NEAR_PAIRS` of each, accumulated over the rounds). Stops when every pair is feasible, when a round no longer halves the worst
+    violation (what is left is rounding), or after :data:`BALANCE_ROUNDS` rounds; whatever comes out,
+    the certificate makes it feasible.
+    """
+    from . import certificate
+
+    n = problem.n
+    label = components(n, problem.m, rows, cols)
+    u, v = np.array(u, float), np.array(v, float)
+    if label.max() == 0:
+        return u, v
+    arc_i, arc_j, last = np.empty(0, np.int64), np.empty(0, np.int64), None
+    for _ in range(BALANCE_ROUNDS):
+        # the 20 pairs of least reduced cost of every row and column: the violated ones and those a shift may
+        # violate next
+        vr, vc, worst = certificate.reduced_cost_violations(problem, u, v, -math.inf, per_row=NEAR_PAIRS)
+        if worst >= 0 or len(vr) == 0 or (last is not None and worst >= last / 2):  # feasible, or rounding left
+            break
+        last = worst
+        keys = np.unique(np.concatenate([arc_i * problem.m + arc_j, vr * problem.m + vc]))
+        arc_i, arc_j = np.divmod(keys, problem.m)
+        red = pair_costs(problem.x[arc_i, 0] - problem.y[arc_j, 0], problem.x[arc_i, 1] - problem.y[arc_j, 1],
+                         problem.power) - u[arc_i] - v[arc_j]
+        k, ell = label[arc_i], label[n + arc_j]
+        between = k != ell
+        k, ell, red = k[between], ell[between], red[between]
+        d = np.zeros(label.max() + 1)
+        for _ in range(BALANCE_SWEEPS):
+            new = d.copy()
+            np.minimum.at(new, k, d[ell] + red)
+            if np.array_equal(new, d):
+                break
+            d = new
+        u += d[label[:n]]
+        v -= d[label[n:]]
+    return u, v

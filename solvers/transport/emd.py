@@ -8,7 +8,7 @@ from otbench.errors import InputError
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
 from otbench.transport.problem import COSTS
-from otbench.transport.tree import support_potentials
+from otbench.transport.tree import balance_components, support_potentials
 
 
 #: Peak resident bytes per pair of a dense solve, measured: 40.2, 40.8 and 41.0 B at 1500^2, 3000^2, 5000^2 pairs
@@ -64,6 +64,7 @@ class Solver(TransportSolver):
         # W2²): solved again on the plan's support, in the problem's units, they are as exact as the costs
         rows, cols = np.nonzero(G)
         u, v = support_potentials(problem, rows, cols, np.asarray(log["u"], float) * s, np.asarray(log["v"], float) * s)
+        u, v = balance_components(problem, rows, cols, u, v)  # (a degenerate basis: the offsets of its pieces)
         warning = log.get("warning")
         status = "failed" if warning is not None and int(log.get("result_code", 1)) != 1 else None
         if warning is not None and "iteration" in str(warning).lower():

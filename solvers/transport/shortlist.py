@@ -281,7 +281,7 @@ class Solver(TransportSolver):
     def _solve(self, problem, par, clock):
         from otbench.transport.base import Answer
         from otbench.transport.certificate import as_coo_parts
-        from otbench.transport.tree import support_potentials
+        from otbench.transport.tree import balance_components, support_potentials
 
         cells = _init_cells(par)
         # POT's simplex has absolute tolerances: solve at cost scale 1 and total 1
@@ -309,6 +309,7 @@ class Solver(TransportSolver):
         # problem's units (exact for integer costs), they certify what the basis is worth
         rows, cols, _ = as_coo_parts(G)
         pots = support_potentials(problem, rows, cols, out["u"] * problem.cost_scale, out["v"] * problem.cost_scale)
+        pots = balance_components(problem, rows, cols, *pots)  # (a degenerate basis: the offsets of its pieces)
         return Answer(plan=G, potentials=(None, pots[1]), status=status,
                       open_status=open_status, message=msg, iterations=out["rounds"], info=info)
 

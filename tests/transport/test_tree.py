@@ -41,3 +41,31 @@ def test_emd_certifies_w2_on_a_white_noise_grid_where_pots_own_potentials_do_not
     C = p.cost_matrix()
     u, v = r.potentials
     assert np.all(C - u[:, None] - v[None, :] >= 0)  # the certificate's potentials stay exactly feasible
+
+
+def test_balance_components_undoes_drifted_offsets_of_a_degenerate_basis():
+    """An assignment's support is a perfect matching, so each matched pair's offset is the solver's: drifted by
+    1e-6 per pair the certified gap is far open; shifted by balance_components it closes, with the same value."""
+    pytest.importorskip("ot")
+    import ot
+
+    from otbench.transport.certificate import certify, dual_value
+    from otbench.transport.tree import balance_components
+
+    rng = np.random.default_rng(3)
+    x, y = rng.random((40, 2)), rng.random((40, 2))
+    p = TransportProblem.from_arrays(x, None, y, None, cost="sqeuclidean")
+    G, log = ot.emd(p.a, p.b, p.cost_matrix(), log=True)
+    rows, cols = np.nonzero(G)
+    assert len(rows) == 40  # degenerate: 40 components of one arc each
+    drift = np.zeros(40)
+    drift[rows] = rng.normal(scale=1e-6, size=40)
+    u, v = log["u"] + drift, log["v"].copy()
+    v[cols] -= drift[rows]
+    before = certify(p, G, (u, v))
+    assert before.upper - before.lower > 1e-6 * before.upper
+    ub, vb = balance_components(p, rows, cols, u, v)
+    assert np.allclose(ub[rows] + vb[cols], u[rows] + v[cols], rtol=0, atol=1e-14)  # the arcs stay tight
+    assert abs(dual_value(p, ub, vb) - dual_value(p, u, v)) <= 1e-12
+    after = certify(p, G, (ub, vb))
+    assert after.upper - after.lower <= 1e-9 * after.lower
