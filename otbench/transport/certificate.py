@@ -64,6 +64,11 @@ Error analysis (``u = 2**-53``, round to nearest):
    every pair is feasible and far points of zero mass cannot pollute the
    others by cancellation.
 
+Nothing above depends on where the potentials come from: the exact solvers
+re-solve POT's on the plan's support first
+(:mod:`otbench.transport.tree`: POT's drift with its pivots, and a W2² far
+below the cost scale shows it), but the bound is proven here for any.
+
 A plan whose marginals are off (entropic solvers) is first rounded onto them
 (Altschuler, Weed & Rigollet 2017, Algorithm 2): rows scaled down to ``a``,
 columns down to ``b``, the leftover mass routed by a rank-one plan (or, when

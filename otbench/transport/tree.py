@@ -3,11 +3,11 @@
 A network simplex keeps its potentials by adding a shift to a subtree at
 every pivot, so after many pivots they carry the rounding of all of them:
 POT's ``ot.emd`` on the 32² DOTmark WhiteNoise pair with the squared cost
-returns potentials whose reduced costs on its own basis arcs are off by up
-to ``9e-12`` (cost scale 1), while ``W2² / cost_scale`` is ``3.7e-4``; made
-feasible by c-transforms they lose ``1.8e-9`` of W (relative), and the
-certified interval does not close to 1e-9 although the basis is optimal
-(``results/transport/dotmark_real_w2fix.txt``). Solving ``u_i + v_j = C_ij``
+returns potentials whose reduced costs on its own basis arcs are far from 0,
+while ``W2² / cost_scale`` is ``3.7e-4``; made feasible by c-transforms they
+lost ``1.8e-9`` of W (relative), and the certified interval did not close to
+1e-9 although the basis is optimal (``results/transport/dotmark_real.txt``;
+after: ``results/transport/dotmark_real_w2fix.txt``). Solving ``u_i + v_j = C_ij``
 again along a spanning forest of the plan's support (one subtraction per
 node, from a root whose potential is kept) gives potentials that are as
 exact as the costs: with integer costs (squared integer pixel distances)
