@@ -1,0 +1,156 @@
+"""Potentials recomputed from a plan's support: ``u_i + v_j = C_ij`` on a spanning forest of it.
+
+A network simplex keeps its potentials by adding a shift to a subtree at
+every pivot, so after many pivots they carry the rounding of all of them:
+POT's ``ot.emd`` on the 32² DOTmark WhiteNoise pair with the squared cost
+returns potentials whose reduced costs on its own basis arcs are far from 0,
+while ``W2² / cost_scale`` is ``3.7e-4``; made feasible by c-transforms they
+lost ``1.8e-9`` of W (relative), and the certified interval did not close to
+1e-9 although the basis is optimal (``results/transport/dotmark_real.txt``;
+after: ``results/transport/dotmark_real_w2fix.txt``). Solving ``u_i + v_j = C_ij``
+again along a spanning forest of the plan's support (one subtraction per
+node, from a root whose potential is kept) gives potentials that are as
+exact as the costs: with integer costs (squared integer pixel distances)
+and an integer root they are exact integers.
+
+Nothing here is part of a proof: the certificate
+(:func:`otbench.transport.certificate.certify`) makes whatever potentials it
+is given exactly feasible and bounds the rounding itself. This only gives it
+better ones.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .problem import TransportProblem, pair_costs
+
+__all__ = ["support_potentials", "balance_components"]
+
+#: Rounds of "find the violated pairs, shift the components" in :func:`balance_components`.
+BALANCE_ROUNDS = 8
+#: Pairs of least reduced cost per row and per column that each round adds to the constraints.
+NEAR_PAIRS = 20
+#: Relaxation sweeps per round (the longest chain of components a shift travels along).
+BALANCE_SWEEPS = 1000
+
+
+def _forest(n_nodes: int, a: np.ndarray, b: np.ndarray):
+    """BFS order and predecessors of a spanning forest of the graph with edges ``a_k -- b_k``.
+
+    A virtual node ``n_nodes`` is joined to every node, so one search from it
+    covers every component; its children are the components' roots (the
+    first node of each in index order).
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+    g = sp.coo_array((np.ones(len(a)), (a, b)), shape=(n_nodes, n_nodes)).tocsr()
+    _, label = connected_components(g, directed=False)
+    roots = np.unique(label, return_index=True)[1]
+    top = np.full(len(roots), n_nodes)
+    g = sp.coo_array((np.ones(len(a) + len(roots)), (np.concatenate([a, top]), np.concatenate([b, roots]))),
+                     shape=(n_nodes + 1, n_nodes + 1)).tocsr()
+    order, pred = breadth_first_order(g, n_nodes, directed=False)
+    return order[1:], pred
+
+
+def support_potentials(problem: TransportProblem, rows, cols, u0, v0) -> tuple[np.ndarray, np.ndarray]:
+    """``(u, v)`` with ``u_i + v_j = C_ij`` (to one rounding per step) on a spanning forest of the arcs.
+
+    Parameters
+    ----------
+    problem : TransportProblem
+        Its cost (``problem.power``) gives ``C_ij`` by :func:`~otbench.transport.problem.pair_costs`.
+    rows, cols : arrays of int
+        The arcs (e.g. a basic plan's support); a cycle among them is cut.
+    u0, v0 : arrays, or None
+        Approximate potentials: the root of each component keeps its value
+        (0 where it is not finite or not given), and a point on no arc keeps
+        its own. A component's offset is thus the solver's.
+
+    Returns
+    -------
+    u, v : arrays of shape (n,) and (m,)
+    """
+    n, m = problem.n, problem.m
+    rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
+    pot = np.concatenate([np.zeros(n) if u0 is None else np.asarray(u0, float),
+                          np.zeros(m) if v0 is None else np.asarray(v0, float)])
+    pot[~np.isfinite(pot)] = 0.0
+    order, pred = _forest(n + m, rows, cols + n)
+    parent = pred[order]
+    inner = parent != n + m  # the roots keep their potential
+    node, par = order[inner], parent[inner]
+    i, j = np.where(node < n, node, par), np.where(node < n, par, node) - n
+    cost = pair_costs(problem.x[i, 0] - problem.y[j, 0], problem.x[i, 1] - problem.y[j, 1], problem.power)
+    vals = pot.tolist()
+    for k, q, c in zip(node.tolist(), par.tolist(), cost.tolist()):  # BFS order: the parent is set first
+        vals[k] = c - vals[q]
+    out = np.array(vals)
+    if not np.all(np.isfinite(out)):  # (cannot happen within the problem's limits; keep the solver's then)
+        return pot[:n].copy(), pot[n:].copy()
+    return out[:n], out[n:]
+
+
+
+def components(n: int, m: int, rows, cols) -> np.ndarray:
+    """The component of each of the ``n + m`` nodes (rows, then columns) in the graph of the arcs."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
+    g = sp.coo_array((np.ones(len(rows)), (rows, cols + n)), shape=(n + m, n + m)).tocsr()
+    return connected_components(g, directed=False)[1]
+
+
+def balance_components(problem: TransportProblem, rows, cols, u, v) -> tuple[np.ndarray, np.ndarray]:
+    """Shift each component of the arcs' graph (``u += d_k`` on its rows, ``v -= d_k`` on its columns) so that
+    the pairs between components are feasible, when no negative cycle forbids it.
+
+    A degenerate basis (an assignment: the support is a perfect matching) leaves
+    the components' offsets to the solver's drifted potentials. The shifts keep
+    ``u_i + v_j`` on every arc, and, when each component carries as much mass
+    out as in (the support of a plan on the marginals), the dual value. The
+    constraints ``d_k - d_l <= C_ij - u_i - v_j`` (``i`` in ``k``, ``j`` in
+    ``l``) are difference constraints: ``d`` is a shortest-path distance from
+    a virtual source, found by Bellman-Ford sweeps over the pairs of least reduced cost of each row and column
+    (:func:`~otbench.transport.certificate.reduced_cost_violations`,
+    :data:`NEAR_PAIRS` of each, accumulated over the rounds). Stops when every pair is feasible, when a round no longer halves the worst
+    violation (what is left is rounding), or after :data:`BALANCE_ROUNDS` rounds; whatever comes out,
+    the certificate makes it feasible.
+    """
+    from . import certificate
+
+    n = problem.n
+    label = components(n, problem.m, rows, cols)
+    u, v = np.array(u, float), np.array(v, float)
+    if label.max() == 0:
+        return u, v
+    arc_i, arc_j, last = np.empty(0, np.int64), np.empty(0, np.int64), None
+    for _ in range(BALANCE_ROUNDS):
+        # the 20 pairs of least reduced cost of every row and column: the violated ones and those a shift may
+        # violate next
+        vr, vc, worst = certificate.reduced_cost_violations(problem, u, v, -math.inf, per_row=NEAR_PAIRS)
+        if worst >= 0 or len(vr) == 0 or (last is not None and worst >= last / 2):  # feasible, or rounding left
+            break
+        last = worst
+        keys = np.unique(np.concatenate([arc_i * problem.m + arc_j, vr * problem.m + vc]))
+        arc_i, arc_j = np.divmod(keys, problem.m)
+        red = pair_costs(problem.x[arc_i, 0] - problem.y[arc_j, 0], problem.x[arc_i, 1] - problem.y[arc_j, 1],
+                         problem.power) - u[arc_i] - v[arc_j]
+        k, ell = label[arc_i], label[n + arc_j]
+        between = k != ell
+        k, ell, red = k[between], ell[between], red[between]
+        d = np.zeros(label.max() + 1)
+        for _ in range(BALANCE_SWEEPS):
+            new = d.copy()
+            np.minimum.at(new, k, d[ell] + red)
+            if np.array_equal(new, d):
+                break
+            d = new
+        u += d[label[:n]]
+        v -= d[label[n:]]
+    return u, v
