@@ -90,10 +90,7 @@ class Support:
         """Potentials ``(u, v)`` of the full problem restricted to the support (each may be ``None``)."""
         if pots is None:
             return pots
-        try:
-            u, v = pots
-        except (TypeError, ValueError):
-            raise InputError("potentials_init must be a pair (u, v) of arrays (either may be None)") from None
+        u, v = pots  # (a pair: TransportSolver._check_potential_pairs)
         u = None if u is None else _potential("u", u, self.full.n)
         v = None if v is None else _potential("v", v, self.full.m)
         if self.whole:
@@ -179,6 +176,8 @@ class TransportSolver(Plugin):
     #: Parameters given in the full problem's indices, restricted to the support before :meth:`_solve`.
     _plan_params: ClassVar[tuple[str, ...]] = ("plan_init",)
     _potential_params: ClassVar[tuple[str, ...]] = ("potentials_init",)
+    #: Whether ``potentials_init`` must give both ``u`` and ``v`` (a network simplex starts from a pair).
+    potentials_both: ClassVar[bool] = False
 
     def __init__(self, **params: Any) -> None:
         self.params = self._merge(params, dict(self.parameters))
@@ -190,11 +189,28 @@ class TransportSolver(Plugin):
     def check(self, params: dict[str, Any]) -> None:
         """``ValueError`` naming a parameter outside its range, before any work (default: none checked)."""
 
+    def _check_potential_pairs(self, params: dict[str, Any]) -> None:
+        """``potentials_init`` (each of :attr:`_potential_params`) is a pair ``(u, v)``, both given where
+        :attr:`potentials_both`; their shapes and values are checked against the problem later."""
+        for key in self._potential_params:
+            init = params.get(key)
+            if init is None:
+                continue
+            try:
+                pair = not isinstance(init, str) and len(init) == 2
+            except TypeError:
+                pair = False
+            if not pair:
+                raise InputError(f"{key} must be a pair (u, v) of arrays (either may be None), got {type(init).__name__}")
+            if self.potentials_both and any(w is None for w in init):
+                raise InputError(f"{key}: {self.name} starts from a pair (u, v), both given")
+
     def solve(self, problem: TransportProblem, **params: Any) -> TransportResult:
         """Solve ``problem``; ``params`` override the instance's parameters for this call."""
         check_cost_taken(self, check_problem(problem))
         p = self._merge(params)
         self.check_schema(p)
+        self._check_potential_pairs(p)
         self.check(p)
         clock = Clock()
         support = Support(problem)

@@ -27,7 +27,7 @@ import numpy as np
 
 from .problem import TransportProblem, pair_costs
 
-__all__ = ["support_potentials", "balance_components"]
+__all__ = ["plan_potentials", "support_potentials", "balance_components", "components"]
 
 #: Rounds of "find the violated pairs, shift the components" in :func:`balance_components`.
 BALANCE_ROUNDS = 8
@@ -37,18 +37,17 @@ NEAR_PAIRS = 20
 BALANCE_SWEEPS = 1000
 
 
-def _forest(n_nodes: int, a: np.ndarray, b: np.ndarray):
-    """BFS order and predecessors of a spanning forest of the graph with edges ``a_k -- b_k``.
+def _forest(label: np.ndarray, a: np.ndarray, b: np.ndarray):
+    """BFS order and predecessors of a spanning forest of the graph with edges ``a_k -- b_k`` on the
+    ``len(label)`` nodes whose components are ``label`` (:func:`components`).
 
-    A virtual node ``n_nodes`` is joined to every node, so one search from it
-    covers every component; its children are the components' roots (the
-    first node of each in index order).
+    A virtual node ``len(label)`` is joined to every component's root (its first node in index order), so one
+    search from it covers every component.
     """
     import scipy.sparse as sp
-    from scipy.sparse.csgraph import breadth_first_order, connected_components
+    from scipy.sparse.csgraph import breadth_first_order
 
-    g = sp.coo_array((np.ones(len(a)), (a, b)), shape=(n_nodes, n_nodes)).tocsr()
-    _, label = connected_components(g, directed=False)
+    n_nodes = len(label)
     roots = np.unique(label, return_index=True)[1]
     top = np.full(len(roots), n_nodes)
     g = sp.coo_array((np.ones(len(a) + len(roots)), (np.concatenate([a, top]), np.concatenate([b, roots]))),
@@ -57,7 +56,7 @@ def _forest(n_nodes: int, a: np.ndarray, b: np.ndarray):
     return order[1:], pred
 
 
-def support_potentials(problem: TransportProblem, rows, cols, u0, v0) -> tuple[np.ndarray, np.ndarray]:
+def support_potentials(problem: TransportProblem, rows, cols, u0, v0, label=None) -> tuple[np.ndarray, np.ndarray]:
     """``(u, v)`` with ``u_i + v_j = C_ij`` (to one rounding per step) on a spanning forest of the arcs.
 
     Parameters
@@ -70,6 +69,8 @@ def support_potentials(problem: TransportProblem, rows, cols, u0, v0) -> tuple[n
         Approximate potentials: the root of each component keeps its value
         (0 where it is not finite or not given), and a point on no arc keeps
         its own. A component's offset is thus the solver's.
+    label : array of int, optional
+        :func:`components` of the arcs, if already known.
 
     Returns
     -------
@@ -80,7 +81,8 @@ def support_potentials(problem: TransportProblem, rows, cols, u0, v0) -> tuple[n
     pot = np.concatenate([np.zeros(n) if u0 is None else np.asarray(u0, float),
                           np.zeros(m) if v0 is None else np.asarray(v0, float)])
     pot[~np.isfinite(pot)] = 0.0
-    order, pred = _forest(n + m, rows, cols + n)
+    label = components(n, m, rows, cols) if label is None else label
+    order, pred = _forest(label, rows, cols + n)
     parent = pred[order]
     inner = parent != n + m  # the roots keep their potential
     node, par = order[inner], parent[inner]
@@ -106,7 +108,7 @@ def components(n: int, m: int, rows, cols) -> np.ndarray:
     return connected_components(g, directed=False)[1]
 
 
-def balance_components(problem: TransportProblem, rows, cols, u, v) -> tuple[np.ndarray, np.ndarray]:
+def balance_components(problem: TransportProblem, rows, cols, u, v, label=None) -> tuple[np.ndarray, np.ndarray]:
     """Shift each component of the arcs' graph (``u += d_k`` on its rows, ``v -= d_k`` on its columns) so that
     the pairs between components are feasible, when no negative cycle forbids it.
 
@@ -120,12 +122,12 @@ def balance_components(problem: TransportProblem, rows, cols, u, v) -> tuple[np.
     (:func:`~otbench.transport.certificate.reduced_cost_violations`,
     :data:`NEAR_PAIRS` of each, accumulated over the rounds). Stops when every pair is feasible, when a round no longer halves the worst
     violation (what is left is rounding), or after :data:`BALANCE_ROUNDS` rounds; whatever comes out,
-    the certificate makes it feasible.
+    the certificate makes it feasible. ``label``: :func:`components` of the arcs, if already known.
     """
     from . import certificate
 
     n = problem.n
-    label = components(n, problem.m, rows, cols)
+    label = components(n, problem.m, rows, cols) if label is None else label
     u, v = np.array(u, float), np.array(v, float)
     if label.max() == 0:
         return u, v
@@ -154,3 +156,12 @@ def balance_components(problem: TransportProblem, rows, cols, u, v) -> tuple[np.
         u += d[label[:n]]
         v -= d[label[n:]]
     return u, v
+
+
+def plan_potentials(problem: TransportProblem, rows, cols, u0, v0) -> tuple[np.ndarray, np.ndarray]:
+    """A network simplex's potentials ``(u0, v0)`` made as exact as the costs on its plan's support ``(rows,
+    cols)``: :func:`support_potentials`, then :func:`balance_components` (the support's components found once)."""
+    rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
+    label = components(problem.n, problem.m, rows, cols)
+    u, v = support_potentials(problem, rows, cols, u0, v0, label)
+    return balance_components(problem, rows, cols, u, v, label)

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from otbench.errors import InputError
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
 from otbench.transport.problem import COSTS
-from otbench.transport.tree import balance_components, support_potentials
+from otbench.transport.tree import plan_potentials
 
 
 #: Peak resident bytes per pair of a dense solve, measured: 40.2, 40.8 and 41.0 B at 1500^2, 3000^2, 5000^2 pairs
@@ -31,6 +30,7 @@ class Solver(TransportSolver):
     name = "emd"
     requirements = ("ot",)
     exact = True
+    potentials_both = True  # POT's simplex starts from a pair (u, v)
     costs = COSTS  # the cost matrix of the problem's cost: W1 or W2²
     schema = {
         "max_iter": Param(100_000_000, "int", "network simplex iterations (POT's numItermax)", low=1, high=2**62),
@@ -39,11 +39,6 @@ class Solver(TransportSolver):
     }
     parameters = defaults(schema)
     description = "POT ot.emd (network simplex), dense cost matrix; certified by c-transformed duals"
-
-    def check(self, params):
-        init = params.get("potentials_init")
-        if init is not None and (not isinstance(init, (tuple, list)) or len(init) != 2 or any(w is None for w in init)):
-            raise InputError("potentials_init: emd starts from a pair (u, v), both given")
 
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
         return within_memory(BYTES_PER_PAIR * problem.n * problem.m + 64 * (problem.n + problem.m), memory_bytes,
@@ -63,8 +58,7 @@ class Solver(TransportSolver):
         # POT's potentials carry the rounding of every pivot (9e-12 of the cost scale on the 32² DOTmark pair,
         # W2²): solved again on the plan's support, in the problem's units, they are as exact as the costs
         rows, cols = np.nonzero(G)
-        u, v = support_potentials(problem, rows, cols, np.asarray(log["u"], float) * s, np.asarray(log["v"], float) * s)
-        u, v = balance_components(problem, rows, cols, u, v)  # (a degenerate basis: the offsets of its pieces)
+        u, v = plan_potentials(problem, rows, cols, np.asarray(log["u"], float) * s, np.asarray(log["v"], float) * s)
         warning = log.get("warning")
         status = "failed" if warning is not None and int(log.get("result_code", 1)) != 1 else None
         if warning is not None and "iteration" in str(warning).lower():

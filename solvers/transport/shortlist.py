@@ -10,7 +10,6 @@ from otbench.transport.arcs import absent, base_arcs, initial_arcs, sorted_uniqu
 from otbench.transport.certificate import certify, reduced_cost_violations
 from otbench.transport.coarse import grid_cells
 from otbench.transport.problem import COSTS, TransportProblem, pair_costs
-from otbench.errors import InputError
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, TransportSolver, within_memory
 from otbench.transport.result import OPTIMAL_RTOL
@@ -244,6 +243,7 @@ class Solver(TransportSolver):
     name = "emd-shortlist"
     requirements = ("ot", "scipy")
     exact = True
+    potentials_both = True  # POT's sparse simplex starts from a pair (u, v)
     costs = COSTS  # the problem's cost on the arcs, in the all-pairs check and in the coarse solves
     schema = {
         "k": Param(20, "int", "nearest partners per point in the first shortlist (and per level)", low=1, high=10**6),
@@ -269,11 +269,6 @@ class Solver(TransportSolver):
     parameters = defaults(schema)
     description = "POT ot.emd on a sparse kNN shortlist of arcs + all-pairs dual check (no dense matrix)"
 
-    def check(self, params):
-        init = params.get("potentials_init")
-        if init is not None and (not isinstance(init, (tuple, list)) or len(init) != 2 or any(w is None for w in init)):
-            raise InputError("potentials_init: emd-shortlist starts from a pair (u, v), both given")
-
     def fits(self, problem, memory_bytes=DEFAULT_MEMORY_BYTES):
         need = 8 * 2 * 4 * (self.params["k"] + 2) * (problem.n + problem.m) + 8 * 2**20 * 8
         return within_memory(need, memory_bytes, "shortlist needs about")
@@ -281,7 +276,7 @@ class Solver(TransportSolver):
     def _solve(self, problem, par, clock):
         from otbench.transport.base import Answer
         from otbench.transport.certificate import as_coo_parts
-        from otbench.transport.tree import balance_components, support_potentials
+        from otbench.transport.tree import plan_potentials
 
         cells = _init_cells(par)
         # POT's simplex has absolute tolerances: solve at cost scale 1 and total 1
@@ -308,8 +303,7 @@ class Solver(TransportSolver):
         # POT's potentials carry the rounding of every pivot: solved again on the plan's support, in the
         # problem's units (exact for integer costs), they certify what the basis is worth
         rows, cols, _ = as_coo_parts(G)
-        pots = support_potentials(problem, rows, cols, out["u"] * problem.cost_scale, out["v"] * problem.cost_scale)
-        pots = balance_components(problem, rows, cols, *pots)  # (a degenerate basis: the offsets of its pieces)
+        pots = plan_potentials(problem, rows, cols, out["u"] * problem.cost_scale, out["v"] * problem.cost_scale)
         return Answer(plan=G, potentials=(None, pots[1]), status=status,
                       open_status=open_status, message=msg, iterations=out["rounds"], info=info)
 
