@@ -60,6 +60,19 @@ def _direct(spec) -> dict:
     return {t.id: _strip(run_task(t.payload())) for t in expand(spec)}
 
 
+def _cluster_records_match_direct(cluster, tmp_path: Path, text: str, done: int) -> list[dict]:
+    """Run the sweep ``text`` on ``cluster``: all ``done`` tasks finish, and their records' rows are those of the
+    same tasks run in-process. Returns the records."""
+    path = _write(tmp_path, text)
+    out = tmp_path / "out"
+    assert run_sweep(path, out, scheduler=cluster.scheduler_address, progress=False, log=_quiet)["done"] == done
+    spec = load_sweep(path)
+    recs = read_records(out, expand(spec))
+    assert {r["id"]: _strip(r) for r in recs} == _direct(spec)
+    return recs
+
+
+
 @pytest.fixture(scope="module")
 def cluster():
     """A real two-process Dask cluster on loopback, closed after the module."""
@@ -113,14 +126,9 @@ def test_validate_bound_task_on_cluster(cluster, tmp_path):
     """A validate-bound sweep records bound_row fields equal to a direct check."""
     text = ('task = "validate-bound"\n[base]\npreset = "paper"\nN = 20\nM = 15\n'
             '[grid]\nseed = [0, 1]\ndefinition = ["share", "team"]\n')
-    path = _write(tmp_path, text)
-    out = tmp_path / "out"
-    assert run_sweep(path, out, scheduler=cluster.scheduler_address, progress=False, log=_quiet)["done"] == 4
-    spec = load_sweep(path)
-    recs = read_records(out, expand(spec))
-    assert {r["id"]: _strip(r) for r in recs} == _direct(spec)
+    recs = _cluster_records_match_direct(cluster, tmp_path, text, 4)
     assert {"violations", "steps_checked", "ratio_max"} <= set(recs[0]["row"])
-    summary = summary_markdown("validate-bound", expand(spec), recs).splitlines()
+    summary = summary_markdown("validate-bound", expand(load_sweep(tmp_path / "sweep.toml")), recs).splitlines()
     assert summary[2].endswith("| what a zero shows |")  # (three agents: share and team hold by construction)
     assert all(line.endswith("| consistency check (holds by construction) |") for line in summary[4:])
 
@@ -143,16 +151,11 @@ def test_bound_trace_task_on_cluster(cluster, tmp_path):
     """A bound-trace sweep records the literal failures and the team tightness of a direct trace, and summarizes them."""
     text = ('task = "bound-trace"\n[base]\npreset = "paper"\nN = 30\nM = 45\nr_comm = 400.0\n'
             '[grid]\nseed = [0, 1]\nevery = [3]\n')
-    path = _write(tmp_path, text)
-    out = tmp_path / "out"
-    assert run_sweep(path, out, scheduler=cluster.scheduler_address, progress=False, log=_quiet)["done"] == 2
-    spec = load_sweep(path)
-    recs = read_records(out, expand(spec))
-    assert {r["id"]: _strip(r) for r in recs} == _direct(spec)
+    recs = _cluster_records_match_direct(cluster, tmp_path, text, 2)
     row = recs[0]["row"]
     assert row["literal_steps"] > 0 and row["team_empirical_ratio_median"] >= 1.0
-    summarize_sweep(out)
-    assert "runs with a literal violation" in (out / "summary.md").read_text()
+    summarize_sweep(tmp_path / "out")
+    assert "runs with a literal violation" in (tmp_path / "out" / "summary.md").read_text()
     with pytest.raises(ValueError, match="rtol applies only"):
         parse_sweep({"task": "explore", "grid": {"rtol": [0.01]}})
 
