@@ -242,6 +242,10 @@ class TransportProblem:
         """Total mass ``sum(a)`` (= ``sum(b)``)."""
         return float(self.a.sum())
 
+    def pair_cost(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Costs of the pairs ``(x[rows[k]], y[cols[k]])`` (:func:`pair_costs` with :attr:`power`), elementwise."""
+        return pair_costs(self.x[rows, 0] - self.y[cols, 0], self.x[rows, 1] - self.y[cols, 1], self.power)
+
     def cost_rows(self, rows: slice | np.ndarray = slice(None)) -> np.ndarray:
         """Costs from ``x[rows]`` to every ``y`` (:func:`pair_costs` with :attr:`power`): shape ``(len(rows), m)``."""
         return cost_between(self.x[rows], self.y, self.power)

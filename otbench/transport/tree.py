@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from .problem import TransportProblem, pair_costs
+from .problem import TransportProblem
 
 __all__ = ["plan_potentials", "support_potentials", "balance_components", "components"]
 
@@ -87,7 +87,7 @@ def support_potentials(problem: TransportProblem, rows, cols, u0, v0, label=None
     inner = parent != n + m  # the roots keep their potential
     node, par = order[inner], parent[inner]
     i, j = np.where(node < n, node, par), np.where(node < n, par, node) - n
-    cost = pair_costs(problem.x[i, 0] - problem.y[j, 0], problem.x[i, 1] - problem.y[j, 1], problem.power)
+    cost = problem.pair_cost(i, j)
     vals = pot.tolist()
     for k, q, c in zip(node.tolist(), par.tolist(), cost.tolist()):  # BFS order: the parent is set first
         vals[k] = c - vals[q]
@@ -141,8 +141,7 @@ def balance_components(problem: TransportProblem, rows, cols, u, v, label=None) 
         last = worst
         keys = np.unique(np.concatenate([arc_i * problem.m + arc_j, vr * problem.m + vc]))
         arc_i, arc_j = np.divmod(keys, problem.m)
-        red = pair_costs(problem.x[arc_i, 0] - problem.y[arc_j, 0], problem.x[arc_i, 1] - problem.y[arc_j, 1],
-                         problem.power) - u[arc_i] - v[arc_j]
+        red = problem.pair_cost(arc_i, arc_j) - u[arc_i] - v[arc_j]
         k, ell = label[arc_i], label[n + arc_j]
         between = k != ell
         k, ell, red = k[between], ell[between], red[between]

@@ -35,7 +35,7 @@ import numpy as np
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
 from otbench.transport.arcs import initial_arcs, sorted_unique
-from otbench.transport.problem import COSTS, pair_costs
+from otbench.transport.problem import COSTS
 from otbench.transport.result import OPTIMAL_RTOL
 
 __all__ = ["integer_masses", "integer_costs", "a_priori_gap", "flows_to_plan", "potentials_from_lemon",
@@ -287,12 +287,6 @@ def _union(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return sorted_unique(np.concatenate([a, b]))
 
 
-def _arc_costs(p, keys: np.ndarray) -> np.ndarray:
-    """Real costs of the arcs ``keys = i * m + j`` (the problem's one cost formula)."""
-    i, j = np.divmod(keys, p.m)
-    return pair_costs(p.x[i, 0] - p.y[j, 0], p.x[i, 1] - p.y[j, 1], p.power)
-
-
 def _candidates(p, u, v, per_row: int) -> np.ndarray:
     """Keys of the ``per_row`` arcs of smallest reduced cost of every row and column (one all-pairs pass)."""
     from otbench.transport.certificate import reduced_cost_violations
@@ -310,7 +304,7 @@ class _PoolGraph:
         self.p, self.pool, self.K = p, pool, K
         i, j = np.divmod(pool, p.m)
         self.starts, self.ends = i.astype(np.int32), (j + p.n).astype(np.int32)
-        self.real = np.rint(_arc_costs(p, pool) * K).astype(np.int64)
+        self.real = np.rint(p.pair_cost(i, j) * K).astype(np.int64)
         self.costs = np.full(len(pool), CLOSED_COST, np.int64)
         self.graph = pylmcf.Graph(p.n + p.m, self.starts, self.ends)
         self.graph.set_node_supply(supply)

@@ -9,7 +9,7 @@ import numpy as np
 from otbench.transport.arcs import absent, base_arcs, initial_arcs, sorted_unique  # noqa: F401  (initial_arcs: the tests)
 from otbench.transport.certificate import certify, reduced_cost_violations
 from otbench.transport.coarse import grid_cells
-from otbench.transport.problem import COSTS, TransportProblem, pair_costs
+from otbench.transport.problem import COSTS, TransportProblem
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, TransportSolver, within_memory
 from otbench.transport.result import OPTIMAL_RTOL
@@ -22,7 +22,7 @@ def _sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int, warm=None)
     import scipy.sparse as sp
 
     i, j = np.divmod(keys, p.m)
-    cost = pair_costs(p.x[i, 0] - p.y[j, 0], p.x[i, 1] - p.y[j, 1], p.power)
+    cost = p.pair_cost(i, j)
     cost = np.maximum(cost, np.finfo(float).tiny)  # an explicit zero would drop the arc
     emd_c_sparse, check_result = _warm_entry() if warm is not None else (None, None)
     if emd_c_sparse is None:
