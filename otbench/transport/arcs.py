@@ -61,13 +61,15 @@ def initial_arcs(p: TransportProblem, k: int, max_full: int, plan_init=None, cel
     return sorted_unique(np.concatenate(keys + base_arcs(p, plan_init)))
 
 
-def base_arcs(p: TransportProblem, plan_init=None) -> list[np.ndarray]:
+def base_arcs(p: TransportProblem, plan_init=None, masses=None) -> list[np.ndarray]:
     """Arcs every first shortlist holds: a north-west-corner plan along ``x`` (feasibility) and ``plan_init``'s
-    support."""
+    support. ``masses = (a, b)``: the plan of these masses instead of the problem's (a solver that rounds the
+    masses, e.g. to integers, needs a plan that is feasible for what it solves)."""
     m = p.m
+    a, b = (p.a, p.b) if masses is None else masses
     oi = np.argsort(p.x[:, 0], kind="stable")
     oj = np.argsort(p.y[:, 0], kind="stable")
-    wi, wj, _ = northwest_corner(p.a[oi], p.b[oj])
+    wi, wj, _ = northwest_corner(a[oi], b[oj])
     keys = [oi[wi] * m + oj[wj]]
     if plan_init is not None:
         keys.append(np.asarray(plan_init[0], np.int64) * m + np.asarray(plan_init[1], np.int64))

@@ -351,15 +351,16 @@ def _marginal_sums(problem, r, c, d):
 def northwest_corner(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A feasible plan between masses ``p`` and ``q`` (equal totals) by the north-west-corner rule.
 
-    Returns ``(i, j, mass)`` with at most ``len(p) + len(q) - 1`` entries, in index order.
+    Returns ``(i, j, mass)`` with at most ``len(p) + len(q) - 1`` entries, in index order. Integer masses
+    with equal totals stay integers (exact: e.g. a solver's quantised masses).
     """
     P, Q = np.cumsum(p), np.cumsum(q)
-    if Q[-1] > 0:
+    if Q[-1] > 0 and Q[-1] != P[-1]:
         # (the rescaled total must be P's exactly: a last breakpoint one ulp apart would add a piece)
         Q = np.minimum(Q * (P[-1] / Q[-1]), P[-1])
         Q[-1] = P[-1]
     t = np.unique(np.concatenate([P, Q]))
-    t0 = np.concatenate([[0.0], t[:-1]])
+    t0 = np.concatenate([np.zeros(1, t.dtype), t[:-1]])
     mass = t - t0
     # the piece (t0, t] belongs to the first source (target) whose cumulative mass reaches t
     i = np.minimum(np.searchsorted(P, t, side="left"), len(p) - 1)

@@ -34,7 +34,7 @@ import numpy as np
 
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
-from otbench.transport.arcs import initial_arcs, sorted_unique
+from otbench.transport.arcs import base_arcs, initial_arcs, sorted_unique
 from otbench.transport.problem import COSTS
 from otbench.transport.result import OPTIMAL_RTOL
 
@@ -360,9 +360,11 @@ class Shortlist(TransportSolver):
         k, max_full, warm = int(par["k"]), int(par["max_full_arcs"]), bool(par["warm_start"])
         mass_bits = int(par["mass_bits"])
         K = float(2 ** int(par["cost_bits"])) / scale  # cost_scale (diameter ** power) bounds every cost
-        supply = np.concatenate([integer_masses(problem.a, mass_bits), -integer_masses(problem.b, mass_bits)])
+        ia, ib = integer_masses(problem.a, mass_bits), integer_masses(problem.b, mass_bits)
+        supply = np.concatenate([ia, -ib])
         units = 1 << mass_bits
-        open_keys = initial_arcs(problem, k, max_full)
+        # (the first shortlist's north-west-corner plan is on the real masses; LEMON solves the integer ones)
+        open_keys = _union(initial_arcs(problem, k, max_full), np.concatenate(base_arcs(problem, masses=(ia, ib))))
         pool = _union(open_keys, initial_arcs(problem, k * int(par["pool"]), max_full)) if warm else open_keys
         graph = _PoolGraph(problem, pool, open_keys, K, supply, units)
         tol = float(par["tol"]) * scale

@@ -148,3 +148,14 @@ def test_lemon_shortlist_continues_warm_from_the_pool():
     r = solve(p, "lemon-shortlist", k=2, pool=10, warm_start=True)
     assert r.status == "optimal" and abs(r.value - solve(p, "emd").value) <= OPTIMAL_RTOL * r.value
     assert r.info["rounds"] > 1 and r.info["warm_starts"] >= 1, r.info
+
+
+def test_lemon_shortlist_first_shortlist_routes_the_integer_masses():
+    """Masses of 1/5 round to integers that are not equal in x order; with k = 1 the first shortlist must still
+    hold a plan of those integer masses (its north-west-corner arcs are built on them), so no solve is
+    infeasible and each equals emd."""
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        p = TransportProblem.from_arrays(rng.random((5, 2)), None, rng.random((5, 2)), None)
+        r, ref = solve(p, "lemon-shortlist", k=1), solve(p, "emd")
+        assert r.status == "optimal" and abs(r.value - ref.value) <= OPTIMAL_RTOL * ref.value, (seed, r.message)
