@@ -11,14 +11,18 @@ family x size x cost, the fastest entropic setting whose value is within 1e-2 (a
 against the exact solver's time, measured in the same run.
 
 Each solver's grid runs in its own child process (single-threaded: ``OMP_NUM_THREADS=1``,
-``torch.set_num_threads(1)``), so that a 10^4 x 10^4 dense kernel's memory is returned and a
+``torch.set_num_threads(1)``, and for jax :data:`XLA_ONE_THREAD` in ``XLA_FLAGS``), so that a 10^4 x 10^4 dense kernel's memory is returned and a
 solver without a ``time_limit`` parameter can be stopped (its settings so far are kept): solvers
 that take ``time_limit`` get the
 per-solve cap, the others are killed at the cap plus a grace (row status ``killed``). Times are
-medians of ``--repeats`` solves where the first is under 10 s, else one solve::
+medians of ``--repeats`` solves where the first is under 10 s, else one solve. ott-sinkhorn compiles
+its loop once per problem shape (the 6-point warm-up does not pay the full problem's): a first solve
+includes the compilation, repeats do not, so a median of 3 is a compiled solve's time and a single
+solve includes it::
 
     OMP_NUM_THREADS=1 python benchmarks/bench_entropic.py --sizes 1600 > results/transport/bench_entropic.txt
     OMP_NUM_THREADS=1 python benchmarks/bench_entropic.py --sizes 10000 --grace 120 >> ...
+    python benchmarks/bench_entropic.py --solvers ott-sinkhorn --grace 120 >> ...   # only ott's rows
     python benchmarks/bench_entropic.py --sizes 400 --quick      # a smoke run (a minute)
 """
 
@@ -49,12 +53,19 @@ GRIDS = {
                  ("small", {"epsilon": 1e-4, "scaling": 0.9}), ("small", {"epsilon": 1e-4, "scaling": 0.97}),
                  ("small", {"epsilon": 1e-5, "scaling": 0.9}), ("small", {"epsilon": 1e-5, "scaling": 0.97}),
                  ("large", {"epsilon": 1e-3, "scaling": 0.5})],
+    "ott-sinkhorn": [("small", {"epsilon": 1e-2, "max_iter": 1000}), ("small", {"epsilon": 1e-3, "max_iter": 10_000}),
+                     ("small", {"epsilon": 1e-4, "max_iter": 10_000, "epsilon_init": 100, "epsilon_decay": 0.995}),
+                     ("small", {"epsilon": 1e-4, "max_iter": 10_000, "epsilon_init": 1000, "epsilon_decay": 0.99}),
+                     ("large", {"epsilon": 1e-3, "max_iter": 10_000, "epsilon_init": 100, "epsilon_decay": 0.9,
+                                "chunk": 10})],
 }
 QUICK = {k: v[:1] for k, v in GRIDS.items()}
 TOLERANCES = (1e-2, 1e-4)
 #: Largest relative width of the exact solver's certified interval accepted as the reference W.
 REFERENCE_WIDTH = 1e-6
 SMALL = 2000
+#: XLA's CPU flags that keep jax (ott-sinkhorn) on one thread; read when jax is first imported in the child.
+XLA_ONE_THREAD = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
 
 
 def _problem(family: str, n: int, cost: str):
@@ -111,7 +122,7 @@ def run_cell(cell: dict) -> list[dict]:
     the rest ``not run``.
     """
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-           "NUMBA_NUM_THREADS": "1"}
+           "NUMBA_NUM_THREADS": "1", "XLA_FLAGS": XLA_ONE_THREAD}
     k = len(cell["grid"])
     wall = k * (cell["cap"] * cell["repeats"]) + cell["grace"]
     status, note = None, ""
@@ -154,6 +165,13 @@ def header(args, argv) -> list[str]:
         extra = f", torch {torch.__version__} (CPU, 1 thread), geomloss {geomloss.__version__}"
     except ImportError:
         extra = ", geomloss/torch not installed"
+    try:
+        import jax
+        import ott
+
+        extra += f", jax {jax.__version__} (CPU, XLA_FLAGS={XLA_ONE_THREAD!r}), ott-jax {ott.__version__}"
+    except ImportError:
+        extra += ", ott-jax/jax not installed"
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as fh:
