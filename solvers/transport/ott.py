@@ -13,18 +13,19 @@ own ``jax_enable_x64`` setting, whatever another module set it to, is left as it
 does not change this solver's precision). Threads: XLA reads ``XLA_FLAGS`` once, when jax
 is first imported; ``XLA_FLAGS="--xla_cpu_multi_thread_eigen=false
 intra_op_parallelism_threads=1"`` in the environment before that makes it single-threaded
-(as ``benchmarks/bench_entropic.py`` does). The Sinkhorn loop is compiled (``jax.jit``)
-once per cost, problem shape, loop shape (iterations per call, ``inner_iter``) and
-``epsilon_decay``, and kept for the process: the first solve of a shape
-pays the compilation (about a second on CPU), repeats do not.
+(as ``benchmarks/bench_entropic.py`` does).
 
-Budget: ``max_iter`` iterations at most, run by ott in blocks of ``inner_iter`` (the marginal
-error, compared with ``threshold``, is computed at the end of each block; the block is the
-greatest common divisor of ``inner_iter`` and the iterations asked, so that no more than
-``max_iter`` run). A compiled ott call cannot be stopped midway: under ``time_limit`` the
-iterations run in calls of ``chunk`` iterations each, warm-started from the previous
-potentials (and the epsilon schedule continued where it was), and the clock is checked
-between calls; a solve stopped by it ends as "timeout" with whatever was certified.
+Calls: the iterations run in compiled ott calls (``jax.jit``) of ``chunk`` iterations each, the
+rest of ``max_iter`` in calls of powers of two, each call warm-started from the previous
+potentials with the epsilon schedule continued where it was (the same iterates as one long
+call). Inside a call ott checks its marginal error against ``threshold`` every ``inner_iter``
+iterations (the greatest common divisor of ``inner_iter`` and the call's iterations, so that no
+more than ``max_iter`` run). A call is compiled once per cost, problem shape, call length and
+``epsilon_decay`` and kept for the process: the first solve of a shape pays the compilation
+(about a second on CPU), repeats do not; problems of up to 64 points a side are padded with
+zero-mass points to the next power of two (ott keeps their potentials at ``-inf``) so that small
+problems share compilations. A compiled call cannot be stopped midway: ``time_limit`` is checked
+between calls, and a solve stopped by it ends as "timeout" with whatever was certified.
 
 Memory: the geometry is dense (ott stores the n x m cost matrix). ott's online mode
 (``PointCloud(batch_size=...)``) is not offered: with ott-jax 0.6.0 under jax 0.10.2 it raises
@@ -93,9 +94,9 @@ class Solver(TransportSolver):
                               "1: no schedule)", low=1),
         "epsilon_decay": Param(1.0, "float", "factor of that multiple per iteration (ott's Epsilon decay)",
                                low=0, high=1, open_low=True),
-        "time_limit": Param(None, "float", "seconds (checked between calls of chunk iterations)", low=0,
-                            open_low=True, none=True),
-        "chunk": Param(100, "int", "iterations per ott call under a time budget", low=1, high=2**31 - 1),
+        "time_limit": Param(None, "float", "seconds (checked between compiled calls: ott cannot stop midway)",
+                            low=0, open_low=True, none=True),
+        "chunk": Param(100, "int", "iterations per compiled ott call", low=1, high=2**31 - 1),
         "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
     }
     parameters = defaults(schema)
@@ -106,58 +107,73 @@ class Solver(TransportSolver):
         return within_memory(40 * problem.n * problem.m, memory_bytes, "dense cost matrix and plan need about")
 
     def _solve(self, problem, p, clock):
-        import jax
-
         eps = float(p["epsilon"])
         unit = problem.normalized()
-        budget = p["time_limit"]
-        left = int(p["max_iter"])
-        multiple, decay = float(p["epsilon_init"]), float(p["epsilon_decay"])
-        info = {"epsilon": eps}
-        done, err = 0, math.inf
-        with jax.enable_x64(True):
-            import jax.numpy as jnp
-
-            x, y = jnp.asarray(unit.x, jnp.float64), jnp.asarray(unit.y, jnp.float64)
-            a, b = jnp.asarray(unit.a, jnp.float64), jnp.asarray(unit.b, jnp.float64)
-            f, g = jnp.zeros(unit.n, jnp.float64), jnp.zeros(unit.m, jnp.float64)
-            while True:
-                step = left if budget is None else min(left, int(p["chunk"]))
-                run = _runner(problem.cost, step, math.gcd(step, int(p["inner_iter"])), decay)
-                try:
-                    f, g, ran, err = run(x, y, a, b, f, g, *(jnp.float64(v) for v in (
-                        eps, max(multiple * decay**done, 1.0), p["threshold"])))
-                    ran, err = int(ran), float(err)
-                except Exception as exc:  # noqa: BLE001 - raised inside ott / jax (parameters were checked above)
-                    return Answer(status="failed", iterations=done or None, info=info,
-                                  message=f"{type(exc).__name__} inside ott: {exc}")
-                done += ran
-                left -= step
-                converged = err < float(p["threshold"])
-                if left <= 0 or converged or not math.isfinite(err) or (
-                        budget is not None and clock.seconds() > float(budget)):
-                    break
-            f, g = np.asarray(f), np.asarray(g)
-        if f.dtype != np.float64:
+        try:
+            f, g, done, err, stopped = self._iterate(unit, p, clock)
+        except Exception as exc:  # noqa: BLE001 - raised inside ott / jax (parameters were checked above)
+            return Answer(status="failed", message=f"{type(exc).__name__} inside ott: {exc}")
+        converged = err < float(p["threshold"])
+        note = f"ott sinkhorn, epsilon {eps:g}: " + (
+            "converged" if converged else "diverged (non-finite marginal error)" if not math.isfinite(err)
+            else "time budget reached" if stopped else "iteration budget reached")
+        info = {"epsilon": eps, "marginal_error_ott": err}
+        if f.dtype != np.float64 or not (np.all(np.isfinite(f)) and np.all(np.isfinite(g))):
             return Answer(status="failed", iterations=done, info=info,
-                          message=f"ott returned {f.dtype} potentials, not float64")
-        stopped = not converged and left > 0 and math.isfinite(err)
-        note = (f"ott sinkhorn, epsilon {eps:g}: " + ("converged" if converged else "time budget reached" if stopped
-                                                       else "iteration budget reached" if math.isfinite(err)
-                                                       else "diverged (non-finite marginal error)"))
-        info["marginal_error_ott"] = err
+                          message=f"{note}; {f.dtype} potentials, NaN/inf entries or not float64")
         s = problem.cost_scale
-        finite = np.all(np.isfinite(f)) and np.all(np.isfinite(g))
-        pots = (f * s, g * s) if finite else None
-        if not finite:
-            return Answer(status="failed", iterations=done, info=info, message=note + "; NaN/inf potentials")
         logP = np.add.outer(f, g)
         logP -= unit.cost_matrix()
         logP /= eps
         P = np.exp(logP, out=logP)
         P *= problem.total
         if not np.all(np.isfinite(P)) or P.sum() <= 0:
-            return Answer(potentials=pots, status="failed", iterations=done, info=info,
+            return Answer(potentials=(f * s, g * s), status="failed", iterations=done, info=info,
                           message=note + "; the plan has NaN/inf entries or no mass")
-        return Answer(plan=P, potentials=pots, iterations=done, message=note, info=info,
+        return Answer(plan=P, potentials=(f * s, g * s), iterations=done, message=note, info=info,
                       open_status="timeout" if stopped else "approximate")
+
+    @staticmethod
+    def _iterate(unit, p, clock):
+        """ott's iterations on ``unit`` in calls of :func:`_calls`: ``(f, g, iterations, last error, stopped by
+        time_limit)``, the potentials as float64 NumPy arrays of the unpadded points."""
+        import jax
+
+        eps, threshold = float(p["epsilon"]), float(p["threshold"])
+        multiple, decay, budget = float(p["epsilon_init"]), float(p["epsilon_decay"]), p["time_limit"]
+        calls = _calls(int(p["max_iter"]), int(p["chunk"]))
+        n, m = unit.n, unit.m
+        with jax.enable_x64(True):
+            import jax.numpy as jnp
+
+            x, a = (jnp.asarray(v, jnp.float64) for v in _pad(unit.x, unit.a))
+            y, b = (jnp.asarray(v, jnp.float64) for v in _pad(unit.y, unit.b))
+            f, g = (jnp.where(w > 0, 0.0, -jnp.inf) for w in (a, b))  # ott's own start: -inf where no mass
+            done, err = 0, math.inf
+            for k, step in enumerate(calls):
+                run = _runner(unit.cost, step, math.gcd(step, int(p["inner_iter"])), decay)
+                f, g, ran, err = run(x, y, a, b, f, g, *(jnp.float64(v) for v in (
+                    eps, max(multiple * decay**done, 1.0), threshold)))
+                done, err = done + int(ran), float(err)
+                if err < threshold or not math.isfinite(err):
+                    break
+                if budget is not None and k + 1 < len(calls) and clock.seconds() > float(budget):
+                    return np.asarray(f)[:n], np.asarray(g)[:m], done, err, True
+            return np.asarray(f)[:n], np.asarray(g)[:m], done, err, False
+
+
+def _calls(max_iter: int, chunk: int) -> list[int]:
+    """The iterations of each compiled call: ``chunk`` as often as it fits in ``max_iter``, then the rest in
+    powers of two (so that few loop shapes, each compiled once, serve every budget)."""
+    q, r = divmod(max_iter, chunk)
+    return [chunk] * q + [1 << k for k in reversed(range(r.bit_length())) if r >> k & 1]
+
+
+def _pad(pts: np.ndarray, mass: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Up to 64 points padded to the next power of two (at least 8) with copies of the first point of zero mass
+    (ott keeps their potentials at -inf: they take no part), so that small problems share compilations."""
+    k = len(pts)
+    size = k if k > 64 else max(8, 1 << (k - 1).bit_length())
+    if size == k:
+        return pts, mass
+    return np.vstack([pts, np.repeat(pts[:1], size - k, axis=0)]), np.concatenate([mass, np.zeros(size - k)])
