@@ -267,20 +267,28 @@ def _setting(row: dict, cap: tuple | None) -> str:
 def entropic(root: Path = ROOT) -> str:
     """The entropic-against-exact table of ``docs/transport.md`` from ``results/transport/bench_entropic.txt``.
 
-    Per (n, cost), the last run of the file whose exact solve did not crash gives the row: the exact solver and its
-    time, how many entropic settings reached a value within 1e-2 of W, the best value (smallest ``err``) and the
-    best lower bound (smallest ``lo-err``) with their settings.
+    One row per (n, cost) and run of the file whose exact solve did not crash and that has entropic rows, unless a
+    later run has the same (n, cost) with at least the same entropic solvers (then the later one stands): a run
+    of other solvers (``--solvers``) adds rows beside the earlier ones, each against the exact time of its own
+    run. A row gives the exact solver and its time, how many entropic settings reached a value within 1e-2 of W,
+    the best value (smallest ``err``) and the best lower bound (smallest ``lo-err``) with their settings.
     """
     runs = _entropic_runs((root / "results" / "transport" / "bench_entropic.txt").read_text())
-    chosen: dict[tuple[int, str], tuple[dict, list[dict]]] = {}
-    for run in runs:
+    chosen: dict[tuple[int, str, int], list[dict]] = {}
+    for i, run in enumerate(runs):
         for key in sorted({(r["n"], r["cost"]) for r in run["rows"]}):
             rows = [r for r in run["rows"] if (r["n"], r["cost"]) == key]
-            if any(r["solver"].startswith("exact:") and r["status"] != "crashed" for r in rows):
-                chosen[key] = (run, rows)
+            names = {r["solver"] for r in rows if not r["solver"].startswith("exact:")}
+            if not names or not any(r["solver"].startswith("exact:") and r["status"] != "crashed" for r in rows):
+                continue
+            for old in [k for k in chosen if k[:2] == key]:
+                if {r["solver"] for r in chosen[old] if not r["solver"].startswith("exact:")} <= names:
+                    del chosen[old]
+            chosen[(*key, i)] = rows
     lines = ["| n × m, cost | exact (certified) | entropic settings within 1e-2 | best entropic value "
              "| best entropic lower bound | run |", "| --- | --- | --- | --- | --- | --- |"]
-    for (n, cost), (run, rows) in sorted(chosen.items()):
+    for (n, cost, i), rows in sorted(chosen.items()):
+        run = runs[i]
         exact = next(r for r in rows if r["solver"].startswith("exact:"))
         ent = [r for r in rows if not r["solver"].startswith("exact:")]
         ex = f"`{exact['solver'].split(':', 1)[1]}` {_r(exact['solve'], 2)} s"
@@ -293,7 +301,7 @@ def entropic(root: Path = ROOT) -> str:
         size = "1600²" if n == 1600 else ("10⁴" if n == 10000 else f"{n}²")
         lines.append(f"| {size}, {'W1' if cost == 'euclidean' else 'W2²'} | {ex} | "
                      f"{'none' if good == 0 else good} of {len(ent)} | {_pct(best['err'])} % off "
-                     f"({_setting(best, run['cap'])}) | {low_cell} | {runs.index(run) + 1} |")
+                     f"({_setting(best, run['cap'])}) | {low_cell} | {i + 1} |")
     heads = "; ".join(f"run {i + 1}: `{r['command']}`, {r['date']}" for i, r in enumerate(runs))
     loads = ", ".join(re.search(r"load average at start ([\d.]+)", r.get("machine", "")).group(1) for r in runs)
     machine = runs[-1].get("machine", "").split(",")[0]
