@@ -50,9 +50,8 @@ def _runner(cost: str, iterations: int, inner: int, decay: float):
     ``(x, y, a, b, f0, g0, epsilon, multiple, threshold) -> (f, g, iterations run, last error)``.
 
     The cost, the loop's shape and ``decay`` (ott asserts ``decay <= 1`` in Python) are static (a new
-    compilation each); the other numbers are traced. The
-    epsilon of the call's iteration ``k`` is ott's ``Epsilon(epsilon, init=multiple, decay)``:
-    ``max(multiple * decay**k, 1) * epsilon``.
+    compilation each); the other numbers are traced. The epsilon of the call's iteration ``k`` is ott's
+    ``Epsilon(epsilon, init=multiple, decay)``: ``max(multiple * decay**k, 1) * epsilon``.
     """
     import jax
     import jax.numpy as jnp
