@@ -18,7 +18,8 @@ costs, where the base class certifies it like any other:
 Both a priori errors are computed; when their sum is above a quarter of the
 1e-9 tolerance of the plan's cost (W near 0, e.g. nearly equal measures), the
 answer is *polished*: POT's float network simplex ``ot.emd`` on the real costs,
-started from LEMON's potentials (``info["polished"]``). The certified
+started from LEMON's potentials (``lemon-shortlist``: on the shortlist's arcs, from a cold start)
+(``info["polished"]``). The certified
 ``[lower, upper]`` decides "optimal" either way.
 
 LEMON's solvers cannot be stopped midway: ``time_limit`` is checked after the
@@ -399,13 +400,41 @@ class Shortlist(TransportSolver):
         plan = flows_to_plan(graph.starts, graph.ends, flows, n, m, mass_bits, total)
         info = {"rounds": rounds, "rebuilds": rebuilds, "arcs": int(len(open_keys)), "pool": int(len(pool)),
                 "added": added, "round_seconds": times, "warm_starts": graph.graph.warm_start_count(),
-                "cold_starts": graph.graph.cold_start_count()}
+                "cold_starts": graph.graph.cold_start_count(), "polished": False}
         timed = par["time_limit"] is not None and clock.seconds() > float(par["time_limit"])
         left = added[-1] > 0
         msg = (f"rounds stopped with {added[-1]} new violated arcs left (certified interval either way)" if left
                else f"all-pairs dual check after {rounds} round(s)")
+        bound = a_priori_gap(n, m, total, scale, mass_bits, int(par["cost_bits"]))
+        info["a_priori_gap"] = bound
+        if bound > 0.25 * OPTIMAL_RTOL * float((plan.data * problem.pair_cost(plan.row, plan.col)).sum()) \
+                and not timed:
+            plan, (u, v), warning = _polish_on_arcs(problem, open_keys)
+            info["polished"] = True
+            msg += ", polished by ot.emd on the shortlist" + (f" ({warning})" if warning else "")
         return Answer(plan=plan, potentials=(u, v), open_status="timeout" if timed else "approximate", message=msg,
                       iterations=rounds, info=info)
+
+
+def _polish_on_arcs(problem, keys: np.ndarray):
+    """POT's float network simplex ``ot.emd`` on the real costs of the arcs ``keys`` (a ``scipy.sparse`` cost,
+    solved at cost scale 1 and total 1): ``(plan, (u, v), warning)`` in the problem's units.
+
+    Where the quantisation's a priori error exceeds the tolerance of the plan's cost (W near 0, e.g. equal
+    measures whose masses do not split evenly into ``2**mass_bits`` units), LEMON's integer plan moves a unit
+    of mass here and there; the float simplex on the same arcs does not. The certificate decides either way.
+    """
+    import ot
+    import scipy.sparse as sp
+
+    sub = problem.normalized()
+    i, j = np.divmod(keys, sub.m)
+    cost = np.maximum(sub.pair_cost(i, j), np.finfo(float).tiny)  # an explicit zero would drop the arc
+    C = sp.coo_array((cost, (i, j)), shape=(sub.n, sub.m))
+    G, log = ot.emd(sub.a, sub.b, C, log=True, check_marginals=False, center_dual=False)
+    G = sp.coo_array(G) * problem.total
+    u, v = (np.asarray(log[k], float) * problem.cost_scale for k in ("u", "v"))
+    return G, (u, v), log.get("warning")
 
 
 SOLVERS = [Simplex, CostScaling, Shortlist]

@@ -159,3 +159,16 @@ def test_lemon_shortlist_first_shortlist_routes_the_integer_masses():
         p = TransportProblem.from_arrays(rng.random((5, 2)), None, rng.random((5, 2)), None)
         r, ref = solve(p, "lemon-shortlist", k=1), solve(p, "emd")
         assert r.status == "optimal" and abs(r.value - ref.value) <= OPTIMAL_RTOL * ref.value, (seed, r.message)
+
+
+def test_lemon_shortlist_equal_measures_give_zero():
+    """Equal measures whose masses (1/6) do not split evenly into LEMON's integer units: the integer plan moves
+    a unit of mass off the diagonal, the polish on the shortlist gives W = 0 exactly, as emd does."""
+    rng = np.random.default_rng(0)
+    x = rng.random((6, 2)) * 1e-8
+    a = np.full(6, 1 / 6)
+    for cost in ("euclidean", "sqeuclidean"):
+        p = TransportProblem(x, a, x.copy(), a.copy(), cost=cost)
+        for warm in (False, True):
+            r = solve(p, "lemon-shortlist", k=1, warm_start=warm)
+            assert r.value == 0.0 and r.status == "optimal" and r.info["polished"], (r.value, r.status, r.info)
