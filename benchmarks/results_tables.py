@@ -386,10 +386,482 @@ def dotmark128(root: Path = ROOT) -> str:
     return caption + "\n\n" + "\n".join(lines)
 
 
-TABLES = {"startup": startup, "rcomm": rcomm, "engine_ab": engine_ab, "planner": planner, "scale": scale, "transport": transport, "entropic": entropic, "dotmark": dotmark,
-          "dotmark128": dotmark128}
+# ---- the strategy comparison (docs/results-compare.md) ---------------------------------------------------------
+
+
+def _compare_script():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("compare_readme_table", ROOT / "benchmarks" / "compare_readme_table.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _compare_caption(folder: Path) -> str:
+    """The command, dates and commits of a comparison folder, from its ``compare.json``, ``manifest.json``,
+    ``runs.parquet`` (each row's commit and whether the tree was clean) and ``run.log`` (rows replaced)."""
+    import json
+
+    import pandas as pd
+
+    rel = folder.relative_to(folder.parents[2]).as_posix()
+    command = json.loads((folder / "compare.json").read_text())["command"]
+    written = json.loads((folder / "manifest.json").read_text())["written_at"][:10]
+    runs = pd.read_parquet(folder / "runs.parquet", columns=["strategy", "git_commit", "git_dirty"])
+    parts = []
+    for (commit, dirty), g in runs.groupby(["git_commit", "git_dirty"], sort=False):
+        names = ", ".join(sorted(set(g["strategy"])))
+        parts.append(f"{len(g)} runs ({names}) at commit {commit[:7]}{' (dirty tree)' if dirty == 'true' else ' (clean tree)'}")
+    replaced = re.findall(r"^# (\S+(?:, \S+)*) replaced by `([^`]+)`", (folder / "run.log").read_text(), re.M)
+    repl = "".join(f"; {who} replaced by `{cmd}` (`benchmarks/compare_replace_strategies.py`)" for who, cmd in replaced)
+    return (f"`{command}` (`{rel}/`; written {written}{repl}; {'; '.join(parts)}; "
+            "the files do not record the machine):")
+
+
+def _compare_block(folder: Path, which: str, steps=None) -> str:
+    import pandas as pd
+
+    script = _compare_script()
+    runs = pd.read_parquet(folder / "runs.parquet")
+    if which == "summary":
+        lines = script.summary(runs)
+    elif which == "paired":
+        lines = script.paired(runs)
+    else:
+        lines = script.along(pd.read_parquet(folder / "curves.parquet"), steps)
+    return _compare_caption(folder) + "\n\n" + "\n".join(lines)
+
+
+def compare_full(root: Path = ROOT) -> str:
+    """Per strategy, mean [95 % CI] over the seeds at step M, of ``results/compare/paper_full_20_all/``."""
+    return _compare_block(root / "results" / "compare" / "paper_full_20_all", "summary")
+
+
+def compare_full_paired(root: Path = ROOT) -> str:
+    """The paired differences ``paper − strategy`` over the seeds of ``results/compare/paper_full_20_all/``."""
+    return _compare_block(root / "results" / "compare" / "paper_full_20_all", "paired")
+
+
+def compare_full_along(root: Path = ROOT) -> str:
+    """The team's W1 along the run (mean [95 % CI] at grid steps) of ``results/compare/paper_full_20_all/``."""
+    return _compare_block(root / "results" / "compare" / "paper_full_20_all", "along",
+                          [250, 500, 750, 1000, 1250, 1500, 2000, 3000])
+
+
+def compare_reduced(root: Path = ROOT) -> str:
+    """Per strategy, mean [95 % CI] over the seeds at step M, of ``results/compare/paper_N400_M750/``."""
+    return _compare_block(root / "results" / "compare" / "paper_N400_M750", "summary")
+
+
+def step_cost(root: Path = ROOT) -> str:
+    """The µs per agent-step of every strategy on each path, from ``results/compare/step_cost.csv``."""
+    import pandas as pd
+
+    d = pd.read_csv(root / "results" / "compare" / "step_cost.csv")
+    text = (root / "results" / "compare" / "step_cost.txt").read_text()
+    machine = re.search(r"^machine: (.+)$", text, re.M)
+    paths = ["indexed", "compiled", "reference"]
+    order = ["paper", "lawnmower", "random-walk", "lloyd", "ergodic", "d2oc"]
+    names = order + sorted(set(d["strategy"]) - set(order))
+    lines = ["| strategy | indexed path | compiled path | reference path (numpy) | T (median) | agent-steps (median) |",
+             "|---|---|---|---|---|---|"]
+    for name in names:
+        g = d[d["strategy"] == name].set_index("path")
+        cells = [f"{g.loc[p, 'us_per_agent_step_median']:.1f} µs" if p in g.index else "–" for p in paths]
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {int(g['T_median'].iloc[0])} | "
+                     f"{int(g['agent_steps_median'].iloc[0])} |")
+    caption = ("`taskset -c 1 python benchmarks/bench_strategies.py --seeds 0-2 --csv results/compare/step_cost.csv` "
+               f"(`results/compare/step_cost.csv`, printed output `step_cost.txt`; {machine.group(1) if machine else 'machine not recorded'}; "
+               "the files record no date or commit), median over seeds 0–2:")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+def paper_seeds(root: Path = ROOT) -> str:
+    """The split of the paper preset's runs over seeds 0–99, from ``results/paper_seeds.csv``.
+
+    A run is fast when T < 1.5·M/n_a (1500 at the paper's M = 3000 with three agents); per group: the runs, T's
+    range and median, and for the fast group the range of the step at which all three agents are connected and
+    its 10 %–90 % quantiles (nearest rank); for the slow group the runs in which the three never all connect
+    before T.
+    """
+    import numpy as np
+    import pandas as pd
+
+    d = pd.read_csv(root / "results" / "paper_seeds.csv")
+    fast, slow = d[d["T"] < 1500], d[d["T"] >= 1500]
+    q10, q90 = (int(np.quantile(fast["all_connected_t"], q, method="nearest")) for q in (0.1, 0.9))
+    never = int((slow["all_connected_t"].isna() | (slow["all_connected_t"] >= slow["T"])).sum())
+    lines = ["| runs | T | what happens |", "| --- | --- | --- |",
+             f"| {len(fast)} of {len(d)} | {fast['T'].min()}–{fast['T'].max()} (median {fast['T'].median():g}) | "
+             f"all three agents meet while finishing the lower clusters (all connected at "
+             f"t = {int(fast['all_connected_t'].min())}–{int(fast['all_connected_t'].max())}, 80 % within {q10}–{q90}), "
+             "then share the last cluster, as in the paper |",
+             f"| {len(slow)} of {len(d)} | {slow['T'].min()}–{slow['T'].max()} (median {slow['T'].median():g}) | "
+             f"one agent never meets the other two before they finish "
+             f"({'in every one of them' if never == len(slow) else f'in {never} of them'} the three are not all "
+             "connected before T); it covers most of the map alone |"]
+    caption = ("`benchmarks/paper_seed_distance.py --recompute` (`run_seeds(paper_scenario(), range(100))`, "
+               "`results/paper_seeds.csv`; the file records no date, machine or commit; "
+               "`tests/test_results_reproduce_paper_tables.py` re-runs seed 36), a run fast when T < 1.5·M/n_a:")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+# ---- Theorem 1's bound (docs/results-engine.md) -----------------------------------------------------------------
+
+
+def _g(x: float, digits: int = 3) -> str:
+    """``x`` with ``digits`` significant figures, in plain notation where it fits (``1.1e-12`` stays an exponent)."""
+    if x != 0 and abs(x) < 1e-3:
+        return f"{x:.1e}".replace("e-0", "e-")
+    return f"{x:.{digits}g}" if abs(x) < 10 ** digits else f"{x:.0f}"
+
+
+#: The validate-bound tables: folder, then what its instances are (the batch settings its ``settings.json``
+#: records, where it has one; the command line of each is in that file or in the caption).
+_BOUND_FOLDERS = (("bound_single", "random, 1 agent"), ("bound_multi", "random, 2–4 agents, + paper preset (seed 0)"),
+                  ("bound_paper", "the paper preset (seed 36)"), ("bound_paper_full", "the paper preset (seed 36)"))
+
+
+def _bound_instances(table, what: str) -> str:
+    rnd, pap = table[table["kind"] == "random"], table[table["kind"] == "paper"]
+    parts = []
+    if len(rnd):
+        lo, hi = int(min(rnd["N"].min(), rnd["M"].min())), int(max(rnd["N"].max(), rnd["M"].max()))
+        parts.append(f"{rnd['instance'].nunique()} random, {'1 agent' if rnd['n_agents'].max() == 1 else '%d–%d agents' % (rnd['n_agents'].min(), rnd['n_agents'].max())}, N, M ∈ [{lo}, {hi}]")
+    if len(pap):
+        sizes = sorted({(int(n), int(m)) for n, m in zip(pap["N"], pap["M"])})
+        seeds = sorted({int(s) for s in pap["seed"]})
+        parts.append("the paper preset (seed " + ", ".join(map(str, seeds)) + ") at " +
+                     " and ".join(f"{n}×{m}" for n, m in sizes))
+    return " + ".join(parts)
+
+
+def _bound_settings(folder: Path) -> str:
+    import json
+
+    path = folder / "settings.json"
+    if not path.is_file():
+        return "no settings recorded"
+    s = json.loads(path.read_text())
+    return f"`{s['command']}`"
+
+
+def validate_bound(root: Path = ROOT) -> str:
+    """Theorem 1's bound against the exact W (``otbench validate-bound``), from ``results/bound_*/bound.csv``.
+
+    One row per folder and reading: :func:`otbench.bound.validate.bound_summary` of the folder's table (steps
+    checked, certified violations and in how many instances, the largest W − W_UB, the median over instances of
+    each instance's median W_UB / W and the largest W_UB / W of any step, what a zero shows).
+    """
+    import pandas as pd
+
+    from otbench.bound.validate import bound_summary
+
+    lines = ["| folder | instances | reading of W^k(t) | what a zero shows | steps checked | violations "
+             "| max(W − W_UB) | W_UB / W: median of per-instance medians / max |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    commands = []
+    for name, _ in _BOUND_FOLDERS:
+        folder = root / "results" / name
+        table = pd.read_csv(folder / "bound.csv")
+        g = bound_summary(table)
+        inst = _bound_instances(table, name)
+        commands.append(f"`{name}/`: {_bound_settings(folder)}")
+        for d, r in g.iterrows():
+            reading = "Assumption 1" if d == "share" and table["n_agents"].max() == 1 else f"`{d}`"
+            viol = f"**{r['violations']}**" if (r["violations"] or d == "trajectory" or table["n_agents"].max() == 1) else "0"
+            if r["violations"]:
+                viol += f" (in {r['instances_violated']} of {r['instances']} instances)"
+            lines.append(f"| `{name}` | {inst} | {reading} | {r['what_a_zero_shows']} | {r['steps']:,} | {viol} | "
+                         f"{_g(r['max_w_minus_ub'])} | {r['median_of_instance_medians']:.3f} / {r['ratio_max']:.3f} |")
+    caption = ("`otbench validate-bound` (POT network simplex; `results/bound_single/`, `bound_multi/`, `bound_paper/`, "
+               "`bound_paper_full/`: " + "; ".join(commands) + "; the tables record no date, machine or commit):")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+def bound_trace_paper(root: Path = ROOT) -> str:
+    """Theorem 1 at every step of the paper's run, per series, from ``results/bound_trace_paper/trace.parquet``.
+
+    Per series (each agent's literal W, the team's two readings): the steps, the exact solves and one-round
+    re-solves, the certified failures of the bound (``violation``: ``w_lower`` above the bound) and the first
+    failing step, the largest certified excess ``w_lower − bound``, bound / W (``ratio``) over the steps before
+    the first failure (the team: median, 10 % and 90 % quantiles and the largest over every step) and W's
+    interval against the bound at T.
+    """
+    import json
+
+    import pandas as pd
+
+    folder = root / "results" / "bound_trace_paper"
+    t = pd.read_parquet(folder / "trace.parquet")
+    summary = json.loads((folder / "summary.json").read_text())
+    log = (folder / "run.log").read_text().splitlines()[0]
+    lines = ["| series | steps | exact solves (+ one-round re-solves) | W_UB fails (certified) | largest W − bound "
+             "| bound / W | at T: W [certified interval] / bound |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    order = [("literal", a) for a in sorted(set(t.loc[t["reading"] == "literal", "agent"]))] + \
+            [(r, -1) for r in ("assumption1", "empirical") if r in set(t["reading"])]
+    for reading, agent in order:
+        g = t[(t["reading"] == reading) & (t["agent"] == agent)].sort_values("step")
+        last = g.iloc[-1]
+        viol = g[g["violation"]]
+        name = f"agent {agent}, literal" if agent >= 0 else f"team, `{reading}`"
+        solves = f"{int(g['solved'].sum())} (+{int(g['refined'].sum())})"
+        at_t = f"{last['w']:.1f} [{last['w_lower']:.1f}, {last['w_upper']:.1f}] / {last['bound']:.2f}"
+        if agent >= 0:
+            first = int(viol["step"].min()) if len(viol) else None
+            every = first is not None and len(viol) == int((g["step"] >= first).sum())
+            fails = (f"**{len(viol)}** ({'every step from' if every else 'first at'} t = {first})" if first else "0")
+            before = g[g["step"] < first] if first else g
+            excess = f"{(viol['w_lower'] - viol['bound']).max():.0f}" if len(viol) else "—"
+            ratio = (f"median {before['ratio'].median():.4f}, max {before['ratio'].max():.4f} over its "
+                     f"{len(before)} steps before that; {last['ratio']:.3f} at T")
+        else:
+            fails = f"{len(viol)} (consistency check: a feasible plan's cost)"
+            excess = "—"
+            q = g["ratio"].quantile([0.1, 0.9]).tolist()
+            ratio = f"median {g['ratio'].median():.3f} [{q[0]:.3f}, {q[1]:.3f}], max {g['ratio'].max():.3f}"
+        lines.append(f"| {name} | {len(g)} | {solves} | {fails} | {excess} | {ratio} | {at_t} |")
+    p = summary["params"]
+    caption = (f"`{log.lstrip('# ').split(';', 1)[0]}` ({log.split(';', 1)[1].strip()}; solver `{p['solver']}`, "
+               f"rtol {p['rtol']}, team rtol {p['team_rtol']}; `results/bound_trace_paper/`, the file records no commit "
+               f"but the frozen tree's; written {json.loads((folder / 'manifest.json').read_text())['written_at'][:10]}):")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+def _trace_sweep(root: Path, name: str) -> tuple[dict, str]:
+    import pandas as pd
+
+    from otbench.bound.trace import sweep_statistics
+
+    folder = root / "results" / name
+    stats = sweep_statistics(pd.read_parquet(folder / "results.parquet"))
+    head = (folder / "stats.txt").read_text().splitlines()[0]
+    m = re.search(r"\(sweep: (.+?); (.+)\)$", head)
+    if m is None:
+        raise ValueError(f"results/{name}/stats.txt: first line names no '(sweep: COMMAND; ...)'")
+    return stats, f"`{m.group(1)}` ({m.group(2)})"
+
+
+def bound_trace_100(root: Path = ROOT) -> str:
+    """Theorem 1 over 100 draws of the paper's map, from the two bound-trace sweeps' ``results.parquet``.
+
+    :func:`otbench.bound.trace.sweep_statistics` of each sweep: the literal series' failures (the every-100th-step
+    sweep's systematic sample on the grid alone, and every traced row of each), the largest excess and the
+    team bound's tightness under both readings (the every-300th-step sweep).
+    """
+    lit, lit_cmd = _trace_sweep(root, "bound_trace_100_literal")
+    full, full_cmd = _trace_sweep(root, "bound_trace_100")
+    agents = ", ".join(f"{k} agents in {v}" for k, v in sorted(lit["agents_failing"].items(), reverse=True))
+    same = "both sweeps" if lit["agents_failing"] == full["agents_failing"] else "the literal sweep"
+
+    def team(r):
+        return (f"median over runs of each run's median **{full[f'team_{r}_median']:.3f}** (runs "
+                f"{full[f'team_{r}_min']:.3f}–{full[f'team_{r}_max']:.3f}), largest at any sampled step "
+                f"{full[f'team_{r}_largest']:.3f}")
+    lines = ["| | measured |", "| --- | --- |",
+             f"| runs where the literal Theorem 1 fails for some agent | **{lit['runs_failing']} of {lit['runs']}** "
+             f"({agents}; {same}) |",
+             f"| agent-steps where it fails, every 100th step | **{lit['grid_violations']} of {lit['grid_rows']} "
+             f"({100 * lit['grid_share']:.1f} %)** (per run {100 * lit['grid_share_min']:.0f}–"
+             f"{100 * lit['grid_share_max']:.0f} %, median {100 * lit['grid_share_median']:.0f} %) |",
+             f"| every traced row (the grid, each series' last step and T) | {lit['literal_violations']} of "
+             f"{lit['literal_rows']} ({100 * lit['literal_share']:.0f} %); the every-300th-step sweep "
+             f"{full['literal_violations']} of {full['literal_rows']} ({100 * full['literal_share']:.0f} %) |",
+             f"| largest certified excess W − W_UB | {max(lit['largest_excess'], full['largest_excess']):.1f} |",
+             f"| team bound / W, `assumption1` | {team('assumption1')} |",
+             f"| team bound / W, `empirical` | {team('empirical')} |",
+             f"| team bound violations | {full['team_assumption1_violations'] + full['team_empirical_violations']} "
+             "(consistency check: the bound is a feasible plan's cost) |"]
+    caption = (f"`otbench.bound.trace.sweep_statistics` (`python benchmarks/bound_trace_sweep_stats.py DIR/results.parquet`) "
+               f"of `results/bound_trace_100_literal/results.parquet`, {lit_cmd}, and of "
+               f"`results/bound_trace_100/results.parquet`, {full_cmd}:")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+def _dur(seconds: float) -> str:
+    """A time with three significant figures in µs, ms or s."""
+    for unit, scale in (("µs", 1e-6), ("ms", 1e-3)):
+        if seconds < 1000 * scale:
+            return f"{_g(seconds / scale)} {unit}"
+    return f"{_g(seconds)} s"
+
+
+def _steplp_cell(g) -> str:
+    """One solver's cell at one size: the median time of its measured rows, or why there is none."""
+    ok = g[g["status"] == "optimal"]
+    failed = int((g["status"] == "failed").sum())
+    if len(ok):
+        cell = _dur(ok["seconds"].median()) + (f" ({len(ok)} call{'s' if len(ok) > 1 else ''})" if len(ok) < 3 else "")
+        return cell + (f" ({failed} of {len(g) - int((g['status'] == 'skipped').sum())} failed)" if failed else "")
+    status = g["status"].value_counts().index[0]
+    if status == "timeout" or "timeout" in set(g["status"]):
+        return f"timeout (> {g['time_limit'].iloc[0]:g} s)"
+    if status == "failed":
+        return f"failed ({g.loc[g['status'] == 'failed', 'message'].iloc[0].split(':')[0]})"
+    return status
+
+
+def steplp(root: Path = ROOT) -> str:
+    """The per-step LP bench (``otbench bench steplp``), from ``results/bench/steplp/steplp.parquet``.
+
+    Per solver: the median time of its measured calls at N = 1,600 and N = 100,000 (or why none was measured),
+    the fitted slope of log time on log N over its largest three measured sizes
+    (:func:`otbench.bench.slopes.fit_slopes`), and its answers against greedy's (``gap``).
+    """
+    import pandas as pd
+
+    from otbench.bench.slopes import fit_slopes
+
+    t = pd.read_parquet(root / "results" / "bench" / "steplp" / "steplp.parquet")
+    slopes = fit_slopes(t, tail=3).set_index("solver")
+    top = int(t["size"].max())
+    order = t[t["size"] == 1600].groupby("solver")["seconds"].median().sort_values().index
+    lines = ["| solver | N = 1,600 (the paper's) | N = 100,000 | slope (largest 3 sizes measured) | answers |",
+             "| --- | ---: | ---: | ---: | --- |"]
+    for solver in order:
+        g = t[t["solver"] == solver]
+        s = slopes.loc[solver]
+        slope = "" if pd.isna(s["slope"]) else f"{s['slope']:.2f}" + (
+            "" if s["size_max"] == top else f" ({int(s['size_min']):,} … {int(s['size_max']):,})")
+        measured = g[g["status"].isin(("optimal", "failed", "timeout"))]
+        failed = int((measured["status"] == "failed").sum())
+        if set(g["status"]) == {"unavailable"}:
+            answers, slope = "", ""
+        elif solver == "greedy":
+            answers = "the reference"
+        elif failed == 0 and (ok := measured[measured["status"] == "optimal"])["gap"].abs().le(ok["tolerance"]).all():
+            answers = "all = greedy"
+        else:
+            answers = f"{failed} of {len(measured)} failed, gap ≤ {100 * measured['gap'].max():.2f} %"
+        lines.append(f"| `{solver}` | {_steplp_cell(g[g['size'] == 1600])} | {_steplp_cell(g[g['size'] == top])} | "
+                     f"{slope} | {answers} |")
+    first = t.iloc[0]
+    caption = (f"`{first['command']}` (`results/bench/steplp/steplp.parquet`: run `{first['run_id']}`, "
+               f"{first['timestamp'][:10]}, commit {first['git_commit']}, on {first['cpu']}, {first['n_cores']} cores, "
+               f"affinity {first['cpu_affinity']}, python {first['python']}, numpy {first['numpy']}, scipy {first['scipy']}; "
+               f"time limit {first['time_limit']:g} s a call, cell budget {first['cell_budget']:g} s), median of the "
+               "measured calls (4 instances × 5 repeats, fewer where the cell budget ran out):")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+# ---- LEMON (docs/transport.md) ----------------------------------------------------------------------------------
+
+
+def _lemon_parts(text: str) -> dict[str, list[dict]]:
+    """The rows of each part of ``bench_lemon.txt`` (``solvers``, ``solvers (sqeuclidean)``, ``shortlist``, ``warm``)."""
+    parts: dict[str, list[dict]] = {}
+    current = None
+    header: list[str] = []
+    for line in text.splitlines():
+        m = re.match(r"# part ([\w ()]+?):", line)
+        if m:
+            current, header = m.group(1), []
+            parts[current] = []
+            continue
+        if current is None or not line.strip() or line.startswith("#"):
+            continue
+        if not header:
+            header = line.split()
+            continue
+        if current == "warm":
+            cells = line.split()
+            parts[current].append(dict(zip(header, cells)))
+            continue
+        m = re.match(r"^(\S+)\s+(?:(\d+)\s+(\d+)\s+)?(.+?)\s{2,}([\d.]+) (\S+)\s+(\S+)\s+(.*)$", line)
+        if m:
+            inst, n, mm, solver, sec, status, gap, rest = m.groups()
+            parts[current].append({"instance": inst, "solver": solver.strip(), "seconds": float(sec), "status": status,
+                                   "gap": _num(gap), "rest": rest.split()})
+    return parts
+
+
+def _lemon_group(instance: str) -> str:
+    fam = instance.split("/")
+    return f"DOTmark-style {fam[2][1:]}² ({{k}} classes)" if fam[0] == "dotmark" else f"uniform {fam[1].split('-')[0][1:]}²"
+
+
+def _range(values: list[float]) -> str:
+    return f"{min(values):.2f}" if len(values) == 1 else f"{_median(values):.2f} ({min(values):.2f}–{max(values):.2f})"
+
+
+def lemon(root: Path = ROOT) -> str:
+    """LEMON's solvers against POT's, from ``results/transport/bench_lemon.txt`` (``benchmarks/bench_lemon.py``).
+
+    Per part (W1, W2²) and group of instances: each solver's time over ``ot.emd2``'s on the same instance
+    (median and range over the group's instances), and the largest certified relative gap of LEMON's rows.
+    """
+    text = (root / "results" / "transport" / "bench_lemon.txt").read_text()
+    parts = _lemon_parts(text)
+    solvers = ("lemon-simplex", "lemon-costscaling", "emd", "emd-shortlist")
+    lines = ["| cost | instances | " + " | ".join(f"`{s}` / `ot.emd2`" for s in solvers) + " | largest gap, LEMON |",
+             "| --- | --- | " + " | ".join("---" for _ in solvers) + " | --- |"]
+    for part, cost in (("solvers", "W1"), ("solvers (sqeuclidean)", "W2²")):
+        rows = parts.get(part, [])
+        groups: dict[str, list[dict]] = {}
+        for r in rows:
+            groups.setdefault(_lemon_group(r["instance"]), []).append(r)
+        for group, g in groups.items():
+            base = {r["instance"]: r["seconds"] for r in g if r["solver"].startswith("ot.emd2")}
+            cells = []
+            for s in solvers:
+                ratios = [r["seconds"] / base[r["instance"]] for r in g if r["solver"] == s and r["instance"] in base]
+                cells.append(_range(ratios) if ratios else "not run")
+            gaps = [r["gap"] for r in g if r["solver"].startswith("lemon")]
+            k = len(base)
+            lines.append(f"| {cost} | {group.format(k=k)} | " + " | ".join(cells) + f" | {max(gaps):.1e} |")
+    when = re.search(r"^# run (\S+ [\d:-]+ UTC)", text, re.M)
+    versions = re.search(r"^# .*?(pylmcf [^,]+, POT [^,]+, numpy [^)]+)\)", text, re.M)
+    if when is None or versions is None:
+        raise ValueError("results/transport/bench_lemon.txt: no '# run DATE UTC' or '(... pylmcf V, POT V, numpy V)' header")
+    caption = (f"`benchmarks/bench_lemon.py solvers` and `... solvers --cost sqeuclidean --classes-64` "
+               f"(`results/transport/bench_lemon.txt`: run {when.group(1)}, {versions.group(1)}, one thread, on this "
+               "project's 2-core machine shared with other work, parts partly concurrent: compare within a part; "
+               "medians of 3 wall times; the file records no commit):")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+def lemon_shortlist(root: Path = ROOT) -> str:
+    """``lemon-shortlist`` against ``emd-shortlist`` and LEMON's warm restart, from ``results/transport/bench_lemon.txt``.
+
+    The ``shortlist`` part: per instance, ``emd-shortlist``'s time and rounds, and ``lemon-shortlist``'s time over
+    it rebuilt each round (``warm_start=False``, the default) and on its warm pool graph; the ``warm`` part: one
+    target point moved per step, the warm LEMON restart against a cold ``ot.emd2``; the ``memory`` lines: peak
+    resident bytes per pair.
+    """
+    text = (root / "results" / "transport" / "bench_lemon.txt").read_text()
+    parts = _lemon_parts(text)
+    lines = ["| instance | `emd-shortlist` (rounds) | `lemon-shortlist` rebuilt each round / `emd-shortlist` "
+             "| `lemon-shortlist` on its warm pool graph / `emd-shortlist` |", "| --- | --- | --- | --- |"]
+    rows = parts.get("shortlist", [])
+    for inst in dict.fromkeys(r["instance"] for r in rows):
+        g = {r["solver"]: r for r in rows if r["instance"] == inst}
+        ref = g["emd-shortlist"]
+        cold = g.get("lemon-shortlist warm_start=False")
+        warm = g.get("lemon-shortlist")
+        lines.append(f"| {inst} | {_secs(ref['seconds'])} ({ref['rest'][0]}) | "
+                     f"{cold['seconds'] / ref['seconds']:.2f} | {warm['seconds'] / ref['seconds']:.2f} |")
+    for w in parts.get("warm", []):
+        lines.append(f"| warm restart after one target point moves, uniform {w['n']}² | `ot.emd2` cold "
+                     f"{_secs(float(w['ot.emd2']))} a step | LEMON cold {_secs(float(w['cold_lemon']))} | "
+                     f"LEMON warm {_secs(float(w['warm_lemon']))} ({float(w['emd2/warm']):.1f}× faster than `ot.emd2`; "
+                     f"same cost: {w['same_cost']}) |")
+    for solver, b in re.findall(r"part memory: (\S+) uniform 3000 x 3000: .*?: ([\d.]+) B per pair", text):
+        lines.append(f"| peak memory, dense 3000², `{solver}` | {b} B per pair | | |")
+    caption = ("`benchmarks/bench_lemon.py shortlist`, `warm` and `memory --n 3000` (`results/transport/bench_lemon.txt`, "
+               "same run as above; medians of 3 wall times, the gaps certified):")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+TABLES = {"startup": startup, "rcomm": rcomm, "engine_ab": engine_ab, "planner": planner, "scale": scale,
+          "transport": transport, "entropic": entropic, "dotmark": dotmark, "dotmark128": dotmark128,
+          "paper_seeds": paper_seeds, "steplp": steplp, "validate_bound": validate_bound,
+          "bound_trace_paper": bound_trace_paper, "bound_trace_100": bound_trace_100,
+          "compare_full": compare_full, "compare_full_paired": compare_full_paired,
+          "compare_full_along": compare_full_along, "compare_reduced": compare_reduced, "step_cost": step_cost,
+          "lemon": lemon, "lemon_shortlist": lemon_shortlist}
 #: The docs pages that hold the tables, each between ``<!-- table: NAME -->`` and ``<!-- /table -->``.
-PAGES = ("docs/results-engine.md", "docs/transport.md", "docs/transport-families.md")
+PAGES = ("docs/results-engine.md", "docs/results-compare.md", "docs/transport.md", "docs/transport-families.md")
 BLOCK = re.compile(r"<!-- table: (\w+) -->\n\n(.*?)\n\n<!-- /table -->", re.S)
 
 
