@@ -18,8 +18,10 @@ or timed out; 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
+import shlex
 import sys
 import time
 from collections.abc import Sequence
@@ -393,15 +395,29 @@ def _cmd_validate_bound(args: argparse.Namespace) -> int:
         every=args.every, solver=args.solver, params=params, first_seed=args.first_seed, keep_records=plots,
         progress=progress,
     )
-    return _write_validate(args.out, table, records)
+    return _write_validate(args.out, table, records, _validate_settings(args, paper, definitions, params))
 
 
-def _write_validate(out: Path, table, records) -> int:
+def _validate_settings(args: argparse.Namespace, paper: list, definitions: tuple, params: dict) -> dict:
+    """Every setting of a validate-bound batch, and the command line that re-runs it (``settings.json``)."""
+    settings = {"instances": args.instances, "agents": list(args.agents), "size": list(args.size),
+                "definitions": list(definitions), "paper_sizes": [list(p) for p in paper], "every": args.every,
+                "solver": args.solver, "params": dict(params), "first_seed": args.first_seed}
+    words = ["otbench", "validate-bound", "--instances", str(args.instances), "--agents", "%d-%d" % args.agents,
+             "--size", "%d-%d" % args.size, *(w for d in definitions for w in ("--definition", d)),
+             *(w for n, m in paper or [(0, 0)] for w in ("--paper-size", f"{n}x{m}")), "--every", str(args.every),
+             "--solver", args.solver, *(w for k, v in params.items() for w in ("--param", f"{k}={v}")),
+             "--first-seed", str(args.first_seed), "--out", "DIR"]
+    return {"command": shlex.join(words), **settings}
+
+
+def _write_validate(out: Path, table, records, settings: dict) -> int:
     from ..outdir import write_run
     from ..plotting import plot_bound_records, render_png
 
     writers = {"bound.parquet": lambda p: table.to_parquet(p, index=False),
-               "bound.csv": lambda p: table.to_csv(p, index=False)}
+               "bound.csv": lambda p: table.to_csv(p, index=False),
+               "settings.json": lambda p: p.write_text(json.dumps(settings, indent=1) + "\n", encoding="utf-8")}
     for (inst, d), rec in records.items():
         fig = plot_bound_records(rec, title=f"instance {inst}, definition {d}")
         writers[f"bound_{inst}_{d}.png"] = lambda p, f=fig: render_png(f, p)

@@ -126,6 +126,29 @@ def test_validate_bound_writes_table_and_plot(tmp_path):
     assert (out / "bound_0_share.png").stat().st_size > 1000
 
 
+def test_validate_bound_records_settings_whose_command_rebuilds_the_same_batch(tmp_path):
+    """`settings.json` holds every batch setting, and running its command line again writes the same table."""
+    import json
+    import shlex
+
+    import pandas as pd
+
+    out = tmp_path / "vb"
+    rc = main(["validate-bound", "--instances", "2", "--agents", "2-3", "--size", "5-12", "--paper-size", "0x0",
+               "--definition", "trajectory", "--every", "2", "--first-seed", "7", "--no-progress", "--out", str(out)])
+    assert rc == 0
+    settings = json.loads((out / "settings.json").read_text())
+    assert settings["agents"] == [2, 3] and settings["size"] == [5, 12] and settings["paper_sizes"] == []
+    assert settings["every"] == 2 and settings["first_seed"] == 7 and settings["definitions"] == ["trajectory"]
+    words = shlex.split(settings["command"])
+    assert words[:2] == ["otbench", "validate-bound"] and words[-2:] == ["--out", "DIR"]
+    again = tmp_path / "again"
+    assert main([*words[1:-1], str(again), "--no-progress"]) == 0
+    cols = [c for c in pd.read_csv(out / "bound.csv").columns if c != "solver_seconds"]
+    assert pd.read_csv(out / "bound.csv")[cols].equals(pd.read_csv(again / "bound.csv")[cols])
+    assert json.loads((again / "settings.json").read_text()) == settings
+
+
 def test_validate_bound_output_labels_consistency_checks_and_the_median(tmp_path, capsys):
     """The printed summary says which zeros hold by construction and that its median is of per-instance medians."""
     rc = main(["validate-bound", "--instances", "2", "--agents", "2-3", "--size", "5-12", "--paper-size", "0x0",
