@@ -28,8 +28,10 @@ def test_step_bench_rows_at_the_smallest_size_are_reproduced():
 
     path = BENCH / "steplp" / "steplp.parquet"
     table = pd.read_parquet(path)
-    assert set(table["command"]) == {"otbench bench all --out results/bench"}  # (seed: the default, 0)
-    insts = {i.kind: i for i in steplp_instances(100, seed=0)}
+    assert set(table["command"]) == {"otbench bench all --out results/bench"}
+    # (the seed column, where the table has it; a table written before it has the command's default, 0)
+    seed = int(table["seed"].iloc[0]) if "seed" in table else 0
+    insts = {i.kind: i for i in steplp_instances(100, seed=seed)}
     rows = table[(table["N"] == 100) & (table["repeat"] == 0) & table["solver"].isin(["greedy", "highs-direct"])]
     assert len(rows) == 8, len(rows)
     bad = []

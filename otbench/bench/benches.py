@@ -19,6 +19,8 @@ _S, _F, _I, _NI, _B, _NB = "str", "float64", "int64", "Int64", "bool", "boolean"
 #: Columns of each bench after the common ones.
 BENCH_COLUMNS = {
     "steplp": {
+        "seed": _I,  # the seed of the captured explorations and the random instance (bench_steplp's ``seed``)
+        "repeats": _I,  # timed calls asked of each cell (fewer rows where the cell budget ran out)
         "N": _I,
         "step": _I,  # exploration step the instance was captured at (-1: random)
         "n_positive": _I,  # points with positive weight (the LP's real size)

@@ -160,6 +160,7 @@ def bench_steplp(sizes: Sequence[int] | None = None, *, solvers: Sequence[str] |
     run = Run("steplp", columns=table_columns("steplp"), time_limit=time_limit, cell_budget=cell_budget,
               warmup=warmup, command=command,
               checkpoint=checkpoint, progress=progress, total=len(sizes) * len(infos) * len(keys))
+    run.meta.update(seed=seed, repeats=repeats)  # (every row: what re-running a cell needs beside the command)
 
     def body() -> None:
         _steplp_cells(run, sizes, instances, seed, infos, warmup, keys)

@@ -153,6 +153,11 @@ def test_steplp_schema_one_row_per_solver_size_instance_repeat(steplp_table):
     assert set(t["status"]) <= set(bench.ROW_STATUSES)
 
 
+def test_steplp_rows_record_the_seed_and_repeats_asked(steplp_table):
+    """Every steplp row records the bench's seed (the default 0) and the repeats asked of each cell (2)."""
+    assert set(steplp_table["seed"]) == {0} and set(steplp_table["repeats"]) == {2}
+
+
 def test_greedy_rows_are_measured_and_match_the_reference(steplp_table):
     """greedy is optimal everywhere, with a zero gap to Proposition 1's objective and a measured time."""
     g = steplp_table[steplp_table.solver == "greedy"]
