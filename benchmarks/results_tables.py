@@ -537,14 +537,26 @@ def _bound_instances(table, what: str) -> str:
     return " + ".join(parts)
 
 
+def _manifest(folder: Path) -> str:
+    """``written DATE at commit C (clean tree)`` from a run folder's ``manifest.json``, or what it lacks."""
+    import json
+
+    path = folder / "manifest.json"
+    if not path.is_file():
+        return "no manifest: date and commit not recorded"
+    m = json.loads(path.read_text())
+    commit = m.get("git_commit", "unknown")
+    tree = {"false": "clean tree", "true": "dirty tree"}.get(m.get("git_dirty"), "tree state unknown")
+    return f"written {m['written_at'][:10]}, commit {commit[:7] if commit != 'unknown' else 'not recorded'} ({tree})"
+
+
 def _bound_settings(folder: Path) -> str:
     import json
 
     path = folder / "settings.json"
     if not path.is_file():
-        return "no settings recorded"
-    s = json.loads(path.read_text())
-    return f"`{s['command']}`"
+        return "no settings recorded; " + _manifest(folder)
+    return f"`{json.loads(path.read_text())['command']}`, {_manifest(folder)}"
 
 
 def validate_bound(root: Path = ROOT) -> str:
@@ -575,8 +587,8 @@ def validate_bound(root: Path = ROOT) -> str:
                 viol += f" (in {r['instances_violated']} of {r['instances']} instances)"
             lines.append(f"| `{name}` | {inst} | {reading} | {r['what_a_zero_shows']} | {r['steps']:,} | {viol} | "
                          f"{_g(r['max_w_minus_ub'])} | {r['median_of_instance_medians']:.3f} / {r['ratio_max']:.3f} |")
-    caption = ("`otbench validate-bound` (POT network simplex; `results/bound_single/`, `bound_multi/`, `bound_paper/`, "
-               "`bound_paper_full/`: " + "; ".join(commands) + "; the tables record no date, machine or commit):")
+    caption = ("`otbench validate-bound` (the default exact solver: POT's network simplex; " + "; ".join(commands) +
+               "; single-threaded on this project's 2-core machine, which the files do not name):")
     return caption + "\n\n" + "\n".join(lines)
 
 
@@ -853,13 +865,134 @@ def lemon_shortlist(root: Path = ROOT) -> str:
     return caption + "\n\n" + "\n".join(lines)
 
 
+# ---- transport at scale (docs/transport.md) ---------------------------------------------------------------------
+
+#: What each cell of ``benchmarks/bench_transport_scale.py`` solves (the script's ``--only`` names).
+_SCALE_CELLS = {
+    "paper-assumption1-t250": "paper preset, Assumption-1 measure at t = 250",
+    "paper-assumption1-t1000": "paper preset, Assumption-1 measure at t = 1000 (2/3 of the mass on one point)",
+    "paper-uniform-3000": "uniform clouds",
+    "uniform-1e4": "uniform clouds",
+    "gmm-1600": "GMM clouds (the bench's `gmm` family)",
+    "gmm-10000": "GMM clouds (the bench's `gmm` family)",
+    "large-assumption1": "`large` preset map (10^5 samples) against agent 0's trajectory, Assumption-1 reading",
+    "large-uniform": "the same trajectory with uniform masses",
+    "large-uniform-sub4": "the uniform trajectory reading thinned (every 4th point, the first 25 000 samples)",
+}
+
+
+def _scale_file(path: Path) -> tuple[dict, list[dict]]:
+    """The header (``command``, ``machine``) and solve rows of a ``bench_transport_scale.py`` output."""
+    text = path.read_text()
+    head = {"command": "", "machine": ""}
+    first = text.splitlines()[0]
+    if first.startswith("# "):
+        head["command"] = first[2:]
+    m = re.search(r"^machine: (.+)$", text, re.M)
+    head["machine"] = m.group(1) if m else ""
+    rows = []
+    cols = None
+    for line in text.splitlines():
+        if line.startswith("cell "):
+            cols = re.split(r"\s{2,}|\s(?=\S+ s\b)", line.strip())
+            cols = line.split()
+            continue
+        m = re.match(r"^(\S+)\s+(\S+)\s+(\d+)x(\d+) (\w+)\s+([\d.]+)\s+(\S+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)(?:\s+([\d.]+))?\s+(\{.*\})$",
+                     line)
+        if cols and m:
+            cell, solver, n, mm, status, w, gap, t, a, b, c, info = m.groups()
+            cpu, cert, peak = (a, b, c) if c is not None else (None, a, b)
+            rows.append({"cell": cell, "solver": solver, "n": int(n), "m": int(mm), "status": status, "W": float(w),
+                         "gap": float(gap), "time": float(t), "cpu": None if cpu is None else float(cpu),
+                         "peak": int(float(peak)), "info": info})
+    return head, rows
+
+
+def _info(row: dict) -> str:
+    rounds = re.search(r"'rounds': (\d+)", row["info"])
+    arcs = re.search(r"'arcs': (\d+)", row["info"])
+    parts = [f"{rounds.group(1)} rounds"] if rounds else []
+    if arcs:
+        a = int(arcs.group(1))
+        parts.append(f"{a / 1e6:.1f}M arcs" if a >= 1e6 else f"{a / 1e3:.0f}k arcs")
+    return ", ".join(parts)
+
+
+def transport_scale(root: Path = ROOT) -> str:
+    """Exact solves at scale, from ``results/transport/bench_transport_scale_warm.txt`` (and its cold-round twin
+    ``bench_transport_scale.txt``) and ``bench_transport_1e5.txt``: one row per solve."""
+    folder = root / "results" / "transport"
+    head, rows = _scale_file(folder / "bench_transport_scale_warm.txt")
+    _, cold = _scale_file(folder / "bench_transport_scale.txt")
+    cold_t = {(r["cell"], r["solver"]): r["time"] for r in cold}
+    lines = ["| problem | solver | n × m | status (certified relative gap) | time (cold rounds, `bench_transport_scale.txt`) "
+             "| peak RSS | shortlist |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        c = cold_t.get((r["cell"], r["solver"]))
+        t = _secs(r["time"]) + (f" ({_secs(c)})" if c is not None and r["solver"] != "emd" else "")
+        lines.append(f"| {_SCALE_CELLS.get(r['cell'], r['cell'])} | `{r['solver']}` | {r['n']} × {r['m']} | "
+                     f"{r['status']} ({r['gap']:.1e}) | {t} | {r['peak']} MB | {_info(r)} |".replace("e-0", "e-"))
+    e5 = (folder / "bench_transport_1e5.txt").read_text()
+    m = re.search(r"^uniform clouds (\d+) x (\d+), (\S+) init=(\w+), budget (\d+) s: status (\w+), W = (\S+), certified gap "
+                  r"(\S+), solve ([\d.]+) s .*?peak RSS (\d+) MB, (\{.*?\})", e5, re.M)
+    if m is None:
+        raise ValueError("results/transport/bench_transport_1e5.txt: no 'uniform clouds N x M, ... solve S s' line")
+    n, mm, solver, init, budget, status, _w, gap, sec, peak, info = m.groups()
+    row = {"info": info}
+    lines.append(f"| uniform clouds (`bench_transport_1e5.py uniform --budget {budget}`) | `{solver}` | {n} × {mm} | "
+                 f"{status} ({float(gap):.1e}) | {_secs(float(sec))} | {peak} MB | {_info(row)} |".replace("e-0", "e-"))
+    def run_of(line: str) -> str:
+        m = re.match(r"# (.+?), commit (\w+).*?, run ([\dT:Z-]+)", line)
+        if m is None:
+            raise ValueError(f"results/transport: header {line[:60]!r} is not '# COMMAND, commit C ..., run DATE'")
+        return f"`{m.group(1)}`, commit {m.group(2)}, {m.group(3)}"
+    caption = (f"{run_of(head['command'] and '# ' + head['command'])} (`results/transport/bench_transport_scale_warm.txt`; "
+               f"{head['machine'].split(', commit')[0]}) and {run_of(e5.splitlines()[0])} "
+               "(`results/transport/bench_transport_1e5.txt`); each cell in its own child process after a warm-up, "
+               "peak RSS from `getrusage`:")
+    return caption + "\n\n" + "\n".join(lines)
+
+
+def transport_multiscale(root: Path = ROOT) -> str:
+    """The kNN against the multiscale first shortlist (``init="multiscale"``, the ``:ms`` rows) and dense ``emd``, from
+    ``results/transport/bench_transport_scale_multiscale.txt`` and ``bench_transport_scale_sub4.txt``.
+
+    CPU seconds where the file has them (the job got part of a shared core), else wall seconds.
+    """
+    folder = root / "results" / "transport"
+    lines = ["| problem | n × m | `emd-shortlist` `knn` (default) | `emd-shortlist` `multiscale` | dense `emd` |",
+             "| --- | --- | --- | --- | --- |"]
+    heads = []
+    for name in ("bench_transport_scale_multiscale.txt", "bench_transport_scale_sub4.txt"):
+        head, rows = _scale_file(folder / name)
+        heads.append(f"`{name}`: {head['machine']}")
+        for cell in dict.fromkeys(r["cell"] for r in rows):
+            g = {r["solver"]: r for r in rows if r["cell"] == cell}
+
+            def cell_text(r):
+                if r is None:
+                    return "not run"
+                t = f"{r['cpu']:.3g} s CPU" if r["cpu"] is not None else f"{r['time']:.0f} s wall"
+                extra = [] if r["status"] == "optimal" else [f"{r['status']}, gap {r['gap']:.1e}".replace("e-0", "e-")]
+                return ", ".join([t, *extra, *([_info(r)] if _info(r) else []), f"{r['peak']} MB"])
+            any_row = next(iter(g.values()))
+            lines.append(f"| {_SCALE_CELLS.get(cell, cell)} | {any_row['n']} × {any_row['m']} | "
+                         f"{cell_text(g.get('emd-shortlist'))} | {cell_text(g.get('emd-shortlist:ms'))} | "
+                         f"{cell_text(g.get('emd'))} |")
+    caption = ("`taskset -c 1 python benchmarks/bench_transport_scale.py --only paper gmm --multiscale --repeats 3` and "
+               "`... --only large-uniform-sub4 --multiscale --uniform-budget 420` (" + "; ".join(heads) +
+               "; the files record no date; every value certified, equal to dense `emd` where both ran):")
+    return caption + "\n\n" + "\n".join(lines)
+
+
 TABLES = {"startup": startup, "rcomm": rcomm, "engine_ab": engine_ab, "planner": planner, "scale": scale,
           "transport": transport, "entropic": entropic, "dotmark": dotmark, "dotmark128": dotmark128,
           "paper_seeds": paper_seeds, "steplp": steplp, "validate_bound": validate_bound,
           "bound_trace_paper": bound_trace_paper, "bound_trace_100": bound_trace_100,
           "compare_full": compare_full, "compare_full_paired": compare_full_paired,
           "compare_full_along": compare_full_along, "compare_reduced": compare_reduced, "step_cost": step_cost,
-          "lemon": lemon, "lemon_shortlist": lemon_shortlist}
+          "lemon": lemon, "lemon_shortlist": lemon_shortlist, "transport_scale": transport_scale,
+          "transport_multiscale": transport_multiscale}
 #: The docs pages that hold the tables, each between ``<!-- table: NAME -->`` and ``<!-- /table -->``.
 PAGES = ("docs/results-engine.md", "docs/results-compare.md", "docs/transport.md", "docs/transport-families.md")
 BLOCK = re.compile(r"<!-- table: (\w+) -->\n\n(.*?)\n\n<!-- /table -->", re.S)

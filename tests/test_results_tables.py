@@ -64,3 +64,20 @@ def test_an_edited_number_in_the_raw_file_changes_the_table(tmp_path):
     (tmp_path / "results" / "bench_startup.txt").write_text(edited)
     assert TABLES.startup(tmp_path) != TABLES.startup(ROOT)
     assert "| `otbench --version` | 7." in TABLES.startup(tmp_path)
+
+
+@pytest.mark.parametrize("page", ["docs/results-engine.md", "docs/results-compare.md"])
+def test_every_table_of_a_results_page_is_a_generated_block(page):
+    """A results page holds no markdown table outside a ``<!-- table: NAME -->`` block (a hand-written table fails)."""
+    text = TABLES.BLOCK.sub("", (ROOT / page).read_text())
+    assert [line for line in text.splitlines() if line.startswith("|")] == []
+
+
+def test_the_lemon_table_follows_its_raw_file(tmp_path):
+    """The LEMON table made from a copy of ``bench_lemon.txt`` with one ``ot.emd2`` time doubled is not the committed one."""
+    raw = (ROOT / "results" / "transport" / "bench_lemon.txt").read_text()
+    edited = raw.replace("ot.emd2 (direct)      0.131", "ot.emd2 (direct)      0.262", 1)
+    assert edited != raw
+    (tmp_path / "results" / "transport").mkdir(parents=True)
+    (tmp_path / "results" / "transport" / "bench_lemon.txt").write_text(edited)
+    assert TABLES.lemon(tmp_path) != TABLES.lemon(ROOT)
