@@ -14,6 +14,16 @@ re-makes every block from the committed files and fails on any difference::
     python benchmarks/results_tables.py entropic       # docs/transport.md, from results/transport/bench_entropic.txt
     python benchmarks/results_tables.py dotmark        # docs/transport-families.md, results/transport/dotmark_real*.txt
     python benchmarks/results_tables.py dotmark128     # docs/transport-families.md, results/transport/dotmark_real_128.txt
+    python benchmarks/results_tables.py paper_seeds    # docs/results-engine.md, from results/paper_seeds.csv
+    python benchmarks/results_tables.py steplp         # docs/results-engine.md, from results/bench/steplp/steplp.parquet
+    python benchmarks/results_tables.py validate_bound # docs/results-engine.md, from results/bound_*/ (bound.csv, settings.json)
+    python benchmarks/results_tables.py bound_trace_paper  # docs/results-engine.md, from results/bound_trace_paper/
+    python benchmarks/results_tables.py bound_trace_100    # docs/results-engine.md, from the two bound-trace sweeps
+    python benchmarks/results_tables.py compare_full   # docs/results-compare.md (also compare_full_paired,
+                                                       # compare_full_along, compare_reduced, step_cost)
+    python benchmarks/results_tables.py lemon          # docs/transport.md, from results/transport/bench_lemon.txt
+                                                       # (also lemon_shortlist)
+    python benchmarks/results_tables.py transport_scale    # docs/transport.md (also transport_multiscale)
     python benchmarks/results_tables.py --write        # rewrite every block of the pages from the raw files
 """
 
@@ -517,18 +527,18 @@ def _g(x: float, digits: int = 3) -> str:
     return f"{x:.{digits}g}" if abs(x) < 10 ** digits else f"{x:.0f}"
 
 
-#: The validate-bound tables: folder, then what its instances are (the batch settings its ``settings.json``
-#: records, where it has one; the command line of each is in that file or in the caption).
-_BOUND_FOLDERS = (("bound_single", "random, 1 agent"), ("bound_multi", "random, 2–4 agents, + paper preset (seed 0)"),
-                  ("bound_paper", "the paper preset (seed 36)"), ("bound_paper_full", "the paper preset (seed 36)"))
+#: The validate-bound folders of ``results/``, in the table's order.
+_BOUND_FOLDERS = ("bound_single", "bound_multi", "bound_paper", "bound_paper_full")
 
 
-def _bound_instances(table, what: str) -> str:
+def _bound_instances(table) -> str:
     rnd, pap = table[table["kind"] == "random"], table[table["kind"] == "paper"]
     parts = []
     if len(rnd):
         lo, hi = int(min(rnd["N"].min(), rnd["M"].min())), int(max(rnd["N"].max(), rnd["M"].max()))
-        parts.append(f"{rnd['instance'].nunique()} random, {'1 agent' if rnd['n_agents'].max() == 1 else '%d–%d agents' % (rnd['n_agents'].min(), rnd['n_agents'].max())}, N, M ∈ [{lo}, {hi}]")
+        a0, a1 = int(rnd["n_agents"].min()), int(rnd["n_agents"].max())
+        agents = "1 agent" if a1 == 1 else f"{a0}–{a1} agents"
+        parts.append(f"{rnd['instance'].nunique()} random, {agents}, N, M ∈ [{lo}, {hi}]")
     if len(pap):
         sizes = sorted({(int(n), int(m)) for n, m in zip(pap["N"], pap["M"])})
         seeds = sorted({int(s) for s in pap["seed"]})
@@ -571,14 +581,14 @@ def validate_bound(root: Path = ROOT) -> str:
     from otbench.bound.validate import bound_summary
 
     lines = ["| folder | instances | reading of W^k(t) | what a zero shows | steps checked | violations "
-             "| max(W − W_UB) | W_UB / W: median of per-instance medians / max |",
+             "| max(W − W_UB) | W_UB / W: median of per-instance medians / min / max |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     commands = []
-    for name, _ in _BOUND_FOLDERS:
+    for name in _BOUND_FOLDERS:
         folder = root / "results" / name
         table = pd.read_csv(folder / "bound.csv")
         g = bound_summary(table)
-        inst = _bound_instances(table, name)
+        inst = _bound_instances(table)
         commands.append(f"`{name}/`: {_bound_settings(folder)}")
         for d, r in g.iterrows():
             reading = "Assumption 1" if d == "share" and table["n_agents"].max() == 1 else f"`{d}`"
@@ -586,7 +596,8 @@ def validate_bound(root: Path = ROOT) -> str:
             if r["violations"]:
                 viol += f" (in {r['instances_violated']} of {r['instances']} instances)"
             lines.append(f"| `{name}` | {inst} | {reading} | {r['what_a_zero_shows']} | {r['steps']:,} | {viol} | "
-                         f"{_g(r['max_w_minus_ub'])} | {r['median_of_instance_medians']:.3f} / {r['ratio_max']:.3f} |")
+                         f"{_g(r['max_w_minus_ub'])} | {r['median_of_instance_medians']:.3f} / {r['ratio_min']:.3f} / "
+                         f"{r['ratio_max']:.3f} |")
     caption = ("`otbench validate-bound` (the default exact solver: POT's network simplex; " + "; ".join(commands) +
                "; single-threaded on this project's 2-core machine, which the files do not name):")
     return caption + "\n\n" + "\n".join(lines)
@@ -894,7 +905,6 @@ def _scale_file(path: Path) -> tuple[dict, list[dict]]:
     cols = None
     for line in text.splitlines():
         if line.startswith("cell "):
-            cols = re.split(r"\s{2,}|\s(?=\S+ s\b)", line.strip())
             cols = line.split()
             continue
         m = re.match(r"^(\S+)\s+(\S+)\s+(\d+)x(\d+) (\w+)\s+([\d.]+)\s+(\S+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)(?:\s+([\d.]+))?\s+(\{.*\})$",

@@ -1,13 +1,13 @@
 """The committed bound tables and the paper run (``results/bound_*``, ``results/bound_trace_paper``,
 ``results/paper``) reproduced at HEAD, one sample each.
 
-``results/bound_{single,multi,paper,paper_full}/bound.csv`` (``otbench validate-bound``) record each instance's
-scenario fields and seed but not the batch's settings (the agent and size ranges of the random instances,
-``every``, the solver): the tests restate them (docs/results-engine.md: one agent with N, M in [10, 150];
-two to four agents in the default [10, 120]; every step; the default exact solver) and check that the rebuilt
-scenario has the recorded N, M, h, r_comm, comm and agent count before comparing the checks. The full-size
-paper table (129 exact solves, about two minutes) is re-run up to its exploration and its count of checks.
-Counts and statuses are compared exactly, ratios and W - W_UB to 1e-9 relative (W is certified to 1e-9).
+``results/bound_{single,multi,paper,paper_full}/`` (``otbench validate-bound``) record each instance's scenario
+fields and seed in ``bound.csv`` and the batch's settings in ``settings.json`` (the agent and size ranges of the
+random instances, the first seed, the paper sizes, ``every``, the solver and its parameters, and the command line
+that re-runs the batch): a sample instance is rebuilt from those settings, checked to have the recorded N, M, h,
+r_comm, comm, agent count and seed, and checked again. The full-size paper table (129 exact solves, minutes) is
+re-run up to its exploration and its count of checks. Counts and statuses are compared exactly, ratios and
+W - W_UB to 1e-9 relative (W is certified to 1e-9).
 """
 
 from __future__ import annotations
@@ -28,15 +28,31 @@ def _scenario_fields(sc) -> dict:
             "comm": sc.readings.comm, "seed": sc.seed}
 
 
+def _settings(table: str) -> dict:
+    """The batch settings ``otbench validate-bound`` recorded beside the table."""
+    return json.loads((RESULTS / table / "settings.json").read_text())
+
+
 def _rebuilt(table: str, row):
-    """The row's scenario, from the batch settings the table was made with (docs/results-engine.md)."""
+    """The row's scenario, from the batch settings recorded with the table (``settings.json``)."""
     from otbench.bound.validate import random_scenario
     from otbench.scenario import paper_scenario
 
+    s = _settings(table)
     if row["kind"] == "paper":
         return paper_scenario().replace(N=int(row["N"]), M=int(row["M"]))
-    agents, size = ((1, 1), (10, 150)) if table == "bound_single" else ((2, 4), (10, 120))
-    return random_scenario(int(row["seed"]), n_agents=agents, size=size)
+    return random_scenario(s["first_seed"] + int(row["instance"]), n_agents=tuple(s["agents"]), size=tuple(s["size"]))
+
+
+def test_validate_bound_settings_name_every_table_row():
+    """Each table's recorded settings account for its rows: the random instances, the paper sizes and the readings."""
+    for table in ("bound_single", "bound_multi", "bound_paper", "bound_paper_full"):
+        s, rows = _settings(table), pd.read_csv(RESULTS / table / "bound.csv")
+        assert s["command"].startswith("otbench validate-bound "), table
+        assert set(rows["definition"]) == set(s["definitions"]), table
+        assert (rows["kind"] == "random").sum() == s["instances"] * len(s["definitions"]), table
+        paper = rows[rows["kind"] == "paper"]
+        assert sorted({(int(n), int(m)) for n, m in zip(paper["N"], paper["M"])}) == sorted(map(tuple, s["paper_sizes"]))
 
 
 @pytest.mark.parametrize("table, instance", [("bound_single", 0), ("bound_multi", 0), ("bound_paper", 0)])
@@ -53,8 +69,10 @@ def test_validate_bound_table_first_instance_is_reproduced(table, instance):
     bad = differences(name, f"instance {instance} (scenario)", {k: rows.iloc[0][k] for k in _SCENARIO_FIELDS},
                       _scenario_fields(sc))
     assert not bad, bad
+    s = _settings(table)
     for _, r in rows.iterrows():
-        result, rec = check_bound(sc, definition=r["definition"], every=1)
+        result, rec = check_bound(sc, definition=r["definition"], every=s["every"], solver=s["solver"],
+                                  params=s["params"])
         got = bound_row(instance, r["kind"], r["definition"], sc, result, rec)
         bad += differences(name, f"instance {instance} {r['definition']}", {k: r[k] for k in _CHECK_FIELDS}, got,
                            atol=1e-9 * float(np.nanmax(rec["w"])) if len(rec) else 0.0)
@@ -62,8 +80,9 @@ def test_validate_bound_table_first_instance_is_reproduced(table, instance):
 
 
 def test_validate_bound_full_size_paper_table_has_heads_run_and_count_of_checks():
-    """results/bound_paper_full (every 25th step, say the docs): HEAD's run of the paper preset has the committed
-    T and, at every 25th step of each agent, the committed number of checks (its solves are not re-run here)."""
+    """results/bound_paper_full (every 25th step, its settings.json): HEAD's run of the paper preset has the
+    committed T and, at every ``every``-th step of each agent, the committed number of checks (its solves are not
+    re-run here)."""
     from otbench.engine import explore
     from otbench.scenario import draw_samples, paper_scenario
 
@@ -72,7 +91,8 @@ def test_validate_bound_full_size_paper_table_has_heads_run_and_count_of_checks(
     bad = differences("results/bound_paper_full/bound.csv", "instance 0 (scenario)",
                       {k: rows.iloc[0][k] for k in _SCENARIO_FIELDS}, _scenario_fields(sc))
     res = explore(sc, draw_samples(sc))
-    checks = sum(len(range(25, s + 1, 25)) for s in res.steps_per_agent)
+    every = _settings("bound_paper_full")["every"]
+    checks = sum(len(range(every, s + 1, every)) for s in res.steps_per_agent)
     for _, r in rows.iterrows():
         bad += differences("results/bound_paper_full/bound.csv", f"instance 0 {r['definition']}",
                            {"T": r["T"], "steps_checked": r["steps_checked"]}, {"T": res.T, "steps_checked": checks})
