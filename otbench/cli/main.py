@@ -197,7 +197,8 @@ def _add_explore(sub) -> None:
 def _add_validate_bound(sub) -> None:
     v = sub.add_parser("validate-bound", help="check W_UB (Theorem 1) against the exact W on many instances",
                        description="Check Theorem 1's W_UB against the exact W on random small scenarios and the "
-                                   "paper preset; write bound.parquet, bound.csv, plots and manifest.json into --out.")
+                                   "paper preset; write bound.parquet, bound.csv, plots, settings.json (every setting of the batch "
+                                   "and the command line that re-runs it) and manifest.json into --out.")
     v.add_argument("--instances", type=int, default=200, help="random small scenarios (default 200)")
     v.add_argument("--agents", type=_int_range, default=(1, 4), help="agent counts, e.g. 1-4 or 1 (default 1-4)")
     v.add_argument("--size", type=_int_range, default=(10, 120), help="range of N and M (default 10-120)")
@@ -433,7 +434,8 @@ def _write_validate(out: Path, table, records, settings: dict) -> int:
     for d, meaning in g["what_a_zero_shows"].items():
         print(f"{d}: {g.at[d, 'violations']} violations ({meaning})")
     print("median_of_instance_medians: the median over instances of each instance's median W_UB / W")
-    print(f"wrote {out / 'bound.parquet'}, {out / 'bound.csv'}, {len(records)} plot(s) and {out / 'manifest.json'}")
+    print(f"wrote {out / 'bound.parquet'}, {out / 'bound.csv'}, {len(records)} plot(s), {out / 'settings.json'} and "
+          f"{out / 'manifest.json'}")
     return 0
 
 
