@@ -647,8 +647,8 @@ def bound_trace_paper(root: Path = ROOT) -> str:
         lines.append(f"| {name} | {len(g)} | {solves} | {fails} | {excess} | {ratio} | {at_t} |")
     p = summary["params"]
     caption = (f"`{log.lstrip('# ').split(';', 1)[0]}` ({log.split(';', 1)[1].strip()}; solver `{p['solver']}`, "
-               f"rtol {p['rtol']}, team rtol {p['team_rtol']}; `results/bound_trace_paper/`, the file records no commit "
-               f"but the frozen tree's; written {json.loads((folder / 'manifest.json').read_text())['written_at'][:10]}):")
+               f"rtol {p['rtol']}, team rtol {p['team_rtol']}; `results/bound_trace_paper/`: its commit is the tree named in "
+               f"`run.log`, `manifest.json` records none; written {json.loads((folder / 'manifest.json').read_text())['written_at'][:10]}):")
     return caption + "\n\n" + "\n".join(lines)
 
 
