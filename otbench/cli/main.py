@@ -18,8 +18,10 @@ or timed out; 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
+import shlex
 import sys
 import time
 from collections.abc import Sequence
@@ -195,7 +197,8 @@ def _add_explore(sub) -> None:
 def _add_validate_bound(sub) -> None:
     v = sub.add_parser("validate-bound", help="check W_UB (Theorem 1) against the exact W on many instances",
                        description="Check Theorem 1's W_UB against the exact W on random small scenarios and the "
-                                   "paper preset; write bound.parquet, bound.csv, plots and manifest.json into --out.")
+                                   "paper preset; write bound.parquet, bound.csv, plots, settings.json (every setting of the batch "
+                                   "and the command line that re-runs it) and manifest.json into --out.")
     v.add_argument("--instances", type=int, default=200, help="random small scenarios (default 200)")
     v.add_argument("--agents", type=_int_range, default=(1, 4), help="agent counts, e.g. 1-4 or 1 (default 1-4)")
     v.add_argument("--size", type=_int_range, default=(10, 120), help="range of N and M (default 10-120)")
@@ -393,15 +396,29 @@ def _cmd_validate_bound(args: argparse.Namespace) -> int:
         every=args.every, solver=args.solver, params=params, first_seed=args.first_seed, keep_records=plots,
         progress=progress,
     )
-    return _write_validate(args.out, table, records)
+    return _write_validate(args.out, table, records, _validate_settings(args, paper, definitions, params))
 
 
-def _write_validate(out: Path, table, records) -> int:
+def _validate_settings(args: argparse.Namespace, paper: list, definitions: tuple, params: dict) -> dict:
+    """Every setting of a validate-bound batch, and the command line that re-runs it (``settings.json``)."""
+    settings = {"instances": args.instances, "agents": list(args.agents), "size": list(args.size),
+                "definitions": list(definitions), "paper_sizes": [list(p) for p in paper], "every": args.every,
+                "solver": args.solver, "params": dict(params), "first_seed": args.first_seed}
+    words = ["otbench", "validate-bound", "--instances", str(args.instances), "--agents", "%d-%d" % args.agents,
+             "--size", "%d-%d" % args.size, *(w for d in definitions for w in ("--definition", d)),
+             *(w for n, m in paper or [(0, 0)] for w in ("--paper-size", f"{n}x{m}")), "--every", str(args.every),
+             "--solver", args.solver, *(w for k, v in params.items() for w in ("--param", f"{k}={v}")),
+             "--first-seed", str(args.first_seed), "--out", "DIR"]
+    return {"command": shlex.join(words), **settings}
+
+
+def _write_validate(out: Path, table, records, settings: dict) -> int:
     from ..outdir import write_run
     from ..plotting import plot_bound_records, render_png
 
     writers = {"bound.parquet": lambda p: table.to_parquet(p, index=False),
-               "bound.csv": lambda p: table.to_csv(p, index=False)}
+               "bound.csv": lambda p: table.to_csv(p, index=False),
+               "settings.json": lambda p: p.write_text(json.dumps(settings, indent=1) + "\n", encoding="utf-8")}
     for (inst, d), rec in records.items():
         fig = plot_bound_records(rec, title=f"instance {inst}, definition {d}")
         writers[f"bound_{inst}_{d}.png"] = lambda p, f=fig: render_png(f, p)
@@ -417,7 +434,8 @@ def _write_validate(out: Path, table, records) -> int:
     for d, meaning in g["what_a_zero_shows"].items():
         print(f"{d}: {g.at[d, 'violations']} violations ({meaning})")
     print("median_of_instance_medians: the median over instances of each instance's median W_UB / W")
-    print(f"wrote {out / 'bound.parquet'}, {out / 'bound.csv'}, {len(records)} plot(s) and {out / 'manifest.json'}")
+    print(f"wrote {out / 'bound.parquet'}, {out / 'bound.csv'}, {len(records)} plot(s), {out / 'settings.json'} and "
+          f"{out / 'manifest.json'}")
     return 0
 
 
