@@ -294,11 +294,12 @@ def team_bound_table(rec: Recorder, samples, M: int, reading: str = "empirical",
 QUICK = {"max_rounds": 1, "k": 10}
 
 
-def _solve(problem, solver, carried, quick: bool = False):
+def _solve(problem, solver, carried, quick: bool = False, potentials: bool = False):
     """Solve ``problem`` (warm-started where the solver can be) and carry its plan and potentials.
 
     ``quick``: one round of a shortlist solver (:data:`QUICK`) on the carried plan's support plus
-    few new arcs: a certified interval, not necessarily closed.
+    few new arcs: a certified interval, not necessarily closed. ``potentials``: also start it from the
+    carried ``(u, v)`` (``potentials_init``, where the solver takes it).
     """
     from ..registry import get_solver
 
@@ -306,6 +307,8 @@ def _solve(problem, solver, carried, quick: bool = False):
     params = {k: v for k, v in QUICK.items() if k in accepts} if quick else {}
     if "plan_init" in accepts and carried.ready:
         params["plan_init"] = carried.plan_init(problem)
+    if potentials and "potentials_init" in accepts and carried.ready:
+        params["potentials_init"] = (carried.u, carried.v)
     from ..transport import solve
 
     res = solve(problem, solver, **params)
@@ -316,6 +319,50 @@ def _solve(problem, solver, carried, quick: bool = False):
     else:
         carried.keep(problem, res.plan, res.potentials[1])
     return res
+
+
+def _warm_row(it, carried, lower, upper, tol, rtol, quick):
+    """A step the carried interval left open, re-solved from the carried plan and potentials
+    (:class:`otbench.bound.resolve.WarmSolve`); ``(w, lower, upper, decided, violation, solved, refined, done)``.
+
+    ``quick``: the first round's certificate is taken if it settles the step (``refined``, as the one-round
+    re-solve); then rounds until the shortlist holds every violated pair, and ``solved`` where that
+    certificate closes the gap (:func:`~otbench.transport.result.gap_tolerance`), ``w`` the certified
+    plan's cost. ``done`` is false where it stays open: the caller solves it with the registered solver.
+    Every certificate's plan and potentials are carried.
+    """
+    from ..transport.result import gap_tolerance
+    from .resolve import WarmSolve
+
+    prob = it.problem
+    keep = carried.rows < prob.n
+    ws = WarmSolve(prob, carried.rows[keep], carried.cols[keep], (carried.u, carried.v),
+                   k=QUICK["k"] if quick else 20)
+    decided, violation = verdict(lower, upper, it.bound, tol)
+    w, refined = 0.5 * (lower + upper), False
+    if quick:
+        ws.round()
+        cert = ws.certificate()
+        if cert is None:
+            return w, lower, upper, decided, violation, False, False, False
+        carried.keep(prob, cert.plan, cert.potentials)
+        refined, lower, upper = True, max(lower, cert.lower), min(upper, cert.upper)
+        done, decided, violation = _settled(lower, upper, it.bound, tol, rtol)
+        w = 0.5 * (lower + upper)
+        if done:
+            return w, lower, upper, decided, violation, False, True, True
+    while not ws.round():
+        pass
+    cert = ws.certificate()
+    if not ws.ok or cert is None:
+        return w, lower, upper, decided, violation, False, refined, False
+    carried.keep(prob, cert.plan, cert.potentials)
+    if not (cert.lower <= cert.upper and cert.upper - cert.lower <= gap_tolerance(cert.lower)):
+        return w, lower, upper, decided, violation, False, refined, False
+    value = min(max(cert.cost, cert.lower), cert.upper)
+    lower, upper = max(lower, cert.lower), min(upper, cert.upper)
+    decided, violation = verdict(lower, upper, it.bound, tol)
+    return value, lower, upper, decided, violation, True, refined, True
 
 
 def _row(it, w, lower, upper, decided, violation, solved, refined, seconds) -> dict[str, Any]:
@@ -339,7 +386,8 @@ CARRIES = ("incremental", "full")
 
 
 def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, tol: float = 1e-9,
-                   quick: bool = True, on_row=None, carry: str = "incremental") -> list[dict[str, Any]]:
+                   quick: bool = True, on_row=None, carry: str = "incremental",
+                   warm: bool = True) -> list[dict[str, Any]]:
     """Certify each item's W: the carried interval, a quick re-solve, or an exact solve, the first that decides.
 
     1. The interval carried from the last solve (:class:`CarriedCertificate`).
@@ -366,6 +414,12 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
         Called with each row once it is certified.
     carry : {"incremental", "full"}
         How the interval is carried between solves (:data:`CARRIES`).
+    warm : bool
+        Re-solve from the carried plan support and potentials (:func:`_warm_row`: the shortlist's rounds,
+        POT's simplex started from the carried ``(u, v)``, every interval from
+        :func:`otbench.transport.certificate.certify`), falling back to ``solver`` where its gap stays
+        open; ``False``: every re-solve by ``solver`` (``plan_init`` the carried plan). Needs
+        ``carry = "incremental"`` (the carry that holds both potentials).
 
     Returns
     -------
@@ -375,6 +429,8 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
     from ..registry import get_solver
 
     check_choice("carry", carry, CARRIES)
+    if warm and carry != "incremental":
+        raise InputError(f"warm needs carry = 'incremental' (both potentials carried), got carry = {carry!r}")
 
     can_quick = quick and "max_rounds" in get_solver(solver).parameters
     carried, out = (IncrementalCertificate() if carry == "incremental" else CarriedCertificate()), []
@@ -383,13 +439,16 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
         lower, upper = carried.interval(it.problem)
         done, decided, violation = _settled(lower, upper, it.bound, tol, rtol)
         w, solved, refined = 0.5 * (lower + upper), False, False
-        if not done and can_quick and carried.ready:
+        if not done and warm and carried.ready:
+            w, lower, upper, decided, violation, solved, refined, done = _warm_row(
+                it, carried, lower, upper, tol, rtol, quick)
+        if not done and can_quick and carried.ready and not warm:
             res = _solve(it.problem, solver, carried, quick=True)
             refined, lower, upper = True, max(lower, res.lower), min(upper, res.upper)
             done, decided, violation = _settled(lower, upper, it.bound, tol, rtol)
             w = 0.5 * (lower + upper)
         if not done:
-            res = _solve(it.problem, solver, carried)
+            res = _solve(it.problem, solver, carried, potentials=warm and carried.ready)
             if not res.certified:
                 raise RuntimeError(f"exact solver {solver!r} did not certify step {it.step}: {res.message}")
             w, lower, upper, solved = res.value, max(lower, res.lower), min(upper, res.upper), True
@@ -474,7 +533,7 @@ class BoundTrace:
 
 def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-shortlist", rtol: float = 2e-3,
                 team_rtol: float = 1e-2, every: int = 1, progress=None, carry: str = "incremental",
-                **explore_kw) -> BoundTrace:
+                warm: bool = True, **explore_kw) -> BoundTrace:
     """Run ``scenario`` once and certify the true W beside each bound at every (``every``-th) step.
 
     Parameters
@@ -498,6 +557,8 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
         known once the exploration has run).
     carry : {"incremental", "full"}
         How intervals are carried between solves (:func:`certify_series`).
+    warm : bool
+        Re-solve from the carried plan and potentials (:func:`certify_series`; needs ``carry = "incremental"``).
     **explore_kw
         Passed to :func:`otbench.explore`.
 
@@ -516,6 +577,8 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     check_rtol("team_rtol", team_rtol)
     check_exact_solver(solver)
     check_choice("carry", carry, CARRIES)
+    if warm and carry != "incremental":
+        raise InputError(f"warm needs carry = 'incremental' (both potentials carried), got carry = {carry!r}")
     if explore_kw.get("w_ub_every", 1) != 1:
         raise InputError(f"w_ub_every must be 1 for a trace (W_UB at every step), got {explore_kw['w_ub_every']!r}")
     explore_kw["w_ub_every"] = 1
@@ -540,12 +603,12 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
         t1 = time.perf_counter()
         for g in groups[s]:
             rows += certify_series(g, solver=solver, rtol=rtol if s == "literal" else team_rtol, on_row=on_row,
-                                   carry=carry)
+                                   carry=carry, warm=warm)
         seconds[s] = time.perf_counter() - t1
     seconds["certify"] = sum(seconds[s] for s in series)
     frame = pd.DataFrame(rows, columns=list(COLUMNS))
     return BoundTrace(frame, seconds, {"solver": solver, "rtol": rtol, "team_rtol": team_rtol, "every": every,
-                                       "series": list(series)})
+                                       "series": list(series), "warm": warm})
 
 
 def _share(num: float, den: float) -> float:

@@ -1,0 +1,140 @@
+"""A step's exact W re-solved from the previous step's plan and potentials, certified independently.
+
+Along a trace the problem of step ``t + 1`` is step ``t``'s with one point
+added and a few moved (:mod:`otbench.bound.trace`), so the last solve's plan
+support and its exactly feasible ``(u, v)``
+(:class:`otbench.bound.incremental.IncrementalCertificate`, already carried
+onto the new problem) are close to optimal. :class:`WarmSolve` runs the
+shortlist method of ``solvers/transport/shortlist.py`` from them:
+
+1. arcs: each point's ``k`` nearest partners from both sides, the full rows
+   of heavy points, a north-west-corner plan and the carried plan's support
+   (:func:`otbench.transport.arcs.initial_arcs`);
+2. POT's sparse network simplex started from the carried ``(u, v)`` (its
+   ``alpha_init``/``beta_init``: a spanning tree of the arcs of smallest
+   reduced cost under them), on the points with mass, at cost scale 1;
+3. the all-pairs reduced-cost check; violated arcs join the shortlist and 2-3
+   repeat, each solve started from the previous one's potentials.
+
+Each :meth:`WarmSolve.certificate` is :func:`otbench.transport.certificate.certify`
+of the current plan and potentials on the full problem: the potentials made
+exactly feasible by c-transforms, the plan rounded onto the marginals. The
+interval is that theorem's, whatever the warm start was; a warm start changes
+the work, never what is proven. Unlike the registered solver, the simplex's
+potentials are not re-solved on the plan's support
+(:func:`otbench.transport.tree.plan_potentials`, most of a re-solve's time on
+the paper preset): the certificate bounds their rounding either way, and a
+gap left open falls back to the registered solver (:func:`otbench.bound.trace.certify_series`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..transport.arcs import absent, initial_arcs
+from ..transport.certificate import certify, reduced_cost_violations
+from ..transport.problem import TransportProblem
+
+__all__ = ["WarmSolve"]
+
+#: Largest number of arcs in the heavy points' full rows of the first shortlist (the shortlist solver's default).
+MAX_FULL_ARCS = 20_000_000
+#: Network simplex iterations per sparse solve (the shortlist solver's default).
+MAX_ITER = 1_000_000_000
+
+
+def _sparse_emd(p: TransportProblem, keys: np.ndarray, warm):
+    """POT's sparse network simplex on the arcs ``keys`` of ``p`` from ``warm = (u, v)`` (``None``: cold);
+    ``(rows, cols, flows, u, v, ok)`` in ``p``'s indices and units."""
+    i, j = np.divmod(keys, p.m)
+    cost = np.maximum(p.pair_cost(i, j), np.finfo(float).tiny)  # an explicit zero would drop the arc
+    b = p.b * (p.a.sum() / p.b.sum())  # (as ot.emd rescales)
+    from ot.lp.emd_wrap import emd_c_sparse
+
+    args = (p.a, b, i.astype(np.uint64), j.astype(np.uint64), cost, MAX_ITER)
+    if warm is not None and "alpha_init" in (emd_c_sparse.__doc__ or ""):
+        args += tuple(np.ascontiguousarray(w, dtype=np.float64) for w in warm)
+    fs, ft, fv, _, u, v, code = emd_c_sparse(*args)
+    return (np.asarray(fs, np.int64), np.asarray(ft, np.int64), np.asarray(fv, np.float64),
+            np.asarray(u, np.float64), np.asarray(v, np.float64), int(code) == 1)
+
+
+class WarmSolve:
+    """Shortlist rounds on ``problem`` started from a carried plan support and potentials.
+
+    Parameters
+    ----------
+    problem : TransportProblem
+        The step's problem (the samples' masses all positive, as in a trace).
+    plan_rows, plan_cols : arrays of int, or None
+        The carried plan's support, in ``problem``'s indices (rows past ``problem.n`` are dropped).
+    potentials : (u, v), or None
+        Potentials of ``problem`` to start the first solve from (``None``: cold), in its units.
+    k : int
+        Nearest partners per point in the first shortlist.
+    add_per_row : int
+        Violated arcs added per row and column per round.
+    tol : float
+        Reduced-cost tolerance of the all-pairs check, relative to the cost scale.
+    """
+
+    def __init__(self, problem: TransportProblem, plan_rows=None, plan_cols=None, potentials=None, *,
+                 k: int = 20, add_per_row: int = 20, tol: float = 1e-12) -> None:
+        self.problem = problem
+        self.rows_in = np.flatnonzero(problem.a > 0)
+        full = problem
+        if len(self.rows_in) < problem.n:
+            full = TransportProblem(problem.x[self.rows_in], problem.a[self.rows_in], problem.y, problem.b,
+                                    cost=problem.cost)
+        self.sub = full.normalized()  # POT's simplex has absolute tolerances: cost scale 1, total 1
+        self.scale = full.cost_scale  # (the points with mass set it: the same as problem's)
+        init = None
+        if plan_rows is not None:
+            where = np.full(problem.n, -1, np.int64)
+            where[self.rows_in] = np.arange(len(self.rows_in))
+            r = np.asarray(plan_rows, np.int64)
+            c = np.asarray(plan_cols, np.int64)
+            keep = r < problem.n
+            r, c = where[r[keep]], c[keep]
+            init = (r[r >= 0], c[r >= 0])
+        self.keys = initial_arcs(self.sub, int(k), MAX_FULL_ARCS, init)
+        self.warm = None
+        if potentials is not None:
+            u, v = potentials
+            self.warm = (np.asarray(u, float)[self.rows_in] / self.scale, np.asarray(v, float) / self.scale)
+        self.add_per_row, self.tol = int(add_per_row), float(tol)
+        self.rounds, self.closed, self.ok = 0, False, True
+        self._flow = self._pots = None
+
+    def round(self) -> bool:
+        """One sparse solve and the all-pairs check; ``True`` once no pair is violated beyond ``tol`` that the
+        shortlist lacks (the plan is then optimal to the simplex's tolerance) or the simplex failed (:attr:`ok`)."""
+        if self.closed:
+            return True
+        self.rounds += 1
+        r, c, f, u, v, ok = _sparse_emd(self.sub, self.keys, self.warm)
+        if not ok:
+            self.ok, self.closed = False, True
+            return True
+        self._flow, self._pots, self.warm = (r, c, f), (u, v), (u, v)
+        vr, vc, _ = reduced_cost_violations(self.sub, u, v, self.tol * self.sub.cost_scale, per_row=self.add_per_row)
+        new = absent(self.keys, vr * self.sub.m + vc)
+        if len(new) == 0:
+            self.closed = True
+        else:
+            self.keys = np.insert(self.keys, np.searchsorted(self.keys, new), new)
+        return self.closed
+
+    def certificate(self):
+        """:func:`otbench.transport.certificate.certify` of the last round's plan and potentials on the full
+        problem (``None`` before a round succeeded)."""
+        import scipy.sparse as sp
+
+        if self._flow is None:
+            return None
+        p = self.problem
+        r, c, f = self._flow
+        plan = sp.coo_array((f * p.total, (self.rows_in[r], c)), shape=(p.n, p.m))
+        u = np.full(p.n, -np.inf)  # (rows without mass: recomputed by the certificate's c-transform)
+        u[self.rows_in] = self._pots[0] * self.scale
+        return certify(p, plan, (u, self._pots[1] * self.scale))
