@@ -14,10 +14,12 @@ then, step after step, certifies the true W of each series (``docs/bound.md``):
 
 Each step's W is first bounded by the interval the last exact solve carries
 (:class:`otbench.bound.incremental.IncrementalCertificate`, which c-transforms
-only the rows that changed); a solve (any registered
-exact transport solver) happens only where that interval leaves the verdict
+only the rows that changed); a solve happens only where that interval leaves the verdict
 (``W <= bound`` or not) open or is wider than ``rtol`` of W (``team_rtol`` for
-the team's series, whose bound is far enough from W that 1 % tells it).
+the team's series, whose bound is far enough from W that 1 % tells it): by
+default re-solved from the carried plan support and potentials
+(:class:`otbench.bound.resolve.WarmSolve`, certified by the certificate module), with
+any registered exact transport solver where that leaves the gap open.
 """
 
 from __future__ import annotations
@@ -321,6 +323,18 @@ def _solve(problem, solver, carried, quick: bool = False, potentials: bool = Fal
     return res
 
 
+def _check_warm(warm, carry: str) -> bool:
+    """``warm`` resolved against ``carry`` (``None``: warm with the incremental carry), or an ``InputError``
+    for ``warm = True`` with the full carry (it carries no ``u``) or a ``warm`` that is not a bool."""
+    if warm is None:
+        return carry == "incremental"
+    if not isinstance(warm, bool):
+        raise InputError(f"warm must be True, False or None, got {warm!r}")
+    if warm and carry != "incremental":
+        raise InputError(f"warm needs carry = 'incremental' (both potentials carried), got carry = {carry!r}")
+    return warm
+
+
 def _warm_row(it, carried, lower, upper, tol, rtol, quick):
     """A step the carried interval left open, re-solved from the carried plan and potentials
     (:class:`otbench.bound.resolve.WarmSolve`); ``(w, lower, upper, decided, violation, solved, refined, done)``.
@@ -387,13 +401,18 @@ CARRIES = ("incremental", "full")
 
 def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, tol: float = 1e-9,
                    quick: bool = True, on_row=None, carry: str = "incremental",
-                   warm: bool = True) -> list[dict[str, Any]]:
+                   warm: bool | None = None) -> list[dict[str, Any]]:
     """Certify each item's W: the carried interval, a quick re-solve, or an exact solve, the first that decides.
 
-    1. The interval carried from the last solve (:class:`CarriedCertificate`).
-    2. ``quick`` and a solver with ``max_rounds`` (``emd-shortlist``): one round warm-started from the
-       carried plan (``refined``), whose certified interval is kept if it decides.
-    3. A full exact solve (``solved``).
+    1. The interval carried from the last solve (:class:`IncrementalCertificate`, or
+       :class:`CarriedCertificate` with ``carry = "full"``).
+    2. ``quick``: one round warm-started from the carried plan (``refined``), whose certified interval is
+       kept if it decides: with ``warm``, the first round of :class:`otbench.bound.resolve.WarmSolve`
+       (the carried support and potentials); else, for a solver with ``max_rounds`` (``emd-shortlist``),
+       its one-round solve (:data:`QUICK`).
+    3. An exact solve (``solved``): with ``warm``, the same rounds continued until the all-pairs check
+       finds no arc to add, taken where its certificate closes the gap to 1e-9; else (and where that gap
+       stays open) ``solver`` (with ``warm``, started from the carried potentials).
 
     A row's ``w`` is the solve's value where ``solved``, else the midpoint of
     the certified interval (within ``rtol`` of W, relative to ``w_upper``).
@@ -414,12 +433,13 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
         Called with each row once it is certified.
     carry : {"incremental", "full"}
         How the interval is carried between solves (:data:`CARRIES`).
-    warm : bool
+    warm : bool, optional
         Re-solve from the carried plan support and potentials (:func:`_warm_row`: the shortlist's rounds,
         POT's simplex started from the carried ``(u, v)``, every interval from
         :func:`otbench.transport.certificate.certify`), falling back to ``solver`` where its gap stays
-        open; ``False``: every re-solve by ``solver`` (``plan_init`` the carried plan). Needs
-        ``carry = "incremental"`` (the carry that holds both potentials).
+        open; ``False``: every re-solve by ``solver`` (``plan_init`` the carried plan). ``True`` needs
+        ``carry = "incremental"`` (the carry that holds both potentials); ``None`` (default): warm with it,
+        not with ``"full"``.
 
     Returns
     -------
@@ -429,8 +449,7 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
     from ..registry import get_solver
 
     check_choice("carry", carry, CARRIES)
-    if warm and carry != "incremental":
-        raise InputError(f"warm needs carry = 'incremental' (both potentials carried), got carry = {carry!r}")
+    warm = _check_warm(warm, carry)
 
     can_quick = quick and "max_rounds" in get_solver(solver).parameters
     carried, out = (IncrementalCertificate() if carry == "incremental" else CarriedCertificate()), []
@@ -533,7 +552,7 @@ class BoundTrace:
 
 def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-shortlist", rtol: float = 2e-3,
                 team_rtol: float = 1e-2, every: int = 1, progress=None, carry: str = "incremental",
-                warm: bool = True, **explore_kw) -> BoundTrace:
+                warm: bool | None = None, **explore_kw) -> BoundTrace:
     """Run ``scenario`` once and certify the true W beside each bound at every (``every``-th) step.
 
     Parameters
@@ -557,8 +576,9 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
         known once the exploration has run).
     carry : {"incremental", "full"}
         How intervals are carried between solves (:func:`certify_series`).
-    warm : bool
-        Re-solve from the carried plan and potentials (:func:`certify_series`; needs ``carry = "incremental"``).
+    warm : bool, optional
+        Re-solve from the carried plan and potentials (:func:`certify_series`; default: with
+        ``carry = "incremental"``).
     **explore_kw
         Passed to :func:`otbench.explore`.
 
@@ -577,8 +597,7 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     check_rtol("team_rtol", team_rtol)
     check_exact_solver(solver)
     check_choice("carry", carry, CARRIES)
-    if warm and carry != "incremental":
-        raise InputError(f"warm needs carry = 'incremental' (both potentials carried), got carry = {carry!r}")
+    warm = _check_warm(warm, carry)
     if explore_kw.get("w_ub_every", 1) != 1:
         raise InputError(f"w_ub_every must be 1 for a trace (W_UB at every step), got {explore_kw['w_ub_every']!r}")
     explore_kw["w_ub_every"] = 1

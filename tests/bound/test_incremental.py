@@ -65,7 +65,7 @@ def test_incremental_and_full_carry_give_the_same_verdicts_on_a_small_run():
     series = [(list(agent_series(rec, k, Y, sc.M, final=(result.T, final[k]))), 2e-3) for k in range(sc.n_agents)]
     series += [(list(team_series(rec, r, Y, sc.M)), 1e-2) for r in ("assumption1", "empirical")]
     for items, rtol in series:
-        inc = certify_series(items, rtol=rtol, carry="incremental")
+        inc = certify_series(items, rtol=rtol, carry="incremental", warm=False)  # (the same re-solves as "full")
         full = certify_series(items, rtol=rtol, carry="full")
         for a, b in zip(inc, full):
             assert (a["decided"], a["violation"]) == (b["decided"], b["violation"])

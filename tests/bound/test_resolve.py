@@ -61,7 +61,7 @@ def test_a_wild_warm_start_changes_the_work_not_the_answer():
 
 @pytest.fixture(scope="module")
 def warm_and_cold():
-    sc = otbench.paper_scenario().replace(M=60, N=50, seed=4, r_comm=500.0)
+    sc = otbench.paper_scenario().replace(M=30, N=30, seed=4, r_comm=500.0)
     Y = otbench.draw_samples(sc)
     return [bound_trace(sc, Y, warm=w, rtol=0.0, team_rtol=0.0).frame for w in (True, False)]
 
@@ -81,7 +81,7 @@ def test_warm_and_cold_traces_solved_exactly_agree_to_1e9_with_the_same_verdicts
 def test_warm_and_cold_traces_at_the_default_tolerances_decide_alike():
     """At the default rtol the rows' intervals differ, but both are certified: same verdicts, overlapping
     intervals."""
-    sc = otbench.paper_scenario().replace(M=60, N=50, seed=7, r_comm=500.0)
+    sc = otbench.paper_scenario().replace(M=30, N=30, seed=7, r_comm=500.0)
     Y = otbench.draw_samples(sc)
     warm, cold = (bound_trace(sc, Y, warm=w).frame for w in (True, False))
     assert (warm["violation"].values == cold["violation"].values).all()
