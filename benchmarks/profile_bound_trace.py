@@ -28,6 +28,7 @@ def main() -> None:
     ap.add_argument("lo", type=int)
     ap.add_argument("hi", type=int)
     ap.add_argument("--carry", choices=CARRIES, default="incremental")
+    ap.add_argument("--cold", action="store_true", help="re-solve with the registered solver (warm=False)")
     args = ap.parse_args()
     sc = preset("paper")
     Y = np.asarray(draw_samples(sc), float)
@@ -39,13 +40,16 @@ def main() -> None:
     else:
         items, rtol = team_series(rec, args.series, Y, sc.M, 1), 1e-2
     items = list(itertools.islice(items, args.lo, args.hi))
+    warm = False if args.cold else None
+    certify_series(items[:3], rtol=rtol, carry=args.carry, warm=warm)  # (the kernels loaded outside the profile)
     pr = cProfile.Profile()
     t0 = time.perf_counter()
     pr.enable()
-    rows = certify_series(items, rtol=rtol, carry=args.carry)
+    rows = certify_series(items, rtol=rtol, carry=args.carry, warm=warm)
     pr.disable()
-    print(args.series, args.lo, args.hi, args.carry, "seconds", round(time.perf_counter() - t0, 2),
-          "solved", sum(r["solved"] for r in rows), "refined", sum(r["refined"] for r in rows))
+    print(args.series, args.lo, args.hi, args.carry, "cold" if args.cold else "warm", "seconds",
+          round(time.perf_counter() - t0, 2), "solved", sum(r["solved"] for r in rows),
+          "refined", sum(r["refined"] for r in rows))
     pstats.Stats(pr).sort_stats("cumulative").print_stats(30)
 
 
