@@ -43,6 +43,7 @@ __all__ = [
     "last_bit_total_instances",
     "mixed_scale_instances",
     "tie_instances",
+    "shared_point_instances",
     "single_point_instances",
     "adversarial_transport_instances",
     "entropic_parameters",
@@ -753,6 +754,35 @@ def tie_instances(draw, *, max_points: int = 6):
     b = np.ones(m) if draw(st.booleans()) else _weights(draw, rng, m)
     a, b = _balanced(a, b, draw(st.sampled_from([1.0, float(n), 0.1])))
     return TransportInstance(_clip(x), a, _clip(y), b, "ties")
+
+
+@st.composite
+def shared_point_instances(draw, *, max_points: int = 8):
+    """W1 instances whose sides share points (a pixel grid read twice, as DOTmark's images): both drawn from
+    one small lattice (repeats within a side, zero masses, equal masses), optionally ``a == b`` on the same
+    points (W = 0), optionally the whole lattice moved by a huge offset (up to 1e9) or scaled."""
+    rng = _rng(draw)
+    L = draw(st.integers(1, 3))
+    pool = np.array([(i, j) for i in range(L + 1) for j in range(L + 1)], dtype=float)
+    n, m = _sizes(draw, max_points)
+    x = pool[rng.integers(0, len(pool), n)]
+    a = np.ones(n) if draw(st.booleans()) else _weights(draw, rng, n)
+    mode = draw(st.sampled_from(["random", "random", "same", "perturbed"]))
+    if mode == "same":
+        y, b = x.copy(), a.copy()
+    elif mode == "perturbed":
+        y, b = x.copy(), a * (1.0 + 0.5 * rng.random(n)) + (rng.random(n) < 0.3)
+    else:
+        y = pool[rng.integers(0, len(pool), m)]
+        b = np.ones(m) if draw(st.booleans()) else _weights(draw, rng, m)
+    off = draw(st.sampled_from([0.0, 0.0, 1e9, -3e6, 12345.5]))
+    scale = draw(st.sampled_from([1.0, 1.0, 0.25, 1e-6, 1e3]))
+    x, y = x * scale + off, y * scale + off
+    if mode == "same":
+        a = b = a * (draw(st.sampled_from([1.0, 7.3, 1e-6])) / a.sum())
+    else:
+        a, b = _balanced(a, b, draw(st.sampled_from([1.0, 7.3, 1e-6])))
+    return TransportInstance(_clip(x), a, _clip(y), b, "shared-points")
 
 
 @st.composite

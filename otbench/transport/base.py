@@ -158,7 +158,9 @@ class TransportSolver(Plugin):
 
     :meth:`solve` is the same for every solver: it checks the problem and the
     parameters, drops the points of zero mass (:class:`Support`), calls
-    :meth:`_solve` on what is left, and certifies the answer on the full
+    :meth:`_solve` on what is left (for a solver with a ``shared`` parameter
+    set and a metric cost, less the mass both measures hold at the same
+    points: :meth:`_solve_shared`), and certifies the answer on the full
     problem (:func:`otbench.transport.certificate.certify`), so that every
     solver's interval is proven the same way.
     """
@@ -216,9 +218,32 @@ class TransportSolver(Plugin):
         support = Support(problem)
         p = {**p, **{k: support.plan_in(p[k]) for k in self._plan_params if p.get(k) is not None},
              **{k: support.potentials_in(p[k]) for k in self._potential_params if p.get(k) is not None}}
-        answer = self._solve(support.problem, p, clock)
+        answer = self._solve_shared(support.problem, p, clock)
         cert = certify(problem, support.plan_out(answer.plan), support.potentials_out(answer.potentials))
         return finish(problem, self.name, clock, cert, answer, keep_plan=bool(p.get("keep_plan", True)))
+
+    def _solve_shared(self, problem: TransportProblem, p: dict[str, Any], clock: Clock) -> Answer:
+        """:meth:`_solve` on ``problem``, or with ``p["shared"]`` (a solver that takes it) and a metric cost
+        on ``problem`` less the mass ``a`` and ``b`` hold at the same points
+        (:class:`~otbench.transport.shared.SharedMass`), the answer lifted back to ``problem``'s indices.
+
+        A warm start (``plan_init``, ``potentials_init``) is in ``problem``'s indices: with one the problem is
+        solved whole."""
+        warm = any(p.get(k) is not None for k in (*self._plan_params, *self._potential_params))
+        if not p.get("shared") or problem.cost != "euclidean" or warm:
+            return self._solve(problem, p, clock)
+        from .shared import SharedMass
+
+        sh = SharedMass(problem)
+        if not sh.applies:
+            return self._solve(problem, p, clock)
+        answer = Answer(message="a == b point by point: no mass to move") if sh.problem is None else \
+            self._solve(sh.problem, p, clock)
+        n, m = sh.sizes()
+        info = {**(answer.info or {}), "shared": {"mass": sh.shared, "n": n, "m": m}}
+        return Answer(plan=sh.plan_out(answer.plan), potentials=sh.potentials_out(answer.potentials),
+                      status=answer.status, open_status=answer.open_status, message=answer.message,
+                      iterations=answer.iterations, info=info)
 
     def _solve(self, problem: TransportProblem, params: dict[str, Any], clock: Clock) -> Answer:  # pragma: no cover
         """Solve ``problem`` (every mass ``> 0``) with the merged, checked ``params``."""

@@ -12,7 +12,7 @@ from .base import DEFAULT_MEMORY_BYTES, TransportSolver, check_cost_taken, check
 from .problem import TransportProblem
 from .result import TransportResult
 
-__all__ = ["TransportSolver", "solve", "transport_solvers", "pick_exact", "DEFAULT_MEMORY_BYTES", "finish"]
+__all__ = ["TransportSolver", "solve", "transport_solvers", "pick_exact", "exact_choice", "DENSE_PAIRS", "DEFAULT_MEMORY_BYTES", "finish"]
 
 
 
@@ -37,12 +37,53 @@ def _instance(solver, params) -> TransportSolver:
     return obj
 
 
-def pick_exact(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY_BYTES) -> str:
-    """``"emd"`` when its dense matrices fit ``memory_bytes``, else ``"emd-shortlist"``."""
+#: Pairs (``n * m``, after the shared mass is removed) up to which "exact" solves densely: beyond it the
+#: shortlist with multilevel potentials was faster on the DOTmark images (at 64², 16.7 M pairs, W2²:
+#: 1.2-3 s against 14-35 s dense; W1 after the reduction, about 4 M pairs: level), and below it level or
+#: slower (32², 1 M pairs, W2²: 0.05-0.24 s against 0.23-0.34 s dense). benchmarks/bench_dotmark.py,
+#: results/transport/dotmark_real*.txt.
+DENSE_PAIRS = 2_000_000
+
+
+def exact_choice(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY_BYTES) -> tuple[str, dict]:
+    """The solver and the parameters of ``solve(problem, "exact")`` (the rule of :func:`pick_exact`)."""
     from ..registry import get_solver
 
-    ok, _ = get_solver("emd").fits(problem, memory_bytes)
-    return "emd" if ok else "emd-shortlist"
+    shared = problem.cost == "euclidean"
+    n, m = problem.n, problem.m
+    reduced = problem
+    if shared:
+        from .base import Support
+        from .shared import SharedMass
+
+        sh = SharedMass(Support(problem).problem)
+        shared = sh.applies
+        n, m = sh.sizes()
+        reduced = sh.problem if sh.applies else problem
+    extra = {"shared": True} if shared else {}
+    dense_ok = reduced is None or get_solver("emd").fits(reduced, memory_bytes)[0]
+    if n * m <= DENSE_PAIRS:
+        return ("emd", extra) if dense_ok else ("emd-shortlist", extra)
+    return "emd-shortlist", {**extra, "init": "multilevel"}
+
+
+def pick_exact(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY_BYTES) -> str:
+    """The exact solver ``solve(problem, "exact")`` runs, by a rule on the problem's size and cost.
+
+    1. W1 (``cost = "euclidean"``, a metric) where some point carries mass in both ``a`` and ``b``: the
+       solver gets ``shared = True`` (:class:`~otbench.transport.shared.SharedMass`: the common mass stays in
+       place, ``W1(a, b) = W1((a-b)+, (b-a)+)``; on a pixel grid about a quarter of the pairs); the sizes
+       below are the reduced problem's. W2² is never reduced (not a metric).
+    2. ``"emd"`` (dense network simplex) when ``n * m <= DENSE_PAIRS`` and its dense matrices fit
+       ``memory_bytes``;
+    3. else ``"emd-shortlist"`` with ``init = "multilevel"`` (potentials from coarser grids pick the first
+       arcs; the all-pairs dual check makes it exact), or with its default ``init`` where the problem is
+       small but the dense matrices do not fit ``memory_bytes``.
+
+    Every answer is certified on the problem given, whatever the rule picks
+    (:meth:`~otbench.transport.base.TransportSolver.solve`). :func:`exact_choice` gives the parameters too.
+    """
+    return exact_choice(problem, memory_bytes)[0]
 
 
 def solve(problem: TransportProblem, solver: str | TransportSolver = "exact", /, *,
@@ -53,9 +94,9 @@ def solve(problem: TransportProblem, solver: str | TransportSolver = "exact", /,
     ----------
     problem : TransportProblem
     solver : str or TransportSolver
-        A registered transport solver's name, or ``"exact"`` (default): ``"emd"``
-        when its dense cost matrix and plan fit ``memory_bytes``, else
-        ``"emd-shortlist"``.
+        A registered transport solver's name, or ``"exact"`` (default): the
+        rule of :func:`pick_exact` (``"emd"`` or ``"emd-shortlist"``, for W1
+        without the mass both measures hold at the same points).
     memory_bytes : float
         Memory budget for ``"exact"``'s choice.
     **params
@@ -75,7 +116,8 @@ def solve(problem: TransportProblem, solver: str | TransportSolver = "exact", /,
     """
     check_problem(problem)
     if solver == "exact":
-        solver = pick_exact(problem, memory_bytes)
+        solver, chosen = exact_choice(problem, memory_bytes)
+        params = {**chosen, **params}
     obj = _instance(solver, params)
     check_cost_taken(obj, problem)
     return obj.solve(problem, **params)

@@ -36,6 +36,8 @@ class Solver(TransportSolver):
         "max_iter": Param(100_000_000, "int", "network simplex iterations (POT's numItermax)", low=1, high=2**62),
         "potentials_init": Param(None, "value", "(u, v) to start the simplex from, in the problem's units"),
         "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
+        "shared": Param(False, "bool", "W1: solve without the mass a and b hold at the same points "
+                        "(otbench.transport.shared; the answer certified on the whole problem)"),
     }
     parameters = defaults(schema)
     description = "POT ot.emd (network simplex), dense cost matrix; certified by c-transformed duals"

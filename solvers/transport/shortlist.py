@@ -265,6 +265,8 @@ class Solver(TransportSolver):
         "cells": Param(None, "int", "coarse grid size of multiscale/multilevel (None: automatic)", low=1,
                        high=10_000, none=True),
         "warm_start": Param(True, "bool", "start each sparse solve from the previous potentials"),
+        "shared": Param(False, "bool", "W1: solve without the mass a and b hold at the same points "
+                        "(otbench.transport.shared; the answer certified on the whole problem)"),
     }
     parameters = defaults(schema)
     description = "POT ot.emd on a sparse kNN shortlist of arcs + all-pairs dual check (no dense matrix)"
