@@ -5,7 +5,9 @@ first ``--pairs`` standard pairs (``otbench.bench.transport.dotmark_files``:
 images 1001-1002, 1001-1003, ...) are solved, for each cost of ``--costs``, by
 
 * ``otbench``: the default exact solver, ``otbench.transport.solve(problem)``
-  (certified: the status must be ``optimal``), timed after one untimed solve
+  (certified: the status must be ``optimal``; the line names the solver, its
+  ``init`` and, for W1, the size left once the mass both images hold at the
+  same pixels is removed, ``otbench.transport.shared``), timed after one untimed solve
   of a 12 x 10 problem (numba's compilation and the caches' loading are not counted);
 * ``pot`` (at the resolutions of ``--pot-at``): POT's dense network simplex
   called directly on the same arrays, ``ot.emd2(a, b, M, numItermax=10**8)``
@@ -85,6 +87,11 @@ def _child(args) -> int:
         r = solve(p)
         out.update(seconds=time.perf_counter() - t0, solver=r.solver, status=r.status, value=r.value,
                    lower=r.lower, upper=r.upper, gap=(r.upper - r.lower) / abs(r.upper))
+        if r.info.get("init"):
+            out["init"] = r.info["init"]
+        if r.info.get("shared"):
+            out["reduced"] = f"{r.info['shared']['n']}x{r.info['shared']['m']}"
+
     else:
         import numpy as np
         import ot
@@ -118,7 +125,9 @@ def _run_one(folder, cls, res, pair, cost, who, timeout) -> dict:
 def _line(r: dict) -> str:
     if "seconds" not in r:
         return f"{r['class']:<17} {r['res']:>4} {r['cost']:<12} {r['who']:<8} {r['status']}"
-    extra = f"gap {r['gap']:.1e} [{r['solver']}]" if r["who"] == "otbench" else f"(ot.dist {r['dist_seconds']:.2f} s)"
+    how = "".join([f" init={r['init']}" if r.get("init") else "",
+                   f" shared mass removed: {r['reduced']}" if r.get("reduced") else ""])
+    extra = f"gap {r['gap']:.1e} [{r['solver']}]{how}" if r["who"] == "otbench" else f"(ot.dist {r['dist_seconds']:.2f} s)"
     return (f"{r['class']:<17} {r['res']:>4} {r['cost']:<12} {r['who']:<8} {r['pair']:<10} {r['n']:>6}x{r['m']:<6} "
             f"{r['status']:<8} W={r['value']:.12g} {r['seconds']:8.2f} s {r['rss_mb']:7.0f} MB "
             f"(+{r['rss_mb'] - r['rss_before_mb']:.0f}) {extra}")
