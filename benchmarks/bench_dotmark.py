@@ -4,7 +4,8 @@ For every class of ``--classes`` at every resolution of ``--resolutions``, the
 first ``--pairs`` standard pairs (``otbench.bench.transport.dotmark_files``:
 images 1001-1002, 1001-1003, ...) are solved, for each cost of ``--costs``, by
 
-* ``otbench``: the default exact solver, ``otbench.transport.solve(problem)``
+* ``otbench``: the default exact solver, ``otbench.transport.solve(problem)`` (or
+  ``solve(problem, SOLVER, **PARAMS)`` with ``--solver``, ``--params``)
   (certified: the status must be ``optimal``; the line names the solver, its
   ``init`` and, for W1, the size left once the mass both images hold at the
   same pixels is removed, ``otbench.transport.shared``), timed after one untimed solve
@@ -73,7 +74,8 @@ def _warm(p, solve) -> None:
 
 
 def _child(args) -> int:
-    folder, cls, res, pair, cost, who = args.child
+    folder, cls, res, pair, cost, who, solver, params = (*args.child, "exact", "{}")[:8]
+    params = json.loads(params)
     res, pair = int(res), int(pair)
     inst, p = _problem(folder, cls, res, pair, cost)
     out = {"class": cls, "res": res, "pair": "-".join(map(str, inst.params["pair"])), "cost": cost, "who": who,
@@ -81,10 +83,10 @@ def _child(args) -> int:
     if who == "otbench":
         from otbench.transport import solve
 
-        _warm(p, solve)
+        _warm(p, lambda q: solve(q, solver, **params))
         out["rss_before_mb"] = _rss_mb()
         t0 = time.perf_counter()
-        r = solve(p)
+        r = solve(p, solver, **params)
         out.update(seconds=time.perf_counter() - t0, solver=r.solver, status=r.status, value=r.value,
                    lower=r.lower, upper=r.upper, gap=(r.upper - r.lower) / abs(r.upper))
         if r.info.get("init"):
@@ -110,8 +112,8 @@ def _child(args) -> int:
     return 0
 
 
-def _run_one(folder, cls, res, pair, cost, who, timeout) -> dict:
-    cmd = [sys.executable, __file__, "--child", folder, cls, str(res), str(pair), cost, who]
+def _run_one(folder, cls, res, pair, cost, who, timeout, solver="exact", params="{}") -> dict:
+    cmd = [sys.executable, __file__, "--child", folder, cls, str(res), str(pair), cost, who, solver, params]
     try:
         cp = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env={**os.environ, **_ENV})
     except subprocess.TimeoutExpired:
@@ -142,7 +144,9 @@ def main(argv=None) -> int:
     ap.add_argument("--costs", default="euclidean", help="comma-separated: euclidean, sqeuclidean")
     ap.add_argument("--pot-at", default="64", help="resolutions where ot.emd2 runs too ('' for none)")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per solve before the child is killed")
-    ap.add_argument("--child", nargs=6, help=argparse.SUPPRESS)
+    ap.add_argument("--solver", default="exact", help="the otbench solver (default: the default exact choice)")
+    ap.add_argument("--params", default="{}", help="its parameters, JSON (e.g. '{\"shared\": true}')")
+    ap.add_argument("--child", nargs="+", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         return _child(args)
@@ -172,7 +176,7 @@ def main(argv=None) -> int:
             for cls in classes:
                 for pair in range(args.pairs):
                     for who in ("otbench", "pot") if res in pot_at else ("otbench",):
-                        r = _run_one(args.folder, cls, res, pair, cost, who, args.timeout)
+                        r = _run_one(args.folder, cls, res, pair, cost, who, args.timeout, args.solver, args.params)
                         rows.append(r)
                         print(_line(r), flush=True)
     _summary(rows)
