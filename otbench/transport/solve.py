@@ -37,11 +37,11 @@ def _instance(solver, params) -> TransportSolver:
     return obj
 
 
-#: Pairs (``n * m``, after the shared mass is removed) up to which "exact" solves densely: beyond it the
-#: shortlist with multilevel potentials was faster on the DOTmark images (at 64², 16.7 M pairs, W2²:
-#: 1.2-3 s against 14-35 s dense; W1 after the reduction, about 4 M pairs: level), and below it level or
-#: slower (32², 1 M pairs, W2²: 0.05-0.24 s against 0.23-0.34 s dense). benchmarks/bench_dotmark.py,
-#: results/transport/dotmark_real*.txt.
+#: Pairs (``n * m``, after the shared mass is removed) up to which "exact" solves densely. Beyond it the
+#: multilevel shortlist was the faster on DOTmark's images at 64² (benchmarks/bench_dotmark.py): W2², 2-16.7 M
+#: pairs, 0.99-8.4 s against ot.emd2's 1.9-106 s (results/transport/dotmark_real.txt); W1 after the
+#: reduction, about 4 M pairs, 1.8-9.9 s against dense emd's 2.6-26.4 s on the same reduced problems
+#: (results/transport/dotmark_real_rule_emd64.txt). Below it (32², 1 M pairs) dense emd stays.
 DENSE_PAIRS = 2_000_000
 
 
