@@ -30,12 +30,17 @@ def images(side: int, seed: int = 0, cost: str = "euclidean") -> TransportProble
 @SETTINGS
 @given(shared_point_instances())
 def test_the_reduced_solve_is_certified_exact_on_the_whole_problem(name, inst):
-    """With ``shared=True`` the interval holds the oracle's exact W1 of the given arrays, and closes on it."""
+    """With ``shared=True`` the interval holds the oracle's exact W1 of the given arrays, and closes on it
+    (for W = 0 with a point's mass split in two the certificate's summation bound leaves an upper bound of
+    rounding size, as for dense emd: it must be that small)."""
     p = inst.problem()
     w = exact_w(p.x, p.a, p.y, p.b, power=1)
     r = solve(p, name, shared=True)
     assert r.lower <= r.upper
     assert w.below(r.lower) and w.above(r.upper), (r.lower, r.upper, float(w.w))
+    if w.w == 0:
+        assert r.lower == 0 and r.upper <= 1e-12 * p.total * p.cost_scale, (r.lower, r.upper)
+        return
     assert r.status == "optimal" and w.relative_error(r.value) <= OPTIMAL_RTOL, (r.status, r.value, float(w.w))
 
 
