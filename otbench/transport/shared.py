@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
 from .problem import TransportProblem
 
 __all__ = ["SharedMass"]
@@ -58,7 +59,7 @@ class SharedMass:
 
     def __init__(self, problem: TransportProblem) -> None:
         if problem.cost != "euclidean":
-            raise ValueError(f"SharedMass: cost must be 'euclidean' (a metric), got {problem.cost!r}")
+            raise InputError(f"SharedMass: cost must be 'euclidean' (a metric), got {problem.cost!r}")
         self.full = problem
         pts, inv = np.unique(np.vstack([problem.x, problem.y]), axis=0, return_inverse=True)
         inv = inv.reshape(-1)

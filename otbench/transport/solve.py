@@ -46,7 +46,14 @@ DENSE_PAIRS = 2_000_000
 
 
 def exact_choice(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY_BYTES) -> tuple[str, dict]:
-    """The solver and the parameters of ``solve(problem, "exact")`` (the rule of :func:`pick_exact`)."""
+    """The solver and the parameters of ``solve(problem, "exact")`` (the rule of :func:`pick_exact`).
+
+    Returns
+    -------
+    (str, dict)
+        The registered solver's name and the parameters the rule sets (``shared``, ``init``); a caller's own
+        parameters override them.
+    """
     from ..registry import get_solver
 
     shared = problem.cost == "euclidean"
