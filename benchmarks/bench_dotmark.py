@@ -4,8 +4,11 @@ For every class of ``--classes`` at every resolution of ``--resolutions``, the
 first ``--pairs`` standard pairs (``otbench.bench.transport.dotmark_files``:
 images 1001-1002, 1001-1003, ...) are solved, for each cost of ``--costs``, by
 
-* ``otbench``: the default exact solver, ``otbench.transport.solve(problem)``
-  (certified: the status must be ``optimal``), timed after one untimed solve
+* ``otbench``: the default exact solver, ``otbench.transport.solve(problem)`` (or
+  ``solve(problem, SOLVER, **PARAMS)`` with ``--solver``, ``--params``)
+  (certified: the status must be ``optimal``; the line names the solver, its
+  ``init`` and, for W1, the size left once the mass both images hold at the
+  same pixels is removed, ``otbench.transport.shared``), timed after one untimed solve
   of a 12 x 10 problem (numba's compilation and the caches' loading are not counted);
 * ``pot`` (at the resolutions of ``--pot-at``): POT's dense network simplex
   called directly on the same arrays, ``ot.emd2(a, b, M, numItermax=10**8)``
@@ -71,7 +74,8 @@ def _warm(p, solve) -> None:
 
 
 def _child(args) -> int:
-    folder, cls, res, pair, cost, who = args.child
+    folder, cls, res, pair, cost, who, solver, params = (*args.child, "exact", "{}")[:8]
+    params = json.loads(params)
     res, pair = int(res), int(pair)
     inst, p = _problem(folder, cls, res, pair, cost)
     out = {"class": cls, "res": res, "pair": "-".join(map(str, inst.params["pair"])), "cost": cost, "who": who,
@@ -79,12 +83,17 @@ def _child(args) -> int:
     if who == "otbench":
         from otbench.transport import solve
 
-        _warm(p, solve)
+        _warm(p, lambda q: solve(q, solver, **params))
         out["rss_before_mb"] = _rss_mb()
         t0 = time.perf_counter()
-        r = solve(p)
+        r = solve(p, solver, **params)
         out.update(seconds=time.perf_counter() - t0, solver=r.solver, status=r.status, value=r.value,
                    lower=r.lower, upper=r.upper, gap=(r.upper - r.lower) / abs(r.upper))
+        if r.info.get("init"):
+            out["init"] = r.info["init"]
+        if r.info.get("shared"):
+            out["reduced"] = f"{r.info['shared']['n']}x{r.info['shared']['m']}"
+
     else:
         import numpy as np
         import ot
@@ -103,8 +112,8 @@ def _child(args) -> int:
     return 0
 
 
-def _run_one(folder, cls, res, pair, cost, who, timeout) -> dict:
-    cmd = [sys.executable, __file__, "--child", folder, cls, str(res), str(pair), cost, who]
+def _run_one(folder, cls, res, pair, cost, who, timeout, solver="exact", params="{}") -> dict:
+    cmd = [sys.executable, __file__, "--child", folder, cls, str(res), str(pair), cost, who, solver, params]
     try:
         cp = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env={**os.environ, **_ENV})
     except subprocess.TimeoutExpired:
@@ -118,7 +127,9 @@ def _run_one(folder, cls, res, pair, cost, who, timeout) -> dict:
 def _line(r: dict) -> str:
     if "seconds" not in r:
         return f"{r['class']:<17} {r['res']:>4} {r['cost']:<12} {r['who']:<8} {r['status']}"
-    extra = f"gap {r['gap']:.1e} [{r['solver']}]" if r["who"] == "otbench" else f"(ot.dist {r['dist_seconds']:.2f} s)"
+    how = "".join([f" init={r['init']}" if r.get("init") else "",
+                   f" shared mass removed: {r['reduced']}" if r.get("reduced") else ""])
+    extra = f"gap {r['gap']:.1e} [{r['solver']}]{how}" if r["who"] == "otbench" else f"(ot.dist {r['dist_seconds']:.2f} s)"
     return (f"{r['class']:<17} {r['res']:>4} {r['cost']:<12} {r['who']:<8} {r['pair']:<10} {r['n']:>6}x{r['m']:<6} "
             f"{r['status']:<8} W={r['value']:.12g} {r['seconds']:8.2f} s {r['rss_mb']:7.0f} MB "
             f"(+{r['rss_mb'] - r['rss_before_mb']:.0f}) {extra}")
@@ -133,7 +144,9 @@ def main(argv=None) -> int:
     ap.add_argument("--costs", default="euclidean", help="comma-separated: euclidean, sqeuclidean")
     ap.add_argument("--pot-at", default="64", help="resolutions where ot.emd2 runs too ('' for none)")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per solve before the child is killed")
-    ap.add_argument("--child", nargs=6, help=argparse.SUPPRESS)
+    ap.add_argument("--solver", default="exact", help="the otbench solver (default: the default exact choice)")
+    ap.add_argument("--params", default="{}", help="its parameters, JSON (e.g. '{\"shared\": true}')")
+    ap.add_argument("--child", nargs="+", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         return _child(args)
@@ -163,7 +176,7 @@ def main(argv=None) -> int:
             for cls in classes:
                 for pair in range(args.pairs):
                     for who in ("otbench", "pot") if res in pot_at else ("otbench",):
-                        r = _run_one(args.folder, cls, res, pair, cost, who, args.timeout)
+                        r = _run_one(args.folder, cls, res, pair, cost, who, args.timeout, args.solver, args.params)
                         rows.append(r)
                         print(_line(r), flush=True)
     _summary(rows)
