@@ -208,8 +208,8 @@ def _add_validate_bound(sub) -> None:
                    help="also the paper preset at N x M, e.g. 160x150 (the default); 0x0 for none")
     v.add_argument("--every", type=int, default=1, help="check every k-th step of each agent (default 1)")
     v.add_argument("--solver", default="exact",
-                   help="exact transport solver of each W (see `otbench solvers`); default exact: emd if the dense "
-                        "matrix fits, else emd-shortlist")
+                   help="exact transport solver of each W (see `otbench solvers`); default exact: dense emd up to 2e6 pairs (W1: "
+                        "after the mass both sides hold at the same points is set aside), else emd-shortlist")
     v.add_argument("--param", type=_solver_param, action="append", default=[], metavar="KEY=VALUE",
                    help="parameter of --solver, e.g. max_iter=1000000 (repeatable)")
     v.add_argument("--first-seed", type=int, default=0, help="seed of the first random instance")

@@ -86,8 +86,8 @@ def register(sub) -> None:
     w.add_argument("--cost", default="euclidean", metavar="{euclidean,sqeuclidean}",
                    help="the cost of a pair: euclidean (the value is W1, default) or sqeuclidean (W2^2, and W2)")
     w.add_argument("--solver", default="exact",
-                   help="transport solver (see `otbench solvers`); default exact: emd if the dense matrix fits, "
-                        "else emd-shortlist")
+                   help="transport solver (see `otbench solvers`); default exact: dense emd up to 2e6 pairs (W1: "
+                        "after the mass both sides hold at the same points is set aside), else emd-shortlist")
     w.add_argument("--param", type=_param, action="append", default=[], metavar="KEY=VALUE",
                    help="solver parameter, e.g. epsilon=0.01 (repeatable)")
     w.add_argument("--plan", type=Path, help="write the plan: .npz (scipy.sparse) or CSV rows i,j,mass")

@@ -60,7 +60,8 @@ class Solver(TransportSolver):
         # POT's potentials carry the rounding of every pivot (9e-12 of the cost scale on the 32² DOTmark pair,
         # W2²): solved again on the plan's support, in the problem's units, they are as exact as the costs
         rows, cols = np.nonzero(G)
-        u, v = plan_potentials(problem, rows, cols, np.asarray(log["u"], float) * s, np.asarray(log["v"], float) * s)
+        u, v = plan_potentials(problem, rows, cols, np.asarray(log["u"], float) * s, np.asarray(log["v"], float) * s,
+                               G[rows, cols])
         warning = log.get("warning")
         status = "failed" if warning is not None and int(log.get("result_code", 1)) != 1 else None
         if warning is not None and "iteration" in str(warning).lower():

@@ -166,9 +166,9 @@ def _rounds(q: TransportProblem, keys: np.ndarray, warm, par, clock, tol: float,
     later solves start from the previous one's when ``par["warm_start"]``.
     Stops when no new arc is violated, after ``max_rounds`` or
     ``time_limit``, or (``gap_stop``) when the certified relative gap is
-    below it. Returns a dict: ``G, u, v, log, rounds, added, times, keys``.
+    below it. Returns a dict: ``G, u, v, log, rounds, added, times, keys, closed`` (stopped by ``gap_stop``).
     """
-    rounds, added, times = 0, [], []
+    rounds, added, times, closed = 0, [], [], False
     while True:
         rounds += 1
         t0 = time.perf_counter()
@@ -189,10 +189,12 @@ def _rounds(q: TransportProblem, keys: np.ndarray, warm, par, clock, tol: float,
         # and in practice ~1e-3 of it: certify only when it may close
         stop = gap_stop if gap_stop is not None else OPTIMAL_RTOL / 2
         if -worst <= CERTIFY_RATIO * stop and _level_gap(q, G, v) <= stop:
+            closed = True
             break
         keys = np.insert(keys, np.searchsorted(keys, new), new)
         warm = (u, v) if par["warm_start"] else None
-    return {"G": G, "u": u, "v": v, "log": log, "rounds": rounds, "added": added, "times": times, "keys": keys}
+    return {"G": G, "u": u, "v": v, "log": log, "rounds": rounds, "added": added, "times": times, "keys": keys,
+            "closed": closed}
 
 
 class Solver(TransportSolver):
@@ -304,8 +306,8 @@ class Solver(TransportSolver):
         G = out["G"] * problem.total
         # POT's potentials carry the rounding of every pivot: solved again on the plan's support, in the
         # problem's units (exact for integer costs), they certify what the basis is worth
-        rows, cols, _ = as_coo_parts(G)
-        pots = plan_potentials(problem, rows, cols, out["u"] * problem.cost_scale, out["v"] * problem.cost_scale)
+        rows, cols, mass = as_coo_parts(G)
+        pots = plan_potentials(problem, rows, cols, out["u"] * problem.cost_scale, out["v"] * problem.cost_scale, mass)
         return Answer(plan=G, potentials=(None, pots[1]), status=status,
                       open_status=open_status, message=msg, iterations=out["rounds"], info=info)
 
@@ -315,6 +317,9 @@ def _outcome(out, par, clock) -> tuple[str | None, str, str]:
     warning, rounds, added = out["log"].get("warning"), out["rounds"], out["added"]
     if warning is not None:
         return ("timeout" if "iteration" in str(warning).lower() else "failed"), "approximate", str(warning)
+    if out.get("closed"):
+        return None, "approximate", (f"certified gap closed after {rounds} round(s), {added[-1]} violated arcs left "
+                                     "unadded")
     if added and added[-1] > 0:
         timed = par["time_limit"] is not None and clock.seconds() > float(par["time_limit"])
         why = f"time_limit = {par['time_limit']} s" if timed else f"max_rounds = {rounds}"

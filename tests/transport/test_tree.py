@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from otbench.transport.problem import TransportProblem, cost_between
+from otbench.transport import solve
 from otbench.transport.tree import support_potentials
 
 
@@ -69,3 +70,34 @@ def test_balance_components_undoes_drifted_offsets_of_a_degenerate_basis():
     assert abs(dual_value(p, ub, vb) - dual_value(p, u, v)) <= 1e-12
     after = certify(p, G, (ub, vb))
     assert after.upper - after.lower <= 1e-9 * after.lower
+
+
+def _clusters(n, rng):
+    c = rng.random((5, 2))
+    return c[rng.integers(0, 5, n)] + 0.02 * rng.standard_normal((n, 2))
+
+
+def test_shortlist_certifies_w1_between_clustered_clouds_where_balancing_loses_the_offsets():
+    """An assignment between two clustered clouds (W1): the shortlist's plan support has many components that
+    the balancing does not reconcile (relative gap 1e-5 with its potentials); the solver's own potentials are
+    kept and the answer is certified optimal."""
+    rng = np.random.default_rng(0)
+    p = TransportProblem(_clusters(1000, rng), np.ones(1000), _clusters(1000, rng), np.ones(1000))
+    r = solve(p, "emd-shortlist")
+    assert r.status == "optimal", (r.message, r.lower, r.upper)
+    assert abs(r.value - solve(p, "emd").value) <= 1e-9 * r.value
+
+
+def test_better_potentials_keeps_the_pair_with_the_larger_certified_bound():
+    """Of the optimal potentials and a copy with one component shifted, the optimal ones are returned, in
+    either order; a pair whose v is not finite loses."""
+    from otbench.transport.tree import better_potentials
+
+    rng = np.random.default_rng(1)
+    p = TransportProblem(rng.random((30, 2)), np.ones(30), rng.random((30, 2)), np.ones(30))
+    r = solve(p, "emd")
+    good = r.potentials
+    bad = (good[0] + 0.3, good[1] - np.where(np.arange(30) < 10, 0.5, 0.0))
+    assert better_potentials(p, bad, good) is good and better_potentials(p, good, bad) is good
+    nan = (good[0], np.full(30, np.nan))
+    assert better_potentials(p, nan, good) is good
