@@ -173,14 +173,15 @@ def plan_potentials(problem: TransportProblem, rows, cols, u0, v0, mass=None) ->
     from .result import OPTIMAL_RTOL
 
     rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
+    own = _bound(problem, v0)
     if mass is not None:
         cost = math.fsum((np.asarray(mass, float) * problem.pair_cost(rows, cols)).tolist())
-        if _bound(problem, v0) >= cost - 0.25 * OPTIMAL_RTOL * abs(cost):
+        if own >= cost - 0.25 * OPTIMAL_RTOL * abs(cost):
             return np.asarray(u0, float), np.asarray(v0, float)
     label = components(problem.n, problem.m, rows, cols)
     u, v = support_potentials(problem, rows, cols, u0, v0, label)
     u, v = balance_components(problem, rows, cols, u, v, label)
-    return better_potentials(problem, (u, v), (u0, v0))
+    return (u, v) if _bound(problem, v) >= own else (u0, v0)
 
 
 def _bound(problem: TransportProblem, v) -> float:
