@@ -654,9 +654,12 @@ def bound_trace_paper(root: Path = ROOT) -> str:
             ratio = f"median {g['ratio'].median():.3f} [{q[0]:.3f}, {q[1]:.3f}], max {g['ratio'].max():.3f}"
         lines.append(f"| {name} | {len(g)} | {solves} | {fails} | {excess} | {ratio} | {at_t} |")
     p = summary["params"]
+    manifest = json.loads((folder / "manifest.json").read_text())
+    commit = (f"`manifest.json`: commit {manifest['git_commit'][:7]}, dirty {manifest.get('git_dirty', '-')}"
+              if manifest.get("git_commit") else "its commit is the tree named in `run.log`, `manifest.json` records none")
     caption = (f"`{log.lstrip('# ').split(';', 1)[0]}` ({log.split(';', 1)[1].strip()}; solver `{p['solver']}`, "
-               f"rtol {p['rtol']}, team rtol {p['team_rtol']}; `results/bound_trace_paper/`: its commit is the tree named in "
-               f"`run.log`, `manifest.json` records none; written {json.loads((folder / 'manifest.json').read_text())['written_at'][:10]}):")
+               f"rtol {p['rtol']}, team rtol {p['team_rtol']}; `results/bound_trace_paper/`: {commit}; "
+               f"written {manifest['written_at'][:10]}):")
     return caption + "\n\n" + "\n".join(lines)
 
 

@@ -89,7 +89,7 @@ def defaults(schema: dict[str, Param]) -> dict[str, Any]:
     return {k: p.default for k, p in schema.items()}
 
 #: Distribution names where they differ from the module a requirement names.
-_DISTRIBUTIONS = {"ot": "POT", "sklearn": "scikit-learn"}
+_DISTRIBUTIONS = {"ot": "POT", "sklearn": "scikit-learn", "ott": "ott-jax"}
 
 
 class Plugin:
