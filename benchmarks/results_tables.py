@@ -666,7 +666,7 @@ def bound_trace_paper(root: Path = ROOT) -> str:
 def _trace_sweep(root: Path, name: str) -> tuple[dict, str]:
     import pandas as pd
 
-    from otbench.bound.trace import sweep_statistics
+    from otbench.bound.statistics import sweep_statistics
 
     folder = root / "results" / name
     stats = sweep_statistics(pd.read_parquet(folder / "results.parquet"))
@@ -680,7 +680,7 @@ def _trace_sweep(root: Path, name: str) -> tuple[dict, str]:
 def bound_trace_100(root: Path = ROOT) -> str:
     """Theorem 1 over 100 draws of the paper's map, from the two bound-trace sweeps' ``results.parquet``.
 
-    :func:`otbench.bound.trace.sweep_statistics` of each sweep: the literal series' failures (the every-100th-step
+    :func:`otbench.bound.statistics.sweep_statistics` of each sweep: the literal series' failures (the every-100th-step
     sweep's systematic sample on the grid alone, and every traced row of each), the largest excess and the
     team bound's tightness under both readings (the every-300th-step sweep).
     """
@@ -707,7 +707,7 @@ def bound_trace_100(root: Path = ROOT) -> str:
              f"| team bound / W, `empirical` | {team('empirical')} |",
              f"| team bound violations | {full['team_assumption1_violations'] + full['team_empirical_violations']} "
              "(consistency check: the bound is a feasible plan's cost) |"]
-    caption = (f"`otbench.bound.trace.sweep_statistics` (`python benchmarks/bound_trace_sweep_stats.py DIR/results.parquet`) "
+    caption = (f"`otbench.bound.statistics.sweep_statistics` (`python benchmarks/bound_trace_sweep_stats.py DIR/results.parquet`) "
                f"of `results/bound_trace_100_literal/results.parquet`, {lit_cmd}, and of "
                f"`results/bound_trace_100/results.parquet`, {full_cmd}:")
     return caption + "\n\n" + "\n".join(lines)

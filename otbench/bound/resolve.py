@@ -31,11 +31,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
+from .observer import verdict
 from ..transport.arcs import absent, initial_arcs
 from ..transport.certificate import certify, reduced_cost_violations
 from ..transport.problem import TransportProblem
 
-__all__ = ["WarmSolve"]
+__all__ = ["WarmSolve", "check_warm", "settled", "warm_row"]
 
 #: Largest number of arcs in the heavy points' full rows of the first shortlist (the shortlist solver's default).
 MAX_FULL_ARCS = 20_000_000
@@ -138,3 +140,64 @@ class WarmSolve:
         u = np.full(p.n, -np.inf)  # (rows without mass: recomputed by the certificate's c-transform)
         u[self.rows_in] = self._pots[0] * self.scale
         return certify(p, plan, (u, self._pots[1] * self.scale))
+
+
+def check_warm(warm, carry: str) -> bool:
+    """``warm`` resolved against ``carry`` (``None``: warm with the incremental carry), or an ``InputError``
+    for ``warm = True`` with the full carry (it carries no ``u``) or a ``warm`` that is not a bool."""
+    if warm is None:
+        return carry == "incremental"
+    if not isinstance(warm, bool):
+        raise InputError(f"warm must be True, False or None, got {warm!r}")
+    if warm and carry != "incremental":
+        raise InputError(f"warm needs carry = 'incremental' (both potentials carried), got carry = {carry!r}")
+    return warm
+
+
+def settled(lower, upper, bound, tol, rtol) -> tuple[bool, bool, bool]:
+    """``(done, decided, violation)``: done when the verdict is decided and the interval is narrow enough."""
+    decided, violation = verdict(lower, upper, bound, tol)
+    return decided and upper - lower <= rtol * abs(upper), decided, violation
+
+
+def warm_row(it, carried, lower, upper, tol, rtol, quick, quick_k: int):
+    """A step the carried interval left open, re-solved from the carried plan and potentials
+    (:class:`otbench.bound.resolve.WarmSolve`); ``(w, lower, upper, decided, violation, solved, refined, done)``.
+
+    ``quick``: one round (``quick_k`` nearest arcs a point) first; its certificate is taken if it settles the step (``refined``, as the one-round
+    re-solve); then rounds until the shortlist holds every violated pair, and ``solved`` where that
+    certificate closes the gap (:func:`~otbench.transport.result.gap_tolerance`), ``w`` the certified
+    plan's cost. ``done`` is false where it stays open: the caller solves it with the registered solver.
+    Every certificate's plan and potentials are carried.
+    """
+    from ..transport.result import gap_tolerance
+
+    prob = it.problem
+    keep = carried.rows < prob.n
+    ws = WarmSolve(prob, carried.rows[keep], carried.cols[keep], (carried.u, carried.v),
+                   k=quick_k if quick else 20)
+    decided, violation = verdict(lower, upper, it.bound, tol)
+    w, refined = 0.5 * (lower + upper), False
+    if quick:
+        ws.round()
+        cert = ws.certificate()
+        if cert is None:
+            return w, lower, upper, decided, violation, False, False, False
+        carried.keep(prob, cert.plan, cert.potentials)
+        refined, lower, upper = True, max(lower, cert.lower), min(upper, cert.upper)
+        done, decided, violation = settled(lower, upper, it.bound, tol, rtol)
+        w = 0.5 * (lower + upper)
+        if done:
+            return w, lower, upper, decided, violation, False, True, True
+    while not ws.round():
+        pass
+    cert = ws.certificate()
+    if not ws.ok or cert is None:
+        return w, lower, upper, decided, violation, False, refined, False
+    carried.keep(prob, cert.plan, cert.potentials)
+    if not (cert.lower <= cert.upper and cert.upper - cert.lower <= gap_tolerance(cert.lower)):
+        return w, lower, upper, decided, violation, False, refined, False
+    value = min(max(cert.cost, cert.lower), cert.upper)
+    lower, upper = max(lower, cert.lower), min(upper, cert.upper)
+    decided, violation = verdict(lower, upper, it.bound, tol)
+    return value, lower, upper, decided, violation, True, refined, True

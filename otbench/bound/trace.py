@@ -37,10 +37,11 @@ from ..transport.carry import CarriedCertificate
 from .incremental import IncrementalCertificate
 from ..transport.problem import TransportProblem
 from .observer import check_exact_solver, verdict
+from .resolve import check_warm, settled, warm_row
 from .team import TEAM_READINGS, team_bound, team_masses
 
 __all__ = ["Recorder", "BoundTrace", "bound_trace", "agent_series", "team_series", "team_bound_table",
-           "check_rtol", "certify_series", "sweep_statistics", "SERIES", "COLUMNS", "CARRIES"]
+           "check_rtol", "certify_series", "SERIES", "COLUMNS", "CARRIES"]
 
 #: Every series a trace can hold: the per-agent literal reading and the team's two.
 SERIES = ("literal",) + TEAM_READINGS
@@ -323,74 +324,12 @@ def _solve(problem, solver, carried, quick: bool = False, potentials: bool = Fal
     return res
 
 
-def _check_warm(warm, carry: str) -> bool:
-    """``warm`` resolved against ``carry`` (``None``: warm with the incremental carry), or an ``InputError``
-    for ``warm = True`` with the full carry (it carries no ``u``) or a ``warm`` that is not a bool."""
-    if warm is None:
-        return carry == "incremental"
-    if not isinstance(warm, bool):
-        raise InputError(f"warm must be True, False or None, got {warm!r}")
-    if warm and carry != "incremental":
-        raise InputError(f"warm needs carry = 'incremental' (both potentials carried), got carry = {carry!r}")
-    return warm
-
-
-def _warm_row(it, carried, lower, upper, tol, rtol, quick):
-    """A step the carried interval left open, re-solved from the carried plan and potentials
-    (:class:`otbench.bound.resolve.WarmSolve`); ``(w, lower, upper, decided, violation, solved, refined, done)``.
-
-    ``quick``: the first round's certificate is taken if it settles the step (``refined``, as the one-round
-    re-solve); then rounds until the shortlist holds every violated pair, and ``solved`` where that
-    certificate closes the gap (:func:`~otbench.transport.result.gap_tolerance`), ``w`` the certified
-    plan's cost. ``done`` is false where it stays open: the caller solves it with the registered solver.
-    Every certificate's plan and potentials are carried.
-    """
-    from ..transport.result import gap_tolerance
-    from .resolve import WarmSolve
-
-    prob = it.problem
-    keep = carried.rows < prob.n
-    ws = WarmSolve(prob, carried.rows[keep], carried.cols[keep], (carried.u, carried.v),
-                   k=QUICK["k"] if quick else 20)
-    decided, violation = verdict(lower, upper, it.bound, tol)
-    w, refined = 0.5 * (lower + upper), False
-    if quick:
-        ws.round()
-        cert = ws.certificate()
-        if cert is None:
-            return w, lower, upper, decided, violation, False, False, False
-        carried.keep(prob, cert.plan, cert.potentials)
-        refined, lower, upper = True, max(lower, cert.lower), min(upper, cert.upper)
-        done, decided, violation = _settled(lower, upper, it.bound, tol, rtol)
-        w = 0.5 * (lower + upper)
-        if done:
-            return w, lower, upper, decided, violation, False, True, True
-    while not ws.round():
-        pass
-    cert = ws.certificate()
-    if not ws.ok or cert is None:
-        return w, lower, upper, decided, violation, False, refined, False
-    carried.keep(prob, cert.plan, cert.potentials)
-    if not (cert.lower <= cert.upper and cert.upper - cert.lower <= gap_tolerance(cert.lower)):
-        return w, lower, upper, decided, violation, False, refined, False
-    value = min(max(cert.cost, cert.lower), cert.upper)
-    lower, upper = max(lower, cert.lower), min(upper, cert.upper)
-    decided, violation = verdict(lower, upper, it.bound, tol)
-    return value, lower, upper, decided, violation, True, refined, True
-
-
 def _row(it, w, lower, upper, decided, violation, solved, refined, seconds) -> dict[str, Any]:
     return {"step": it.step, "agent": it.agent, "reading": it.reading, "w": w, "w_lower": lower,
             "w_upper": upper, "bound": it.bound,
             "ratio": it.bound / w if w > 0 else (1.0 if it.bound == 0 else math.inf),
             "violation": violation, "decided": decided, "solved": solved, "refined": refined,
             "contact": it.contact, "routing": it.routing, "seconds": seconds}
-
-
-def _settled(lower, upper, bound, tol, rtol) -> tuple[bool, bool, bool]:
-    """``(done, decided, violation)``: done when the verdict is decided and the interval is narrow enough."""
-    decided, violation = verdict(lower, upper, bound, tol)
-    return decided and upper - lower <= rtol * abs(upper), decided, violation
 
 
 #: How the interval is carried from one step to the next: ``"incremental"`` (:class:`IncrementalCertificate`:
@@ -434,7 +373,7 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
     carry : {"incremental", "full"}
         How the interval is carried between solves (:data:`CARRIES`).
     warm : bool, optional
-        Re-solve from the carried plan support and potentials (:func:`_warm_row`: the shortlist's rounds,
+        Re-solve from the carried plan support and potentials (:func:`~otbench.bound.resolve.warm_row`: the shortlist's rounds,
         POT's simplex started from the carried ``(u, v)``, every interval from
         :func:`otbench.transport.certificate.certify`), falling back to ``solver`` where its gap stays
         open; ``False``: every re-solve by ``solver`` (``plan_init`` the carried plan). ``True`` needs
@@ -449,22 +388,22 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
     from ..registry import get_solver
 
     check_choice("carry", carry, CARRIES)
-    warm = _check_warm(warm, carry)
+    warm = check_warm(warm, carry)
 
     can_quick = quick and "max_rounds" in get_solver(solver).parameters
     carried, out = (IncrementalCertificate() if carry == "incremental" else CarriedCertificate()), []
     for it in items:
         t0 = time.perf_counter()
         lower, upper = carried.interval(it.problem)
-        done, decided, violation = _settled(lower, upper, it.bound, tol, rtol)
+        done, decided, violation = settled(lower, upper, it.bound, tol, rtol)
         w, solved, refined = 0.5 * (lower + upper), False, False
         if not done and warm and carried.ready:
-            w, lower, upper, decided, violation, solved, refined, done = _warm_row(
-                it, carried, lower, upper, tol, rtol, quick)
+            w, lower, upper, decided, violation, solved, refined, done = warm_row(
+                it, carried, lower, upper, tol, rtol, quick, QUICK['k'])
         if not done and can_quick and carried.ready and not warm:
             res = _solve(it.problem, solver, carried, quick=True)
             refined, lower, upper = True, max(lower, res.lower), min(upper, res.upper)
-            done, decided, violation = _settled(lower, upper, it.bound, tol, rtol)
+            done, decided, violation = settled(lower, upper, it.bound, tol, rtol)
             w = 0.5 * (lower + upper)
         if not done:
             res = _solve(it.problem, solver, carried, potentials=warm and carried.ready)
@@ -597,7 +536,7 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     check_rtol("team_rtol", team_rtol)
     check_exact_solver(solver)
     check_choice("carry", carry, CARRIES)
-    warm = _check_warm(warm, carry)
+    warm = check_warm(warm, carry)
     if explore_kw.get("w_ub_every", 1) != 1:
         raise InputError(f"w_ub_every must be 1 for a trace (W_UB at every step), got {explore_kw['w_ub_every']!r}")
     explore_kw["w_ub_every"] = 1
@@ -628,54 +567,3 @@ def bound_trace(scenario, samples=None, *, series=SERIES, solver: str = "emd-sho
     frame = pd.DataFrame(rows, columns=list(COLUMNS))
     return BoundTrace(frame, seconds, {"solver": solver, "rtol": rtol, "team_rtol": team_rtol, "every": every,
                                        "series": list(series), "warm": warm})
-
-
-def _share(num: float, den: float) -> float:
-    return float(num) / float(den) if den else math.nan
-
-
-def sweep_statistics(runs) -> dict[str, Any]:
-    """Theorem 1 over a ``bound-trace`` sweep: its results table (``otbench sweep summarize``) in figures.
-
-    Parameters
-    ----------
-    runs : pandas.DataFrame
-        ``results.parquet`` of a bound-trace sweep (one row per task).
-
-    Returns
-    -------
-    dict
-        ``runs`` (done), ``failed``; ``runs_failing`` (some agent's literal W above its W_UB, certified)
-        and ``agents_failing`` (how many runs had 1, 2, ... failing agents); ``literal_rows`` /
-        ``literal_violations`` / ``literal_share`` over every traced row (each series' added last rows
-        included, so the end of a run weighs more), and where the rows hold them the systematic sample
-        on the grid alone (``grid_rows``, ``grid_violations``, ``grid_share``, and the per-run share's
-        ``grid_share_median``/``_min``/``_max``); ``largest_excess`` (W - W_UB); per team reading that
-        was traced, ``team_<reading>_median`` (the median over runs of each run's median bound / W),
-        ``_min``/``_max`` of those medians, ``_largest`` (any row) and ``_violations`` (a consistency
-        check: the team bound is a feasible plan's cost).
-    """
-    d = runs[runs["status"] == "done"]
-    out: dict[str, Any] = {"runs": int(len(d)), "failed": int((runs["status"] != "done").sum()),
-                           "runs_failing": int((d["literal_violations"] > 0).sum()),
-                           "agents_failing": {int(k): int(v) for k, v in
-                                              d["literal_agents_failing"].value_counts().sort_index().items()},
-                           "literal_rows": int(d["literal_steps"].sum()),
-                           "literal_violations": int(d["literal_violations"].sum())}
-    out["literal_share"] = _share(out["literal_violations"], out["literal_rows"])
-    if "literal_grid_steps" in d:
-        per_run = d["literal_grid_violations"] / d["literal_grid_steps"]
-        out.update({"grid_rows": int(d["literal_grid_steps"].sum()),
-                    "grid_violations": int(d["literal_grid_violations"].sum()),
-                    "grid_share_median": float(per_run.median()), "grid_share_min": float(per_run.min()),
-                    "grid_share_max": float(per_run.max())})
-        out["grid_share"] = _share(out["grid_violations"], out["grid_rows"])
-    out["largest_excess"] = float(d["literal_max_excess"].max())
-    for reading in TEAM_READINGS:
-        med = d[f"team_{reading}_ratio_median"].dropna()
-        if len(med):
-            out.update({f"team_{reading}_median": float(med.median()), f"team_{reading}_min": float(med.min()),
-                        f"team_{reading}_max": float(med.max()),
-                        f"team_{reading}_largest": float(d[f"team_{reading}_ratio_max"].max()),
-                        f"team_{reading}_violations": int(d[f"team_{reading}_violations"].dropna().sum())})
-    return out

@@ -132,10 +132,10 @@ def _bound_trace_row(sc, params: Mapping[str, Any], index: int) -> dict:
 
 
 def _trace_tail(rows) -> str:
-    """The bound-trace cells of :func:`summary_markdown`, from :func:`otbench.bound.trace.sweep_statistics`."""
+    """The bound-trace cells of :func:`summary_markdown`, from :func:`otbench.bound.statistics.sweep_statistics`."""
     import pandas as pd
 
-    from ..bound.trace import sweep_statistics
+    from ..bound.statistics import sweep_statistics
 
     if not rows:
         return " - | - | - | - |"

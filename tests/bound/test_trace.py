@@ -167,7 +167,7 @@ def test_sweep_statistics_counts_runs_rows_and_the_grid_sample():
     """sweep_statistics sums the literal rows, takes the grid share apart and skips team readings not traced."""
     import pandas as pd
 
-    from otbench.bound.trace import sweep_statistics
+    from otbench.bound.statistics import sweep_statistics
 
     nan = float("nan")
     runs = pd.DataFrame({
