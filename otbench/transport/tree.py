@@ -27,7 +27,7 @@ import numpy as np
 
 from .problem import TransportProblem
 
-__all__ = ["plan_potentials", "better_potentials", "support_potentials", "balance_components", "components"]
+__all__ = ["plan_potentials", "certified_bound", "support_potentials", "balance_components", "components"]
 
 #: Rounds of "find the violated pairs, shift the components" in :func:`balance_components`.
 BALANCE_ROUNDS = 8
@@ -166,14 +166,14 @@ def plan_potentials(problem: TransportProblem, rows, cols, u0, v0, mass=None) ->
     (usual for W1, where their drift is a small fraction of W); the rebuild is for the rest.
 
     Of these and ``(u0, v0)``, the pair whose ``v``, made feasible by c-transforms, has the larger certified dual
-    value (:func:`better_potentials`): where the balancing cannot reconcile many components (an assignment
+    value (:func:`certified_bound`): where the balancing cannot reconcile many components (an assignment
     between clustered clouds, W1: a relative gap of 3.4e-5 against 2.6e-12 from the solver's own), the solver's
     potentials are kept.
     """
     from .result import OPTIMAL_RTOL
 
     rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
-    own = _bound(problem, v0)
+    own = certified_bound(problem, v0)
     if mass is not None:
         cost = math.fsum((np.asarray(mass, float) * problem.pair_cost(rows, cols)).tolist())
         if own >= cost - 0.25 * OPTIMAL_RTOL * abs(cost):
@@ -181,10 +181,10 @@ def plan_potentials(problem: TransportProblem, rows, cols, u0, v0, mass=None) ->
     label = components(problem.n, problem.m, rows, cols)
     u, v = support_potentials(problem, rows, cols, u0, v0, label)
     u, v = balance_components(problem, rows, cols, u, v, label)
-    return (u, v) if _bound(problem, v) >= own else (u0, v0)
+    return (u, v) if certified_bound(problem, v) >= own else (u0, v0)
 
 
-def _bound(problem: TransportProblem, v) -> float:
+def certified_bound(problem: TransportProblem, v) -> float:
     """The certified dual value of ``v`` made exactly feasible by c-transforms (``-inf`` where ``v`` is missing
     or not finite on a point with mass)."""
     from .certificate import dual_value, feasible_potentials
@@ -192,14 +192,3 @@ def _bound(problem: TransportProblem, v) -> float:
     if v is None or not np.all(np.isfinite(np.asarray(v, float)[problem.b > 0])):
         return -math.inf
     return dual_value(problem, *feasible_potentials(problem, v=np.asarray(v, float)))
-
-
-def better_potentials(problem: TransportProblem, first, second) -> tuple[np.ndarray, np.ndarray]:
-    """Of two potential pairs, the one whose ``v`` gives the larger certified lower bound (``first`` on ties).
-
-    The bound is the certificate's own: ``v`` made exactly feasible by c-transforms
-    (:func:`~otbench.transport.certificate.feasible_potentials`) and its dual value
-    (:func:`~otbench.transport.certificate.dual_value`); a pair whose ``v`` is missing or not finite on the
-    points with mass loses.
-    """
-    return first if _bound(problem, first[1]) >= _bound(problem, second[1]) else second

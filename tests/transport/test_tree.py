@@ -88,16 +88,15 @@ def test_shortlist_certifies_w1_between_clustered_clouds_where_balancing_loses_t
     assert abs(r.value - solve(p, "emd").value) <= 1e-9 * r.value
 
 
-def test_better_potentials_keeps_the_pair_with_the_larger_certified_bound():
-    """Of the optimal potentials and a copy with one component shifted, the optimal ones are returned, in
-    either order; a pair whose v is not finite loses."""
-    from otbench.transport.tree import better_potentials
+def test_certified_bound_ranks_the_optimal_potentials_above_shifted_ones():
+    """The bound plan_potentials chooses by: the optimal potentials' is above a copy with one component
+    shifted, and a v that is not finite on a point with mass gives -inf."""
+    from otbench.transport.tree import certified_bound
 
     rng = np.random.default_rng(1)
     p = TransportProblem(rng.random((30, 2)), np.ones(30), rng.random((30, 2)), np.ones(30))
     r = solve(p, "emd")
-    good = r.potentials
-    bad = (good[0] + 0.3, good[1] - np.where(np.arange(30) < 10, 0.5, 0.0))
-    assert better_potentials(p, bad, good) is good and better_potentials(p, good, bad) is good
-    nan = (good[0], np.full(30, np.nan))
-    assert better_potentials(p, nan, good) is good
+    good = r.potentials[1]
+    bad = good - np.where(np.arange(30) < 10, 0.5, 0.0)
+    assert certified_bound(p, good) > certified_bound(p, bad)
+    assert certified_bound(p, np.full(30, np.nan)) == -np.inf
