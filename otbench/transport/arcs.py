@@ -14,7 +14,7 @@ from .certificate import northwest_corner
 from .coarse import multiscale_arcs
 from .problem import TransportProblem
 
-__all__ = ["sorted_unique", "knn_arcs", "initial_arcs", "base_arcs", "absent"]
+__all__ = ["sorted_unique", "knn_arcs", "initial_arcs", "base_arcs", "absent", "sparse_emd", "warm_sparse_entry"]
 
 
 def sorted_unique(keys: np.ndarray) -> np.ndarray:
@@ -83,3 +83,37 @@ def absent(keys: np.ndarray, candidates: np.ndarray) -> np.ndarray:
         return sorted_unique(candidates)
     at = np.minimum(np.searchsorted(keys, candidates), len(keys) - 1)
     return sorted_unique(candidates[keys[at] != candidates])
+
+
+def sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int, warm=None):
+    """``ot.emd`` on the arcs ``keys`` (a ``scipy.sparse`` cost); with ``warm = (u, v)`` POT's sparse network
+    simplex starts from a spanning tree of the arcs of smallest reduced cost under ``(u, v)`` (POT's
+    ``alpha_init``/``beta_init``, which ``ot.emd`` does not pass on for a sparse cost in POT 0.9.7)."""
+    import scipy.sparse as sp
+
+    i, j = np.divmod(keys, p.m)
+    cost = p.pair_cost(i, j)
+    cost = np.maximum(cost, np.finfo(float).tiny)  # an explicit zero would drop the arc
+    emd_c_sparse, check_result = warm_sparse_entry() if warm is not None else (None, None)
+    if emd_c_sparse is None:
+        import ot
+
+        C = sp.coo_array((cost, (i, j)), shape=(p.n, p.m))
+        G, log = ot.emd(p.a, p.b, C, numItermax=max_iter, log=True, check_marginals=False, center_dual=False)
+        return G, np.asarray(log["u"], float), np.asarray(log["v"], float), log
+    b = p.b * (p.a.sum() / p.b.sum())  # as ot.emd rescales
+    fs, ft, fv, c, u, v, code = emd_c_sparse(p.a, b, i.astype(np.uint64), j.astype(np.uint64), cost, max_iter,
+                                             *(np.ascontiguousarray(w, dtype=np.float64) for w in warm))
+    G = sp.coo_array((np.asarray(fv, float), (np.asarray(fs, np.int64), np.asarray(ft, np.int64))), shape=(p.n, p.m))
+    log = {"cost": c, "u": u, "v": v, "warning": check_result(code), "result_code": code}
+    return G, np.asarray(u, float), np.asarray(v, float), log
+
+
+def warm_sparse_entry():
+    """POT's sparse network simplex with a dual warm start, ``(emd_c_sparse, check_result)``, or
+    ``(None, None)`` where this POT's ``emd_c_sparse`` takes no ``alpha_init``/``beta_init``."""
+    try:
+        from ot.lp.emd_wrap import check_result, emd_c_sparse
+    except ImportError:
+        return None, None
+    return (emd_c_sparse, check_result) if "alpha_init" in (emd_c_sparse.__doc__ or "") else (None, None)

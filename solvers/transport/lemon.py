@@ -35,7 +35,7 @@ import numpy as np
 
 from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
-from otbench.transport.arcs import base_arcs, initial_arcs, sorted_unique
+from otbench.transport.arcs import base_arcs, initial_arcs, sorted_unique, sparse_emd
 from otbench.transport.problem import COSTS
 from otbench.transport.result import OPTIMAL_RTOL
 
@@ -50,6 +50,8 @@ BYTES_PER_PAIR = 190
 #: Cost scaling's bound on supplies: 2**60 made ``lmcf_cost_scaling`` run for minutes on 200 x 200 where
 #: 2**56 took 0.03 s (measured); 2**48 keeps a wide margin.
 COST_SCALING_MASS_BITS = 48
+#: Network simplex iterations of the polish: ``ot.emd``'s default ``numItermax``.
+POLISH_MAX_ITER = 100_000
 #: LEMON indexes arcs by a 32-bit ``int``.
 MAX_ARCS = 2**31 - 1
 
@@ -417,24 +419,18 @@ class Shortlist(TransportSolver):
 
 
 def _polish_on_arcs(problem, keys: np.ndarray):
-    """POT's float network simplex ``ot.emd`` on the real costs of the arcs ``keys`` (a ``scipy.sparse`` cost,
-    solved at cost scale 1 and total 1): ``(plan, (u, v), warning)`` in the problem's units.
+    """POT's float network simplex on the real costs of the arcs ``keys``
+    (:func:`otbench.transport.arcs.sparse_emd`, cold, at cost scale 1 and total 1, POT's default iteration
+    limit as the dense polish): ``(plan, (u, v), warning)`` in the problem's units.
 
     Where the quantisation's a priori error exceeds the tolerance of the plan's cost (W near 0, e.g. equal
     measures whose masses do not split evenly into ``2**mass_bits`` units), LEMON's integer plan moves a unit
     of mass here and there; the float simplex on the same arcs does not. The certificate decides either way.
     """
-    import ot
     import scipy.sparse as sp
 
     sub = problem.normalized()
-    i, j = np.divmod(keys, sub.m)
-    cost = np.maximum(sub.pair_cost(i, j), np.finfo(float).tiny)  # an explicit zero would drop the arc
-    C = sp.coo_array((cost, (i, j)), shape=(sub.n, sub.m))
-    G, log = ot.emd(sub.a, sub.b, C, log=True, check_marginals=False, center_dual=False)
-    G = sp.coo_array(G) * problem.total
-    u, v = (np.asarray(log[k], float) * problem.cost_scale for k in ("u", "v"))
-    return G, (u, v), log.get("warning")
-
+    G, u, v, log = sparse_emd(sub, keys, POLISH_MAX_ITER)
+    return sp.coo_array(G) * problem.total, (u * problem.cost_scale, v * problem.cost_scale), log.get("warning")
 
 SOLVERS = [Simplex, CostScaling, Shortlist]

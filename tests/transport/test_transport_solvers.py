@@ -297,13 +297,14 @@ def test_multilevel_level_targets_shrink_by_four_to_the_coarsest():
 def test_shortlist_warm_start_reaches_the_cold_optimum():
     """POT's sparse simplex here takes warm-start potentials (else warm_start would silently run cold), and a solve
     warm-started from rough potentials reaches the cold solve's optimal cost on the same arcs."""
-    module = _shortlist_module()
-    assert module._warm_entry()[0] is not None
+    from otbench.transport.arcs import initial_arcs, sparse_emd, warm_sparse_entry
+
+    assert warm_sparse_entry()[0] is not None
     p = _far_heavy_duplicates(np.random.default_rng(5), 30, 200).normalized()
-    keys = module.initial_arcs(p, 4, 10_000)
-    G0, u, v, log0 = module._sparse_emd(p, keys, 10**9)
+    keys = initial_arcs(p, 4, 10_000)
+    G0, u, v, log0 = sparse_emd(p, keys, 10**9)
     rng = np.random.default_rng(6)
-    G1, _, _, log1 = module._sparse_emd(p, keys, 10**9, warm=(u + rng.normal(0, 0.1, p.n), v))
+    G1, _, _, log1 = sparse_emd(p, keys, 10**9, warm=(u + rng.normal(0, 0.1, p.n), v))
     assert log0["warning"] is None and log1["warning"] is None
     assert abs(log1["cost"] - log0["cost"]) <= 1e-12 * log0["cost"]
     np.testing.assert_allclose(G1.sum(axis=1), p.a, atol=1e-12)
