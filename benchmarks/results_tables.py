@@ -14,6 +14,8 @@ re-makes every block from the committed files and fails on any difference::
     python benchmarks/results_tables.py entropic       # docs/transport.md, from results/transport/bench_entropic.txt
     python benchmarks/results_tables.py dotmark        # docs/transport-families.md, results/transport/dotmark_real*.txt
     python benchmarks/results_tables.py dotmark128     # docs/transport-families.md, results/transport/dotmark_real_128.txt
+    python benchmarks/results_tables.py dotmark_grid   # docs/transport-families.md, results/transport/dotmark_grid_flow.txt
+    python benchmarks/results_tables.py dotmark_grid_large  # docs/transport-families.md, .../dotmark_grid_flow_large.txt
     python benchmarks/results_tables.py paper_seeds    # docs/results-engine.md, from results/paper_seeds.csv
     python benchmarks/results_tables.py steplp         # docs/results-engine.md, from results/bench/steplp/steplp.parquet
     python benchmarks/results_tables.py validate_bound # docs/results-engine.md, from results/bound_*/ (bound.csv, settings.json)
@@ -368,7 +370,16 @@ def dotmark(root: Path = ROOT) -> str:
     where it did not, the median (and range) of its time and its largest peak RSS, and the median (and range)
     over the pairs of POT's ``ot.emd2``'s time over its time, where the file has both.
     """
-    rows, heads = _dotmark_file(root / "results" / "transport" / "dotmark_real.txt")
+    return _dotmark_summary(root, "dotmark_real.txt")
+
+
+def dotmark_grid(root: Path = ROOT) -> str:
+    """The same summary for W2² with the default exact solver's ``grid-flow`` rule (``results/transport/dotmark_grid_flow.txt``)."""
+    return _dotmark_summary(root, "dotmark_grid_flow.txt")
+
+
+def _dotmark_summary(root: Path, name: str) -> str:
+    rows, heads = _dotmark_file(root / "results" / "transport" / name)
     lines = ["| resolution, cost | class pairs | certified optimal | not certified: gap (class) | default solver: time "
              "median (min–max) | largest peak RSS | `ot.emd2` time / default's, median (min–max) |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
@@ -384,7 +395,7 @@ def dotmark(root: Path = ROOT) -> str:
         lines.append(f"| {res}², {_cost(cost)} | {len(ours)} | {sum(r['status'] == 'optimal' for r in ours)} | "
                      f"{', '.join(bad) or 'none'} | {solvers} {_secs(_median(times))} ({_secs(min(times))}–{_secs(max(times))}) | "
                      f"{max(r['rss'] for r in ours)} MB | {ratio} |")
-    caption = (f"From {_heads_md('results/transport/dotmark_real.txt', heads)} (pair 1001-1002 of every class, one "
+    caption = (f"From {_heads_md('results/transport/' + name, heads)} (pair 1001-1002 of every class, one "
                "solve per child process, single-threaded, on this project's 2-core machine shared with other jobs: "
                "times are rough; the medians are over the file's lines; the file records no commit):")
     return caption + "\n\n" + "\n".join(lines)
@@ -392,14 +403,23 @@ def dotmark(root: Path = ROOT) -> str:
 
 def dotmark128(root: Path = ROOT) -> str:
     """The 128² real DOTmark solves of ``docs/transport-families.md``, one row per solve, from ``dotmark_real_128.txt``."""
-    rows, heads = _dotmark_file(root / "results" / "transport" / "dotmark_real_128.txt")
+    return _dotmark_rows(root, "dotmark_real_128.txt")
+
+
+def dotmark_grid_large(root: Path = ROOT) -> str:
+    """The 128² and 256² W2² solves by ``grid-flow``, one row per solve, from ``dotmark_grid_flow_large.txt``."""
+    return _dotmark_rows(root, "dotmark_grid_flow_large.txt")
+
+
+def _dotmark_rows(root: Path, name: str) -> str:
+    rows, heads = _dotmark_file(root / "results" / "transport" / name)
     lines = ["| class | cost | n × m | status (relative gap) | solver | time | peak RSS |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         gap = f"{r['gap']:.1e}".replace("e-0", "e-")
         lines.append(f"| {r['class']} | {_cost(r['cost'])} | {r['n']} × {r['m']} | {r['status']} ({gap}) | "
                      f"`{r['solver']}` | {_secs(r['seconds'])} | {r['rss']} MB |")
-    caption = (f"From {_heads_md('results/transport/dotmark_real_128.txt', heads)} (pair 1001-1002, one solve per "
+    caption = (f"From {_heads_md('results/transport/' + name, heads)} (pair 1001-1002, one solve per "
                "child process, single-threaded, on the same shared 2-core machine: times are rough; no commit recorded):")
     return caption + "\n\n" + "\n".join(lines)
 
@@ -1008,6 +1028,7 @@ def transport_multiscale(root: Path = ROOT) -> str:
 
 TABLES = {"startup": startup, "rcomm": rcomm, "engine_ab": engine_ab, "planner": planner, "scale": scale,
           "transport": transport, "entropic": entropic, "dotmark": dotmark, "dotmark128": dotmark128,
+          "dotmark_grid": dotmark_grid, "dotmark_grid_large": dotmark_grid_large,
           "paper_seeds": paper_seeds, "steplp": steplp, "validate_bound": validate_bound,
           "bound_trace_paper": bound_trace_paper, "bound_trace_100": bound_trace_100,
           "compare_full": compare_full, "compare_full_paired": compare_full_paired,

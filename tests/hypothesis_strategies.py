@@ -858,3 +858,38 @@ def assignment_instances(*, max_points: int = 6) -> st.SearchStrategy[TransportI
     and every other family cut to a square with uniform masses."""
     return st.one_of(with_costs(near_duplicate_instances(max_points=max_points)),
                      adversarial_transport_instances(max_points=max_points).map(_uniform_square))
+
+
+@st.composite
+def lattice_problems(draw, *, max_side: int = 9):
+    """A squared-cost :class:`~otbench.transport.TransportProblem` on image-like data (``grid-flow``'s case).
+
+    Two subsets of an ``n1 x n2`` lattice (sides 1 .. ``max_side``; each point kept with a drawn
+    probability, never none), spacing 1 (integer costs, exact) or a drawn real spacing and offset (costs
+    rounded to integers by the solver); masses random, uniform or with zeros; a duplicated point at times.
+    """
+    from otbench.transport import TransportProblem
+
+    rng = _rng(draw)
+    n1, n2 = draw(st.integers(1, max_side)), draw(st.integers(1, max_side))
+    grid = np.array([(i, j) for i in range(n1) for j in range(n2)], float)
+    if draw(st.booleans()):
+        grid = grid * draw(st.sampled_from([1e-3, 0.37, 7.5, 1e4])) + draw(st.sampled_from([0.0, -3.25, 1e6]))
+
+    def subset():
+        keep = rng.random(len(grid)) < draw(st.sampled_from([0.3, 0.7, 1.0]))
+        keep[rng.integers(len(grid))] = True
+        pts = grid[keep]
+        return np.vstack([pts, pts[:1]]) if draw(st.booleans()) else pts
+
+    def masses(k):
+        kind = draw(st.sampled_from(["uniform", "random", "zeros"]))
+        w = np.ones(k) if kind == "uniform" else rng.random(k) ** 3 + 1e-3
+        if kind == "zeros" and k > 1:
+            w[rng.random(k) < 0.4] = 0.0
+            w[rng.integers(k)] = 1.0
+        return w
+
+    x, y = subset(), subset()
+    a, b = masses(len(x)), masses(len(y))
+    return TransportProblem(x, a / a.sum(), y, b * (1.0 / b.sum()), cost="sqeuclidean")

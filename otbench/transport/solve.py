@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from ..errors import InputError, InputTypeError
 from .base import DEFAULT_MEMORY_BYTES, TransportSolver, check_cost_taken, check_problem, finish  # noqa: F401  (the contract lived here first)
 from .problem import TransportProblem
@@ -43,19 +45,31 @@ def _instance(solver, params) -> TransportSolver:
 #: reduction, about 4 M pairs, 1.8-9.9 s against dense emd's 2.6-26.4 s on the same reduced problems
 #: (results/transport/dotmark_real_rule_emd64.txt). Below it (32², 1 M pairs) dense emd stays.
 DENSE_PAIRS = 2_000_000
+#: W2² goes to ``grid-flow`` (the three-layer graph of the squared cost, solvers/transport/grid.py) when its graph
+#: has at most ``1 / GRID_RATIO`` of the pairs (image-like data: ``2 N**3`` arcs against ``N**4`` pairs) and the
+#: problem has at least :data:`GRID_MIN_PAIRS` pairs. Measured on DOTmark's images (benchmarks/bench_dotmark.py,
+#: results/transport/dotmark_grid_flow.txt): 32², 1/16 of the pairs, 0.05-0.11 s against dense emd's 0.8-2.8 s;
+#: 64², 1/32, 0.35-2.3 s against ot.emd2's 2.5-29.7 s.
+GRID_RATIO = 8
+GRID_MIN_PAIRS = 65_536
+#: The parameters grid-flow shares with the other exact solvers: a caller's other parameters keep the rule off it.
+GRID_PARAMS = frozenset({"keep_plan", "time_limit"})
 
 
-def exact_choice(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY_BYTES) -> tuple[str, dict]:
+def exact_choice(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY_BYTES, *,
+                 grid: bool = True) -> tuple[str, dict]:
     """The solver and the parameters of ``solve(problem, "exact")`` (the rule of :func:`pick_exact`).
 
     Returns
     -------
     (str, dict)
         The registered solver's name and the parameters the rule sets (``shared``, ``init``); a caller's own
-        parameters override them.
+        parameters override them. ``grid = False`` leaves out rule 0 (grid-flow).
     """
     from ..registry import get_solver
 
+    if grid and _grid_flow_fits(problem, memory_bytes):
+        return "grid-flow", {}
     shared = problem.cost == "euclidean"
     n, m = problem.n, problem.m
     reduced = problem
@@ -74,9 +88,33 @@ def exact_choice(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY
     return "emd-shortlist", {**extra, "init": "multilevel"}
 
 
+def three_layer_arcs(problem: TransportProblem) -> int:
+    """Arcs of the three-layer graph of the squared cost (:mod:`otbench.transport.lattice`): ``n K1 + m K2``
+    with ``K1`` distinct ``y[:, 0]`` and ``K2`` distinct ``x[:, 1]``."""
+    return problem.n * len(np.unique(problem.y[:, 0])) + problem.m * len(np.unique(problem.x[:, 1]))
+
+
+def _grid_flow_fits(problem: TransportProblem, memory_bytes: float) -> bool:
+    """Rule 1 of :func:`pick_exact`: W2² on image-like data, grid-flow installed and within ``memory_bytes``."""
+    pairs = problem.n * problem.m
+    if problem.cost != "sqeuclidean" or pairs < GRID_MIN_PAIRS or GRID_RATIO * three_layer_arcs(problem) > pairs:
+        return False
+    from ..registry import get_solver, list_solvers
+
+    if not any(i.name == "grid-flow" and i.available for i in list_solvers(problem="transport")):
+        return False
+    return get_solver("grid-flow").fits(problem, memory_bytes)[0]
+
+
 def pick_exact(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY_BYTES) -> str:
     """The exact solver ``solve(problem, "exact")`` runs, by a rule on the problem's size and cost.
 
+    0. W2² (``cost = "sqeuclidean"``) on image-like data: ``"grid-flow"`` (LEMON's network simplex on the
+       three-layer graph of the separable cost, coarse to fine) when that graph has at most
+       ``1 / GRID_RATIO`` of the ``n * m`` pairs (:func:`three_layer_arcs`; points whose coordinates take
+       few distinct values), ``n * m >= GRID_MIN_PAIRS``, and it fits ``memory_bytes``. A call of
+       :func:`solve` with parameters grid-flow does not take (others than ``keep_plan``, ``time_limit``)
+       skips this rule.
     1. W1 (``cost = "euclidean"``, a metric) where some point carries mass in both ``a`` and ``b``: the
        solver gets ``shared = True`` (:class:`~otbench.transport.shared.SharedMass`: the common mass stays in
        place, ``W1(a, b) = W1((a-b)+, (b-a)+)``; on a pixel grid about a quarter of the pairs); the sizes
@@ -102,7 +140,7 @@ def solve(problem: TransportProblem, solver: str | TransportSolver = "exact", /,
     problem : TransportProblem
     solver : str or TransportSolver
         A registered transport solver's name, or ``"exact"`` (default): the
-        rule of :func:`pick_exact` (``"emd"`` or ``"emd-shortlist"``, for W1
+        rule of :func:`pick_exact` (``"grid-flow"`` for W2² on images, ``"emd"`` or ``"emd-shortlist"``, for W1
         without the mass both measures hold at the same points).
     memory_bytes : float
         Memory budget for ``"exact"``'s choice.
@@ -124,6 +162,8 @@ def solve(problem: TransportProblem, solver: str | TransportSolver = "exact", /,
     check_problem(problem)
     if solver == "exact":
         solver, chosen = exact_choice(problem, memory_bytes)
+        if solver == "grid-flow" and set(params) - GRID_PARAMS:
+            solver, chosen = exact_choice(problem, memory_bytes, grid=False)
         params = {**chosen, **params}
     obj = _instance(solver, params)
     check_cost_taken(obj, problem)

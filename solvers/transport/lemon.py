@@ -37,6 +37,7 @@ from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
 from otbench.transport.arcs import base_arcs, initial_arcs, sorted_unique, sparse_emd
 from otbench.transport.problem import COSTS
+from otbench.transport.quantize import integer_masses
 from otbench.transport.result import OPTIMAL_RTOL
 
 __all__ = ["integer_masses", "integer_costs", "a_priori_gap", "flows_to_plan", "potentials_from_lemon",
@@ -54,37 +55,6 @@ COST_SCALING_MASS_BITS = 48
 POLISH_MAX_ITER = 100_000
 #: LEMON indexes arcs by a 32-bit ``int``.
 MAX_ARCS = 2**31 - 1
-
-
-def integer_masses(w: np.ndarray, bits: int) -> np.ndarray:
-    """``w / sum(w)`` as non-negative ``int64`` summing to exactly ``2**bits`` (largest remainder).
-
-    Parameters
-    ----------
-    w : array of float, shape (k,)
-        Non-negative masses with a positive total.
-    bits : int
-        The integer total is ``2**bits`` (``bits <= 61``).
-
-    Returns
-    -------
-    array of int64
-        Each entry within ``1 + 2**(bits - 52)`` units of ``w_i / sum(w) * 2**bits`` (one unit of rounding,
-        and the float rounding of the scaled value, ``4 u`` relative).
-    """
-    target = 1 << bits
-    scaled = np.asarray(w, float) / float(np.sum(w)) * float(target)
-    base = np.floor(scaled).astype(np.int64)
-    short = target - int(base.sum())  # a few units either way (float rounding of the scaled values)
-    order = np.argsort(-(scaled - base), kind="stable") if short > 0 else np.argsort(-base, kind="stable")
-    step = 1 if short > 0 else -1
-    while short != 0:
-        take = order[:min(abs(short), len(order))]
-        if step < 0:
-            take = take[base[take] > 0]
-        base[take] += step
-        short -= step * len(take)
-    return base
 
 
 def integer_costs(C: np.ndarray, bits: int) -> tuple[np.ndarray, float]:

@@ -140,3 +140,14 @@ def test_combine_runs_lets_a_later_run_replace_pairs(bench):
     pair = both[(both["solver"] == "emd") & (both["instance"] == inst)]
     assert (pair["run_id"] == "second").all() and (pair["seconds"] == 123.0).all()
     assert (both[both["run_id"] != "second"]["run_id"] == table["run_id"].iloc[0]).all()
+
+
+def test_a_solver_that_cannot_take_a_cost_gets_skipped_rows(tmp_path):
+    """grid-flow (W2² only) is skipped on W1 instances with the reason, and certifies the W2² ones."""
+    table = bench_transport(quick=True, progress=False, families=("uniform",), solvers=["emd", "grid-flow"],
+                            sizes={"uniform": (20,)}, costs=("euclidean", "sqeuclidean"), command="pytest")
+    g = table[table["solver"] == "grid-flow"]
+    w1, w2 = g[g["cost"] == "euclidean"], g[g["cost"] == "sqeuclidean"]
+    assert len(w1) and (w1["status"] == "skipped").all()
+    assert w1["message"].str.contains("cannot take cost 'euclidean'").all()
+    assert len(w2) and (w2["status"] == "optimal").all() and (w2["rel_error"] <= 1e-9).all()

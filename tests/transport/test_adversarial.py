@@ -52,6 +52,13 @@ ENTROPIC = sorted(n for n, i in AVAILABLE.items() if not i.exact)
 INITS = ("knn", "multiscale", "multilevel")
 
 
+def taken(p: TransportProblem, name: str) -> TransportProblem:
+    """``p``, or the same arrays under the one cost solver ``name`` takes when it cannot take ``p``'s (grid-flow:
+    the squared cost only), so that every exact solver meets every family."""
+    costs = AVAILABLE[name].costs
+    return p if p.cost in costs else TransportProblem(p.x, p.a, p.y, p.b, cost=costs[0])
+
+
 def oracle(p: TransportProblem):
     """The exact W of the problem's stored arrays, for its cost."""
     return exact_w(p.x, p.a, p.y, p.b, power=p.power)
@@ -75,7 +82,7 @@ def assert_contract(r, w) -> None:
 @given(adversarial_transport_instances())
 def test_exact_solvers_certify_adversarial_instances(name, inst):
     """Every exact solver's interval contains the exact W, and "optimal" is within 1e-9 W of it."""
-    p = inst.problem()
+    p = taken(inst.problem(), name)
     assert_contract(solve(p, name), oracle(p))
 
 
@@ -175,10 +182,10 @@ def _unit_clouds(seed=0, n=20):
 def test_issue22_far_zero_mass_point_does_not_loosen_optimal(name):
     """Example 1: a zero-mass point at (1e12, 1e12) changes neither W nor what "optimal" means."""
     x, y, u = _unit_clouds()
-    p = TransportProblem(np.vstack([x, [[1e12, 1e12]]]), np.append(u, 0.0), y, u)
+    p = taken(TransportProblem(np.vstack([x, [[1e12, 1e12]]]), np.append(u, 0.0), y, u), name)
     r = solve(p, name)
     w = oracle(p)
-    assert math.isclose(float(w.w), 0.2265995132508669, rel_tol=1e-15)
+    assert p.cost != "euclidean" or math.isclose(float(w.w), 0.2265995132508669, rel_tol=1e-15)
     assert r.status == "optimal", (r.status, r.message)
     assert_contract(r, w)
     assert r.plan.shape == (21, 20) and r.potentials[0].shape == (21,)

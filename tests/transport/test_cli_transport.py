@@ -147,7 +147,10 @@ def _schema_cases():
 def test_every_parameter_outside_its_schema_is_one_line_exit_2(tmp_path, files, solver, key, value, capsys):
     """Negative, NaN, wrong-type and out-of-range values of every transport solver's parameters: exit 2 and one
     line naming the solver, the parameter and its allowed range (from the solver's schema), before any work."""
-    rc = main(["wasserstein", *files, "--solver", solver, "--param", f"{key}={value}"])
+    from otbench.registry import solver_class
+
+    cost = solver_class(solver).costs[0]  # one the solver takes (grid-flow: the squared cost only)
+    rc = main(["wasserstein", *files, "--solver", solver, "--cost", cost, "--param", f"{key}={value}"])
     out = capsys.readouterr()
     lines = out.err.strip().splitlines()
     assert rc == 2 and out.out == "", (rc, out.err)

@@ -45,7 +45,7 @@ fresh child process on the harness of :mod:`otbench.bench.harness` (worker: :mod
 (the same per-call ``time_limit``, ``cell_budget`` (here per instance),
 ``warmup``, statuses and checkpointing; a call that times out skips that
 solver on every later cell at least as large, ``max(n, m)``, in any family).
-Solvers whose ``fits`` refuses an instance (memory) get ``"skipped"`` rows.
+Solvers whose ``fits`` refuses an instance (memory), or that cannot take its cost, get ``"skipped"`` rows.
 The numerics stay in this module; :mod:`otbench.bench.transport.report` writes files.
 """
 
@@ -336,6 +336,13 @@ def _payload_problem(inst) -> tuple:
     return (np.asarray(p.x), np.asarray(p.a), np.asarray(p.y), np.asarray(p.b), p.cost)
 
 
+def _takes(obj, problem, memory_bytes: float) -> tuple[bool, str]:
+    """The solver's ``fits``, after whether it takes the problem's cost at all (grid-flow: W2² only)."""
+    if problem.cost not in obj.costs:
+        return False, f"cannot take cost {problem.cost!r} (it takes: {', '.join(obj.costs)})"
+    return obj.fits(problem, memory_bytes)
+
+
 def _cell_for(info, cls, family: str, size: int, insts: list, gen_seconds: float, gen_size: int, klass: str, *,
               repeats: int, warmup: int,
               run_cap: float, memory_bytes: float, time_limit: float, role: str = "solver") -> tuple[Cell, list[tuple]]:
@@ -352,7 +359,7 @@ def _cell_for(info, cls, family: str, size: int, insts: list, gen_seconds: float
     keys, refused, per_instance, problems = [], [], {}, {}
     reps = range(repeats) if not sampling else range(1)
     for inst in insts:
-        ok, why = (True, "") if obj is None else obj.fits(inst.problem, memory_bytes)
+        ok, why = (True, "") if obj is None else _takes(obj, inst.problem, memory_bytes)
         for j, pt in enumerate(points):
             k = (inst.id, j)
             per_instance[k] = {"family": family, "cost": inst.problem.cost, "n": inst.problem.n, "m": inst.problem.m,
