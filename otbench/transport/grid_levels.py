@@ -138,7 +138,7 @@ def _level(L: Layers, a, b, piy0, par, clock) -> dict:
     ka, kb = graph.pa, graph.pb
     return {"ka": ka, "kb": kb, "fa": fa, "fb": fb, "pix": pix, "piy": piy, "rounds": rounds, "rebuilds": rebuilds,
             "violated": violated, "arcs": int(len(ka) + len(kb)), "open_arcs": graph.open_count(),
-            "timed_out": timed or (count > 0)}
+            "timed_out": timed}
 
 
 class _Pool:

@@ -45,6 +45,22 @@ def test_exact_picks_emd_when_dense_fits_else_shortlist():
     assert abs(r1.value - r2.value) <= 1e-9 * r1.value
 
 
+def test_exact_picks_grid_flow_for_w2_on_images_only():
+    """W2² on a 20 x 20 image goes to grid-flow (its graph 1/10 of the pairs), with the same value as dense emd;
+    W1 on it, W2² on scattered points, and a call with a parameter grid-flow lacks stay off grid-flow."""
+    rng = np.random.default_rng(0)
+    g = np.array([(i, j) for i in range(20) for j in range(20)], float)
+    a, b = rng.random(400), rng.random(400)
+    img = TransportProblem(g, a / a.sum(), g, b / b.sum(), cost="sqeuclidean")
+    assert pick_exact(img) == "grid-flow"
+    r, ref = solve(img), solve(img, "emd")
+    assert r.solver == "grid-flow" and r.status == "optimal" and abs(r.value - ref.value) <= 1e-9 * ref.value
+    assert pick_exact(TransportProblem(g, a / a.sum(), g, b / b.sum())) != "grid-flow"
+    scattered = cloud(300, 300)
+    assert pick_exact(TransportProblem(scattered.x, scattered.a, scattered.y, scattered.b, cost="sqeuclidean")) == "emd"
+    assert solve(img, potentials_init=ref.potentials).solver == "emd"
+
+
 def test_warm_starts_give_the_same_certified_value():
     """emd's potentials_init and emd-shortlist's plan_init (a previous step's answer) keep the exact value."""
     p = cloud(300, 250, 1)
