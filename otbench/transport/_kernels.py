@@ -57,31 +57,120 @@ def _minus_down(c, w):
 
 
 @_jit
+def _columns(y):
+    """``y``'s two coordinates as contiguous arrays (the inner loops below read them with unit stride)."""
+    return np.ascontiguousarray(y[:, 0]), np.ascontiguousarray(y[:, 1])
+
+
+@_jit
+def _row_down(x0, x1, y0, y1, v, w, power, buf):
+    """``buf[j] = down(c_lo(x, y_j) - v[j] - w)`` for one point ``x = (x0, x1)``: :func:`_cost_down` then
+    :func:`_minus_down`, the same operations (``v`` all zeros for a scalar ``w``, or ``w = 0``; adding a zero
+    changes no bits of a finite difference, and ``x - 0.0`` is ``x`` for every float).
+
+    Branch-free per pair (the test of ``c > 0`` a select), one loop per power, so the loop vectorises: the
+    c-transforms below spend their time here.
+    """
+    m = y0.shape[0]
+    if power == 1:
+        for j in range(m):
+            dx = x0 - y0[j]
+            dy = x1 - y1[j]
+            c = math.sqrt(dx * dx + dy * dy)
+            lo = (c - c * COST_MARGIN) - _TINY_1
+            c = lo if c > 0 else c
+            r = (c - v[j]) - w
+            buf[j] = r - abs(r) * DIFF_MARGIN
+    else:
+        for j in range(m):
+            dx = x0 - y0[j]
+            dy = x1 - y1[j]
+            c = dx * dx + dy * dy
+            lo = (c - c * COST_MARGIN) - _TINY_2
+            c = lo if c > 0 else c
+            r = (c - v[j]) - w
+            buf[j] = r - abs(r) * DIFF_MARGIN
+
+
+@_jit
+def _smallest(buf):
+    """``min(buf)``, NaN ignored, ``inf`` for none: four running minima (independent, so they pipeline) of the
+    entries ``j mod 4``, then the least of them. The minimum of a set is the same float whatever the order
+    (the reduced costs here are never ``-0.0``, so no tie between the zeros)."""
+    m = buf.shape[0]
+    b0 = np.inf
+    b1 = np.inf
+    b2 = np.inf
+    b3 = np.inf
+    j = 0
+    while j + 4 <= m:
+        r = buf[j]
+        if r < b0:
+            b0 = r
+        r = buf[j + 1]
+        if r < b1:
+            b1 = r
+        r = buf[j + 2]
+        if r < b2:
+            b2 = r
+        r = buf[j + 3]
+        if r < b3:
+            b3 = r
+        j += 4
+    while j < m:
+        r = buf[j]
+        if r < b0:
+            b0 = r
+        j += 1
+    if b1 < b0:
+        b0 = b1
+    if b3 < b2:
+        b2 = b3
+    if b2 < b0:
+        b0 = b2
+    return b0
+
+
+@_jit
 def row_ctransform(x, y, v, u, power):
     """``u[i] = min_j down(c_lo_ij - v[j])``: ``u_i + v_j <= C_ij`` exactly."""
-    m = y.shape[0]
+    y0, y1 = _columns(y)
+    buf = np.empty(y.shape[0])
     for i in range(x.shape[0]):
-        xi0, xi1 = x[i, 0], x[i, 1]
-        best = np.inf
-        for j in range(m):
-            r = _minus_down(_cost_down(xi0 - y[j, 0], xi1 - y[j, 1], power), v[j])
-            if r < best:
-                best = r
-        u[i] = best
+        _row_down(x[i, 0], x[i, 1], y0, y1, v, 0.0, power, buf)
+        u[i] = _smallest(buf)
 
 
 @_jit
 def col_ctransform(x, y, u, v, power):
     """``v[j] = min_i down(c_lo_ij - u[i])``: ``u_i + v_j <= C_ij`` exactly."""
     m = y.shape[0]
+    y0, y1 = _columns(y)
+    buf = np.empty(m)
+    zero = np.zeros(m)
     for j in range(m):
         v[j] = np.inf
     for i in range(x.shape[0]):
-        xi0, xi1, ui = x[i, 0], x[i, 1], u[i]
+        _row_down(x[i, 0], x[i, 1], y0, y1, zero, u[i], power, buf)
         for j in range(m):
-            r = _minus_down(_cost_down(xi0 - y[j, 0], xi1 - y[j, 1], power), ui)
-            if r < v[j]:
-                v[j] = r
+            r = buf[j]
+            v[j] = r if r < v[j] else v[j]
+
+
+@_jit
+def _row_reduced(x0, x1, y0, y1, ui, v, power, buf):
+    """``buf[j] = C(x, y_j) - ui - v[j]`` (:func:`_cost`'s operations), one vectorisable loop per power."""
+    m = y0.shape[0]
+    if power == 1:
+        for j in range(m):
+            dx = x0 - y0[j]
+            dy = x1 - y1[j]
+            buf[j] = math.sqrt(dx * dx + dy * dy) - ui - v[j]
+    else:
+        for j in range(m):
+            dx = x0 - y0[j]
+            dy = x1 - y1[j]
+            buf[j] = (dx * dx + dy * dy) - ui - v[j]
 
 
 @_jit
@@ -108,15 +197,17 @@ def violations(x, y, u, v, tol, per_row, row_r, row_c, col_val, col_idx, offset,
     Returns ``(count of row picks, most negative reduced cost)``.
     """
     m = y.shape[0]
+    y0, y1 = _columns(y)
+    buf = np.empty(m)
     vals = np.empty(per_row)
     idx = np.empty(per_row, np.int64)
     count = 0
     worst = 0.0
     for i in range(x.shape[0]):
-        xi0, xi1, ui = x[i, 0], x[i, 1], u[i]
+        _row_reduced(x[i, 0], x[i, 1], y0, y1, u[i], v, power, buf)
         k = 0
         for j in range(m):
-            r = _cost(xi0 - y[j, 0], xi1 - y[j, 1], power) - ui - v[j]
+            r = buf[j]
             if r < -tol:
                 if r < worst:
                     worst = r
@@ -138,3 +229,31 @@ def violations(x, y, u, v, tol, per_row, row_r, row_c, col_val, col_idx, offset,
             row_c[count] = idx[t]
             count += 1
     return count, worst
+
+
+@_jit
+def relax_components(d, k, ell, red, sweeps):
+    """Jacobi Bellman-Ford sweeps of :func:`otbench.transport.tree.balance_components`, in place on ``d``.
+
+    Each sweep is the numpy reference's ``new = d.copy(); np.minimum.at(new, k, d[ell] + red)``, stopping
+    when ``new`` equals ``d`` (``d = new`` otherwise), at most ``sweeps`` times: the same additions, and
+    ``np.minimum``'s choice on ties and NaN (the entry kept unless the candidate is smaller or NaN), in arc
+    order, so the same bits. Returns the sweeps run.
+    """
+    new = d.copy()
+    for s in range(sweeps):
+        for t in range(k.shape[0]):
+            cand = d[ell[t]] + red[t]
+            cur = new[k[t]]
+            if not (cur <= cand or cur != cur):
+                new[k[t]] = cand
+        same = True
+        for i in range(d.shape[0]):
+            if new[i] != d[i]:
+                same = False
+                break
+        if same:
+            return s + 1
+        for i in range(d.shape[0]):
+            d[i] = new[i]
+    return sweeps

@@ -145,16 +145,31 @@ def balance_components(problem: TransportProblem, rows, cols, u, v, label=None) 
         k, ell = label[arc_i], label[n + arc_j]
         between = k != ell
         k, ell, red = k[between], ell[between], red[between]
-        d = np.zeros(label.max() + 1)
-        for _ in range(BALANCE_SWEEPS):
-            new = d.copy()
-            np.minimum.at(new, k, d[ell] + red)
-            if np.array_equal(new, d):
-                break
-            d = new
+        d = _relax(np.zeros(label.max() + 1), k, ell, red, BALANCE_SWEEPS)
         u += d[label[:n]]
         v -= d[label[n:]]
     return u, v
+
+
+def _relax(d: np.ndarray, k: np.ndarray, ell: np.ndarray, red: np.ndarray, sweeps: int) -> np.ndarray:
+    """At most ``sweeps`` Jacobi Bellman-Ford sweeps ``d_k = min(d_k, d_l + red)`` over the constraints from
+    ``d`` until a sweep changes nothing; the numba kernel
+    (:func:`otbench.transport._kernels.relax_components`, the same bits) where it can be used."""
+    from . import _kernels
+
+    kern = _kernels.load()
+    if kern is not None:
+        d = np.ascontiguousarray(d, dtype=np.float64)
+        kern.relax_components(d, np.ascontiguousarray(k, dtype=np.int64), np.ascontiguousarray(ell, dtype=np.int64),
+                              np.ascontiguousarray(red, dtype=np.float64), int(sweeps))
+        return d
+    for _ in range(sweeps):
+        new = d.copy()
+        np.minimum.at(new, k, d[ell] + red)
+        if np.array_equal(new, d):
+            break
+        d = new
+    return d
 
 
 def plan_potentials(problem: TransportProblem, rows, cols, u0, v0, mass=None) -> tuple[np.ndarray, np.ndarray]:

@@ -100,3 +100,36 @@ def test_certified_bound_ranks_the_optimal_potentials_above_shifted_ones():
     bad = good - np.where(np.arange(30) < 10, 0.5, 0.0)
     assert certified_bound(p, good) > certified_bound(p, bad)
     assert certified_bound(p, np.full(30, np.nan)) == -np.inf
+
+
+def _numpy_relax(d, k, ell, red, sweeps):
+    for _ in range(sweeps):
+        new = d.copy()
+        np.minimum.at(new, k, d[ell] + red)
+        if np.array_equal(new, d):
+            break
+        d = new
+    return d
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_relax_kernel_gives_the_numpy_sweeps_bits(seed):
+    """The compiled Bellman-Ford sweeps of balance_components give the numpy reference's distances bit for bit,
+    on drawn difference constraints with and without a negative cycle (where both stop after the same sweeps),
+    with repeated arcs and ties."""
+    from otbench.transport import _kernels
+    from otbench.transport.tree import _relax
+
+    if _kernels.load() is None:
+        pytest.skip("numba kernels disabled")
+    rng = np.random.default_rng(seed)
+    n_comp, n_arcs = int(rng.integers(2, 60)), int(rng.integers(1, 400))
+    k, ell = rng.integers(0, n_comp, n_arcs), rng.integers(0, n_comp, n_arcs)
+    red = rng.choice([rng.random(n_arcs), np.round(rng.random(n_arcs), 1)]) - (0.02 if seed % 2 else 0.0)
+    if seed % 3 == 0:  # a DAG's constraints (no negative cycle): the sweeps converge
+        k, ell = np.maximum(k, ell), np.minimum(k, ell)
+        red = red - 0.5
+    want = _numpy_relax(np.zeros(n_comp), k, ell, red, 50)
+    got = _relax(np.zeros(n_comp), k, ell, red, 50)
+    assert got.tobytes() == want.tobytes()
+    assert np.all(got <= 0)
