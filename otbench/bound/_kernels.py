@@ -43,49 +43,19 @@ def _eight(a, lo, n):
 
 
 @_jit
-def _leaf(a, lo, n):
-    """numpy's pairwise sum of ``a[lo:lo + n]`` for ``n <= PAIRWISE_BLOCK``: ``0.0`` plus each entry in order
-    below 8 entries, else :func:`_eight`."""
-    if n >= 8:
-        return _eight(a, lo, n)
-    res = 0.0
-    for i in range(n):
-        res += a[lo + i]
-    return res
-
-
-@_jit
-def _half(n):
-    """Where numpy cuts ``n`` entries above its block: half, down to a multiple of 8."""
-    n2 = n // 2
-    return n2 - n2 % 8
-
-
-@_jit
 def pairwise_sum(a, lo, n):
-    """numpy's pairwise sum of ``a[lo:lo + n]``: :func:`_leaf` up to :data:`PAIRWISE_BLOCK` entries, above it
-    the sum of the two halves (:func:`_half`), each summed so. An explicit stack of the halves, not
-    recursion (numba's on-disk cache does not load recursive functions safely)."""
+    """numpy's pairwise sum of ``a[lo:lo + n]`` (``0.0`` plus each entry in order below 8 entries; halves cut
+    at a multiple of 8 above :data:`PAIRWISE_BLOCK`)."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[lo + i]
+        return res
     if n <= PAIRWISE_BLOCK:
-        return _leaf(a, lo, n)
-    los, ns = np.empty(64, np.int64), np.empty(64, np.int64)
-    phase, left = np.zeros(64, np.int64), np.empty(64)
-    los[0], ns[0], top, have, ret = lo, n, 1, False, 0.0
-    while True:
-        f = top - 1
-        if have and phase[f] == 1:  # the left half is summed: keep it, sum the right half
-            left[f], phase[f], have = ret, 2, False
-            h = _half(ns[f])
-            los[top], ns[top], phase[top], top = los[f] + h, ns[f] - h, 0, top + 1
-        elif have:  # both halves summed
-            ret, top = left[f] + ret, top - 1
-        elif ns[f] <= PAIRWISE_BLOCK:
-            ret, have, top = _leaf(a, los[f], ns[f]), True, top - 1
-        else:
-            phase[f] = 1
-            los[top], ns[top], phase[top], top = los[f], _half(ns[f]), 0, top + 1
-        if top == 0:
-            return ret
+        return _eight(a, lo, n)
+    n2 = n // 2
+    n2 -= n2 % 8
+    return pairwise_sum(a, lo, n2) + pairwise_sum(a, lo + n2, n - n2)
 
 
 @_jit
