@@ -111,29 +111,12 @@ def tree_w1(points: np.ndarray, net: np.ndarray, *, origin, side: float, levels:
     code = _spread_bits(cell[:, 0]) << 1 | _spread_bits(cell[:, 1])
     order = np.argsort(code, kind="stable")
     code, net = code[order], net[order]
-    for level, mass in zip(range(levels, 0, -1), _level_masses(code, net, levels)):
-        total += math.sqrt(2.0) / 4.0 * side / 2 ** (level - 1) * mass
-    return total
-
-
-def _level_masses(code: np.ndarray, net: np.ndarray, levels: int) -> list[float]:
-    """For ``level = levels .. 1``: the sum over the cells of that level (runs of equal ``code >> 2 (levels -
-    level)`` in the sorted Morton ``code``) of ``|net mass in the cell|``; the compiled kernel
-    (:func:`otbench.bound._kernels.level_abs_sums`, numpy's additions in numpy's order: the same bits) where it
-    can be used."""
-    from . import _kernels
-
-    kern = _kernels.load()
-    if kern is not None and len(code):
-        out = kern.level_abs_sums(np.ascontiguousarray(code, dtype=np.int64),
-                                  np.ascontiguousarray(net, dtype=np.float64), int(levels))
-        return [float(out[level]) for level in range(levels, 0, -1)]
-    masses = []
     for level in range(levels, 0, -1):
         key = code >> (2 * (levels - level))
         starts = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
-        masses.append(float(np.abs(np.add.reduceat(net, starts)).sum()))
-    return masses
+        sums = np.add.reduceat(net, starts)
+        total += math.sqrt(2.0) / 4.0 * side / 2 ** (level - 1) * float(np.abs(sums).sum())
+    return total
 
 
 def _spread_bits(v: np.ndarray) -> np.ndarray:

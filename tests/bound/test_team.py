@@ -125,27 +125,3 @@ def test_team_bound_table_matches_the_trace_bounds_and_the_tree_routing_is_never
     assert (tree["bound"] >= best["bound"] * (1 - 1e-12)).all() and (tree["bound"] > best["bound"]).any()
     with pytest.raises(ValueError, match="routing"):
         team_bound_table(rec, Y, sc.M, routing="star")
-
-
-@pytest.mark.parametrize("seed", range(8))
-def test_compiled_quadtree_levels_give_the_numpy_references_bits(monkeypatch, seed):
-    """tree_w1 by the compiled level sums equals the numpy reduceat path bit for bit (clouds from 1 point to
-    past numpy's pairwise block, masses of mixed scale and sign, coincident points, every shift)."""
-    from otbench.bound import _kernels, team
-
-    if _kernels.load() is None:
-        pytest.skip("numba kernels disabled")
-    rng = np.random.default_rng(seed)
-    k = int(rng.choice([1, 2, 9, 130, 700, 3000]))
-    pts = rng.random((k, 2)) * 10.0 ** int(rng.integers(-3, 4))
-    if k > 2:
-        pts[k // 2:k // 2 + 2] = pts[0]  # a few points at one place: one leaf cell with several entries
-    net = rng.normal(size=k) * 10.0 ** rng.integers(-6, 6, k)
-    net -= net.mean()
-    lo, side = pts.min(axis=0), 2.0 * max(float(np.ptp(pts, axis=0).max()), 1e-12)
-    origins = [lo - np.asarray(s) * side / 2 for s in team.QUADTREE_SHIFTS]
-    fast = [tree_w1(pts, net, origin=o, side=side) for o in origins]
-    monkeypatch.setattr(_kernels, "load", lambda: None)
-    ref = [tree_w1(pts, net, origin=o, side=side) for o in origins]
-    assert np.array(fast).tobytes() == np.array(ref).tobytes()
-    assert all(isinstance(f, float) for f in fast)
