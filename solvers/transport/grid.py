@@ -36,8 +36,11 @@ from otbench.plugin import Param, defaults
 from otbench.transport.base import DEFAULT_MEMORY_BYTES, Answer, TransportSolver, within_memory
 from otbench.transport.result import OPTIMAL_RTOL
 
-#: Peak bytes per arc of the graph and its dual check (LEMON's arrays, the keys and the reduced-cost tables).
-BYTES_PER_ARC = 120
+#: Peak bytes per arc of the full three-layer graph: its reduced-cost tables (``n x K1`` and ``m x K2``, int64, a
+#: few at once) and the pool graph LEMON holds (a fraction of the arcs). Measured 134 MB over the process before
+#: the solve for the 4.2 M arcs of 128² images, about 32 B per arc (benchmarks/bench_dotmark.py,
+#: results/transport/dotmark_grid_flow_large.txt); rounded up.
+BYTES_PER_ARC = 40
 #: LEMON indexes arcs by a 32-bit ``int``.
 MAX_ARCS = 2**31 - 1
 
