@@ -35,6 +35,7 @@ __all__ = [
     "candidate_sets",
     "views_and_group",
     "coords",
+    "summands",
     "transport_problems",
     "TransportInstance",
     "MAX_COORD",
@@ -52,6 +53,16 @@ __all__ = [
 ]
 
 # -- scalars ----------------------------------------------------------------
+
+#: Float lists that are hard to sum exactly: every scale from subnormal to near overflow, exact
+#: cancellations, half-way ties of the final rounding, signed zeros, and now and then inf or nan.
+summands = st.one_of(
+    st.lists(st.floats(allow_nan=True, allow_infinity=True), max_size=40),
+    st.lists(st.floats(-1e308, 1e308, allow_nan=False), max_size=40),
+    st.lists(st.sampled_from([1.0, -1.0, 2.0**-53, -(2.0**-53), 2.0**-106, -(2.0**-106), 2.0**-1074, 0.0, -0.0,
+                              1e308, -1e308, 2.0**970, 3.0 * 2.0**-54]), max_size=40),
+    st.lists(st.floats(-1e-300, 1e-300, allow_nan=False), max_size=40).map(lambda v: v + [-x for x in v[::2]]),
+)
 
 #: Coordinates on a small domain; integers are frequent so that distances tie.
 coords = st.one_of(

@@ -257,3 +257,56 @@ def relax_components(d, k, ell, red, sweeps):
         for i in range(d.shape[0]):
             d[i] = new[i]
     return sweeps
+
+
+#: Room for the non-overlapping partials of an exact float64 sum (at most about 2098 / 53 + 1 = 41).
+_PARTIALS = 64
+
+
+@_jit
+def exact_sum(values):
+    """``(total, ok)``: ``math.fsum(values)`` by the same algorithm (Shewchuk's partials, CPython's final
+    half-even correction), so the same correctly rounded float. ``ok`` is False, the total meaningless,
+    where ``math.fsum`` itself must decide: a summand not finite or an intermediate overflow."""
+    p = np.empty(_PARTIALS)
+    n = 0
+    for k in range(values.shape[0]):
+        x = values[k]
+        if not math.isfinite(x):
+            return 0.0, False
+        i = 0
+        for j in range(n):
+            y = p[j]
+            if abs(x) < abs(y):
+                x, y = y, x
+            hi = x + y
+            lo = y - (hi - x)
+            if lo != 0.0:
+                p[i] = lo
+                i += 1
+            x = hi
+        n = i
+        if x != 0.0:
+            if not math.isfinite(x) or n == _PARTIALS:
+                return 0.0, False
+            p[n] = x
+            n += 1
+    hi = 0.0
+    lo = 0.0
+    if n > 0:
+        n -= 1
+        hi = p[n]
+        while n > 0:
+            x = hi
+            n -= 1
+            y = p[n]
+            hi = x + y
+            lo = y - (hi - x)
+            if lo != 0.0:
+                break
+        if n > 0 and ((lo < 0.0 and p[n - 1] < 0.0) or (lo > 0.0 and p[n - 1] > 0.0)):
+            y = lo * 2.0
+            x = hi + y
+            if y == x - hi:
+                hi = x
+    return hi, True

@@ -129,6 +129,18 @@ def _kern():
     return _kernels.load()
 
 
+def _fsum(values: np.ndarray) -> float:
+    """``math.fsum(values)``, the correctly rounded sum: the compiled kernel's where it can decide (the
+    same algorithm, the same float), ``math.fsum`` itself otherwise (a summand not finite, an overflow)."""
+    values = np.ascontiguousarray(values, dtype=np.float64)
+    kern = _kern()
+    if kern is not None:
+        total, ok = kern.exact_sum(values)
+        if ok:
+            return total
+    return math.fsum(values.tolist())
+
+
 def _costs_down(xs: np.ndarray, y: np.ndarray, power: int) -> np.ndarray:
     """Lower bounds ``c_lo <= C_ij`` of the block ``xs x y`` (error analysis, point 1)."""
     c = pair_costs(xs[:, None, 0] - y[None, :, 0], xs[:, None, 1] - y[None, :, 1], power)
@@ -208,7 +220,7 @@ def _inert(p: np.ndarray, cost_scale: float) -> np.ndarray:
 
 def _centred(p: np.ndarray, w: np.ndarray) -> np.ndarray:
     """``p`` with its ``w``-weighted mean moved to 0 (the dual value is shift-invariant)."""
-    return p - math.fsum((w * p).tolist()) / math.fsum(w.tolist())
+    return p - _fsum(w * p) / _fsum(w)
 
 
 def feasible_potentials(problem: TransportProblem, u=None, v=None) -> tuple[np.ndarray, np.ndarray]:
@@ -279,10 +291,10 @@ def dual_value(problem: TransportProblem, u: np.ndarray, v: np.ndarray) -> float
         return -math.inf
     ah, al, ra = _two_products(a, uI)
     bh, bl, rb = _two_products(b, vJ)
-    total = Fraction(math.fsum(np.concatenate([ah, al, bh, bl]).tolist()))
-    s2 = Fraction(math.fsum(np.concatenate([bh, bl]).tolist()))
-    d = Fraction(math.fsum(np.concatenate([a, -b]).tolist()))
-    big_b = Fraction(math.fsum(b.tolist()))
+    total = Fraction(_fsum(np.concatenate([ah, al, bh, bl])))
+    s2 = Fraction(_fsum(np.concatenate([bh, bl])))
+    d = Fraction(_fsum(np.concatenate([a, -b])))
+    big_b = Fraction(_fsum(b))
     corr = d / big_b * s2
     margin = abs(total) * Fraction(UNIT) + abs(corr) * 8 * Fraction(UNIT) + (abs(d) / big_b * abs(s2) * 2
                                                                              * Fraction(UNIT))
@@ -308,10 +320,10 @@ def _residual_bound(idx: np.ndarray, d: np.ndarray, target: np.ndarray) -> Fract
     k = len(target)
     sums = np.bincount(idx, d, minlength=k)
     counts = np.bincount(idx, minlength=k)
-    diff = Fraction(math.fsum(np.abs(sums - target).tolist())) * (1 + 4 * Fraction(UNIT))
+    diff = Fraction(_fsum(np.abs(sums - target))) * (1 + 4 * Fraction(UNIT))
     # bincount adds in order: a sum of c entries >= 0 is within (c - 1) u (1 + 0.01) of their exact total
     # (one entry: exact; a float addition never errs by underflow, its result is exact when subnormal)
-    summing = Fraction(math.fsum((np.maximum(counts - 1, 0) * sums).tolist())) * Fraction(UNIT) * Fraction(102, 100)
+    summing = Fraction(_fsum(np.maximum(counts - 1, 0) * sums)) * Fraction(UNIT) * Fraction(102, 100)
     return diff + summing
 
 
@@ -331,13 +343,13 @@ def upper_bound(problem: TransportProblem, plan: Any) -> tuple[float, float]:
     r, c, d = as_coo_parts(plan)
     dx, dy = problem.x[r, 0] - problem.y[c, 0], problem.x[r, 1] - problem.y[c, 1]
     cost = pair_costs(dx, dy, problem.power)
-    estimate = math.fsum((d * cost).tolist())
+    estimate = _fsum(d * cost)
     hi = cost + cost * COST_MARGIN
     hi[(cost < 2.0**-400) & ((dx != 0) | (dy != 0))] += TINY_COSTS[problem.power]
     prod = d * hi
     risky = int(np.count_nonzero((prod < _UNDERFLOW) & (d > 0) & (hi > 0)))
-    bound = Fraction(math.fsum(prod.tolist())) * (1 + 4 * Fraction(UNIT)) + risky * Fraction(2.0**-1070)
-    totals = abs(Fraction(math.fsum(np.concatenate([problem.a, -problem.b]).tolist()))) * (1 + Fraction(UNIT))
+    bound = Fraction(_fsum(prod)) * (1 + 4 * Fraction(UNIT)) + risky * Fraction(2.0**-1070)
+    totals = abs(Fraction(_fsum(np.concatenate([problem.a, -problem.b])))) * (1 + Fraction(UNIT))
     residual = _residual_bound(r, d, problem.a) + _residual_bound(c, d, problem.b) + totals
     if residual != 0:
         bound += 2 * _largest_cost(problem) * residual
@@ -394,8 +406,6 @@ def round_to_marginals(problem: TransportProblem, plan: Any):
     marginal_error : float
         ``||plan 1 - a||_1 + ||plan^T 1 - b||_1`` of the plan as given.
     """
-    import scipy.sparse as sp
-
     r, c, d = as_coo_parts(plan)
     if np.any(d < 0) or not np.all(np.isfinite(d)):
         raise InputError("plan must be finite and >= 0")
@@ -412,9 +422,26 @@ def round_to_marginals(problem: TransportProblem, plan: Any):
     er, ec = np.maximum(problem.a - rs, 0.0), np.maximum(problem.b - cs, 0.0)
     ci, cj, cm = _completion(problem, er, ec)
     rows, cols, vals = np.concatenate([r, ci]), np.concatenate([c, cj]), np.concatenate([d, cm])
-    coo = sp.coo_array((vals, (rows, cols)), shape=(problem.n, problem.m))
-    coo.sum_duplicates()
-    return coo, err
+    return _summed_coo(rows, cols, vals, (problem.n, problem.m)), err
+
+
+def _summed_coo(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, shape: tuple[int, int]):
+    """The coo array of the entries, duplicates added in the order given, in row-major order: what
+    ``coo_array(...).sum_duplicates()`` makes (the same bits), by one stable sort of ``row * m + col``."""
+    import scipy.sparse as sp
+
+    if len(vals):
+        keys = rows * shape[1] + cols
+        order = np.argsort(keys, kind="stable")
+        keys = keys[order]
+        first = np.empty(len(keys), dtype=bool)
+        first[0] = True
+        np.not_equal(keys[1:], keys[:-1], out=first[1:])
+        starts = np.flatnonzero(first)
+        rows, cols, vals = rows[order][starts], cols[order][starts], np.add.reduceat(vals[order], starts)
+    coo = sp.coo_array((vals, (rows, cols)), shape=shape)
+    coo.has_canonical_format = True
+    return coo
 
 
 @dataclass(frozen=True)

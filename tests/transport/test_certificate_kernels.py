@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis_strategies import summands
 
 from otbench.transport import TransportProblem, certificate
 
@@ -41,3 +45,40 @@ def test_compiled_violations_pick_the_numpy_references_pairs(monkeypatch, cost):
     ref = certificate.reduced_cost_violations(p, u, v, 1e-12, per_row=3)
     assert fast[2] == ref[2] < 0
     assert set(zip(fast[0].tolist(), fast[1].tolist())) == set(zip(ref[0].tolist(), ref[1].tolist()))
+
+
+@settings(max_examples=400, deadline=None)
+@given(values=summands)
+def test_compiled_exact_sum_is_math_fsum_or_defers_to_it(values):
+    """Where the kernel decides, its total is ``math.fsum``'s float bit for bit (every scale, cancellations,
+    half-way ties); it defers exactly where ``math.fsum`` raises or a summand is not finite."""
+    from otbench.transport import _kernels
+
+    if _kernels.load() is None:
+        pytest.skip("numba kernels disabled")
+    total, ok = _kernels.exact_sum(np.array(values, dtype=np.float64))
+    try:
+        ref = math.fsum(values)
+    except (OverflowError, ValueError):
+        assert not ok
+        return
+    if all(math.isfinite(x) for x in values):
+        assert ok and np.float64(total).tobytes() == np.float64(ref).tobytes()
+    else:
+        assert not ok
+
+
+def test_rounded_plan_is_coo_sum_duplicates_bit_for_bit():
+    """The rounded plan's duplicates added by one stable key sort equal scipy's ``sum_duplicates`` of the same
+    entries: coordinates, order and every value's bits (unsorted entries, repeated pairs)."""
+    import scipy.sparse as sp
+
+    rng = np.random.default_rng(3)
+    rows, cols = rng.integers(0, 40, 3000), rng.integers(0, 30, 3000)
+    vals = rng.random(3000) * 10.0 ** rng.integers(-12, 3, 3000)
+    ours = certificate._summed_coo(rows, cols, vals, (40, 30))
+    ref = sp.coo_array((vals, (rows, cols)), shape=(40, 30))
+    ref.sum_duplicates()
+    assert ours.has_canonical_format and ours.nnz == ref.nnz < 3000
+    assert np.array_equal(ours.row, ref.row) and np.array_equal(ours.col, ref.col)
+    assert ours.data.tobytes() == ref.data.tobytes()
