@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import InputError
 from .observer import verdict
-from ..transport.arcs import absent, initial_arcs
+from ..transport.arcs import absent, initial_arcs, simplex_on_arcs
 from ..transport.certificate import certify, reduced_cost_violations
 from ..transport.problem import TransportProblem
 
@@ -43,22 +43,6 @@ __all__ = ["WarmSolve", "check_warm", "settled", "warm_row"]
 MAX_FULL_ARCS = 20_000_000
 #: Network simplex iterations per sparse solve (the shortlist solver's default).
 MAX_ITER = 1_000_000_000
-
-
-def _sparse_emd(p: TransportProblem, keys: np.ndarray, warm):
-    """POT's sparse network simplex on the arcs ``keys`` of ``p`` from ``warm = (u, v)`` (``None``: cold);
-    ``(rows, cols, flows, u, v, ok)`` in ``p``'s indices and units."""
-    i, j = np.divmod(keys, p.m)
-    cost = np.maximum(p.pair_cost(i, j), np.finfo(float).tiny)  # an explicit zero would drop the arc
-    b = p.b * (p.a.sum() / p.b.sum())  # (as ot.emd rescales)
-    from ot.lp.emd_wrap import emd_c_sparse
-
-    args = (p.a, b, i.astype(np.uint64), j.astype(np.uint64), cost, MAX_ITER)
-    if warm is not None and "alpha_init" in (emd_c_sparse.__doc__ or ""):
-        args += tuple(np.ascontiguousarray(w, dtype=np.float64) for w in warm)
-    fs, ft, fv, _, u, v, code = emd_c_sparse(*args)
-    return (np.asarray(fs, np.int64), np.asarray(ft, np.int64), np.asarray(fv, np.float64),
-            np.asarray(u, np.float64), np.asarray(v, np.float64), int(code) == 1)
 
 
 class WarmSolve:
@@ -114,8 +98,8 @@ class WarmSolve:
         if self.closed:
             return True
         self.rounds += 1
-        r, c, f, u, v, ok = _sparse_emd(self.sub, self.keys, self.warm)
-        if not ok:
+        r, c, f, _, u, v, code = simplex_on_arcs(self.sub, self.keys, MAX_ITER, self.warm)
+        if code != 1:
             self.ok, self.closed = False, True
             return True
         self._flow, self._pots, self.warm = (r, c, f), (u, v), (u, v)

@@ -14,7 +14,7 @@ from .certificate import northwest_corner
 from .coarse import multiscale_arcs
 from .problem import TransportProblem
 
-__all__ = ["sorted_unique", "knn_arcs", "initial_arcs", "base_arcs", "absent", "sparse_emd", "warm_sparse_entry"]
+__all__ = ["sorted_unique", "knn_arcs", "initial_arcs", "base_arcs", "absent", "sparse_emd", "simplex_on_arcs", "warm_sparse_entry"]
 
 
 def sorted_unique(keys: np.ndarray) -> np.ndarray:
@@ -91,22 +91,42 @@ def sparse_emd(p: TransportProblem, keys: np.ndarray, max_iter: int, warm=None):
     ``alpha_init``/``beta_init``, which ``ot.emd`` does not pass on for a sparse cost in POT 0.9.7)."""
     import scipy.sparse as sp
 
-    i, j = np.divmod(keys, p.m)
-    cost = p.pair_cost(i, j)
-    cost = np.maximum(cost, np.finfo(float).tiny)  # an explicit zero would drop the arc
     emd_c_sparse, check_result = warm_sparse_entry() if warm is not None else (None, None)
     if emd_c_sparse is None:
         import ot
 
-        C = sp.coo_array((cost, (i, j)), shape=(p.n, p.m))
+        i, j = np.divmod(keys, p.m)
+        C = sp.coo_array((_arc_costs(p, i, j), (i, j)), shape=(p.n, p.m))
         G, log = ot.emd(p.a, p.b, C, numItermax=max_iter, log=True, check_marginals=False, center_dual=False)
         return G, np.asarray(log["u"], float), np.asarray(log["v"], float), log
-    b = p.b * (p.a.sum() / p.b.sum())  # as ot.emd rescales
-    fs, ft, fv, c, u, v, code = emd_c_sparse(p.a, b, i.astype(np.uint64), j.astype(np.uint64), cost, max_iter,
-                                             *(np.ascontiguousarray(w, dtype=np.float64) for w in warm))
-    G = sp.coo_array((np.asarray(fv, float), (np.asarray(fs, np.int64), np.asarray(ft, np.int64))), shape=(p.n, p.m))
+    fs, ft, fv, c, u, v, code = simplex_on_arcs(p, keys, max_iter, warm)
+    G = sp.coo_array((fv, (fs, ft)), shape=(p.n, p.m))
     log = {"cost": c, "u": u, "v": v, "warning": check_result(code), "result_code": code}
-    return G, np.asarray(u, float), np.asarray(v, float), log
+    return G, u, v, log
+
+
+def _arc_costs(p: TransportProblem, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """The arcs' costs, an explicit zero raised to the smallest normal float (a zero would drop the arc)."""
+    return np.maximum(p.pair_cost(i, j), np.finfo(float).tiny)
+
+
+def simplex_on_arcs(p: TransportProblem, keys: np.ndarray, max_iter: int, warm=None):
+    """POT's sparse network simplex (``emd_c_sparse``) on the arcs ``keys`` of ``p``, started from
+    ``warm = (u, v)`` where this POT takes a dual warm start (cold otherwise, or with ``warm=None``).
+
+    Returns ``(rows, cols, flows, cost, u, v, code)``: the plan's entries in ``p``'s indices, POT's cost,
+    potentials and result code (1: optimal). ``b`` is rescaled to ``a``'s total, as ``ot.emd`` does.
+    """
+    from ot.lp.emd_wrap import emd_c_sparse
+
+    i, j = np.divmod(keys, p.m)
+    b = p.b * (p.a.sum() / p.b.sum())  # as ot.emd rescales
+    args = (p.a, b, i.astype(np.uint64), j.astype(np.uint64), _arc_costs(p, i, j), max_iter)
+    if warm is not None and warm_sparse_entry()[0] is not None:
+        args += tuple(np.ascontiguousarray(w, dtype=np.float64) for w in warm)
+    fs, ft, fv, c, u, v, code = emd_c_sparse(*args)
+    return (np.asarray(fs, np.int64), np.asarray(ft, np.int64), np.asarray(fv, np.float64), c,
+            np.asarray(u, np.float64), np.asarray(v, np.float64), int(code))
 
 
 def warm_sparse_entry():

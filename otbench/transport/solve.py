@@ -95,7 +95,7 @@ def three_layer_arcs(problem: TransportProblem) -> int:
 
 
 def _grid_flow_fits(problem: TransportProblem, memory_bytes: float) -> bool:
-    """Rule 1 of :func:`pick_exact`: W2² on image-like data, grid-flow installed and within ``memory_bytes``."""
+    """Rule 0 of :func:`pick_exact`: W2² on image-like data, grid-flow installed and within ``memory_bytes``."""
     pairs = problem.n * problem.m
     if problem.cost != "sqeuclidean" or pairs < GRID_MIN_PAIRS or GRID_RATIO * three_layer_arcs(problem) > pairs:
         return False
