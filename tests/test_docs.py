@@ -33,7 +33,7 @@ if (MISSING or CHROMIUM is None) and not os.environ.get("CI"):
 
 def test_docs_extra_and_chromium_are_installed_in_ci():
     """In CI (env CI set) the docs extra and the browser must be there: a missing one fails, never skips."""
-    assert not MISSING, f"not importable: {MISSING}; .ci/run installs the docs extra (pip install \".[test,docs]\")"
+    assert not MISSING, f"not importable: {MISSING}; .ci/run installs the docs extra (pip install \".[test,docs,geomloss]\")"
     assert CHROMIUM is not None, "chromium not found: .ci/run installs it with apt-get install -y chromium"
 
 

@@ -167,6 +167,19 @@ def test_geomloss_is_unavailable_with_a_reason():
         solve(TransportProblem.from_arrays([[0.0, 0.0]], None, [[1.0, 0.0]], None), "geomloss")
 
 
+def test_geomloss_is_installed_where_ci_runs():
+    """In CI (env CI set) the README's test command installs the geomloss extra (CPU torch): geomloss is available
+    there, so its tests and bench rows run instead of skipping."""
+    import os
+
+    from otbench.registry import list_solvers
+
+    if not os.environ.get("CI"):
+        pytest.skip("outside CI the geomloss extra is optional")
+    info = {i.name: i for i in list_solvers(problem="transport")}["geomloss"]
+    assert info.available, f"geomloss unavailable in CI ({info.reason}): .ci/run installs \".[test,docs,geomloss]\""
+
+
 @pytest.mark.parametrize("cost", ["euclidean", "sqeuclidean"])
 def test_geomloss_potentials_are_those_of_the_problem_cost(cost):
     """geomloss solves the problem's own entropic OT (p = 2: half cost, blur sqrt(eps / 2), doubled potentials):
