@@ -193,9 +193,18 @@ def test_strategy_step_cost_rows_of_the_paper_and_d2oc_are_reproduced():
     assert not bad, bad
 
 
+#: Relative tolerance of the ergodic run's committed W values. The run's path depends on the CPU in its last bits:
+#: at 6fb9832, which reproduced after.csv to 1e-9 in CI, an AMD EPYC without AVX-512 gives the same number of points
+#: and W values up to 6.7e-7 apart (w_agent2; w@3000 1.3e-7), each equal to dense ``ot.emd2`` on that machine's own
+#: trajectory to 1e-14 (so the path differs, not the solvers); numpy dispatches float64 ``cos`` and ``einsum`` (the
+#: strategy's Fourier basis) to other kernels with AVX-512, the likely cause. 1e-5 holds that, not a changed run.
+ERGODIC_RTOL = 1e-5
+
+
 def test_metric_cost_values_of_the_ergodic_strategy_are_reproduced():
     """results/compare/metric_cost/after.csv (``benchmarks/compare_metric_cost.py --seed 1 --every 250``): the
-    ergodic strategy's certified W1 curve, agents' W1 and W2 at M (its cheapest row group) are HEAD's to 1e-9."""
+    ergodic strategy's certified W1 curve, agents' W1 and W2 at M (its cheapest row group) are HEAD's to
+    :data:`ERGODIC_RTOL` (the run's last bits depend on the CPU)."""
     import otbench
     from otbench.scenario import draw_samples
 
@@ -205,7 +214,8 @@ def test_metric_cost_values_of_the_ergodic_strategy_are_reproduced():
     sc = otbench.paper_scenario().replace(seed=1)
     got = pd.DataFrame(measure("ergodic", sc, draw_samples(sc), 250)).set_index("what")["value"]
     assert sorted(got.index) == sorted(want.index)
-    bad = differences("results/compare/metric_cost/after.csv", "ergodic seed 1", want.to_dict(), got.to_dict())
+    bad = differences("results/compare/metric_cost/after.csv", "ergodic seed 1", want.to_dict(), got.to_dict(),
+                      rtol=ERGODIC_RTOL)
     assert not bad, bad
 
 
