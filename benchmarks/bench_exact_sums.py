@@ -20,17 +20,8 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
+from bench_certificate_kernels import _ms  # (this folder: the script's own directory is on sys.path)
 from otbench.transport import certificate
-
-
-def _ms(f, repeats: int) -> float:
-    f()
-    t = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        f()
-        t.append(time.perf_counter() - t0)
-    return 1e3 * float(np.median(t))
 
 
 def _scipy_sum(rows, cols, vals, shape):

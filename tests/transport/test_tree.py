@@ -102,18 +102,8 @@ def test_certified_bound_ranks_the_optimal_potentials_above_shifted_ones():
     assert certified_bound(p, np.full(30, np.nan)) == -np.inf
 
 
-def _numpy_relax(d, k, ell, red, sweeps):
-    for _ in range(sweeps):
-        new = d.copy()
-        np.minimum.at(new, k, d[ell] + red)
-        if np.array_equal(new, d):
-            break
-        d = new
-    return d
-
-
 @pytest.mark.parametrize("seed", range(6))
-def test_relax_kernel_gives_the_numpy_sweeps_bits(seed):
+def test_relax_kernel_gives_the_numpy_sweeps_bits(monkeypatch, seed):
     """The compiled Bellman-Ford sweeps of balance_components give the numpy reference's distances bit for bit,
     on drawn difference constraints with and without a negative cycle (where both stop after the same sweeps),
     with repeated arcs and ties."""
@@ -129,7 +119,8 @@ def test_relax_kernel_gives_the_numpy_sweeps_bits(seed):
     if seed % 3 == 0:  # a DAG's constraints (no negative cycle): the sweeps converge
         k, ell = np.maximum(k, ell), np.minimum(k, ell)
         red = red - 0.5
-    want = _numpy_relax(np.zeros(n_comp), k, ell, red, 50)
     got = _relax(np.zeros(n_comp), k, ell, red, 50)
+    monkeypatch.setattr(_kernels, "load", lambda: None)  # the numpy sweeps of _relax
+    want = _relax(np.zeros(n_comp), k, ell, red, 50)
     assert got.tobytes() == want.tobytes()
     assert np.all(got <= 0)
