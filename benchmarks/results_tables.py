@@ -14,6 +14,8 @@ re-makes every block from the committed files and fails on any difference::
     python benchmarks/results_tables.py entropic       # docs/transport.md, from results/transport/bench_entropic.txt
     python benchmarks/results_tables.py dotmark        # docs/transport-families.md, results/transport/dotmark_real*.txt
     python benchmarks/results_tables.py dotmark128     # docs/transport-families.md, results/transport/dotmark_real_128.txt
+    python benchmarks/results_tables.py dotmark128_w1  # docs/transport-families.md, .../dotmark_real_128_w1.txt
+    python benchmarks/results_tables.py dotmark256     # docs/transport-families.md, results/transport/dotmark_real_256.txt
     python benchmarks/results_tables.py dotmark_grid   # docs/transport-families.md, results/transport/dotmark_grid_flow.txt
     python benchmarks/results_tables.py dotmark_grid_large  # docs/transport-families.md, .../dotmark_grid_flow_large.txt
     python benchmarks/results_tables.py paper_seeds    # docs/results-engine.md, from results/paper_seeds.csv
@@ -404,6 +406,16 @@ def _dotmark_summary(root: Path, name: str) -> str:
 def dotmark128(root: Path = ROOT) -> str:
     """The 128² real DOTmark solves of ``docs/transport-families.md``, one row per solve, from ``dotmark_real_128.txt``."""
     return _dotmark_rows(root, "dotmark_real_128.txt")
+
+
+def dotmark128_w1(root: Path = ROOT) -> str:
+    """The 128² W1 solves re-measured on a less loaded machine, one row per solve, from ``dotmark_real_128_w1.txt``."""
+    return _dotmark_rows(root, "dotmark_real_128_w1.txt")
+
+
+def dotmark256(root: Path = ROOT) -> str:
+    """The 256² real DOTmark solves of the default exact solver (W1), one row per solve, from ``dotmark_real_256.txt``."""
+    return _dotmark_rows(root, "dotmark_real_256.txt")
 
 
 def dotmark_grid_large(root: Path = ROOT) -> str:
@@ -1028,7 +1040,8 @@ def transport_multiscale(root: Path = ROOT) -> str:
 
 TABLES = {"startup": startup, "rcomm": rcomm, "engine_ab": engine_ab, "planner": planner, "scale": scale,
           "transport": transport, "entropic": entropic, "dotmark": dotmark, "dotmark128": dotmark128,
-          "dotmark_grid": dotmark_grid, "dotmark_grid_large": dotmark_grid_large,
+          "dotmark128_w1": dotmark128_w1, "dotmark256": dotmark256, "dotmark_grid": dotmark_grid,
+          "dotmark_grid_large": dotmark_grid_large,
           "paper_seeds": paper_seeds, "steplp": steplp, "validate_bound": validate_bound,
           "bound_trace_paper": bound_trace_paper, "bound_trace_100": bound_trace_100,
           "compare_full": compare_full, "compare_full_paired": compare_full_paired,

@@ -68,7 +68,8 @@ class Solver(TransportSolver):
         g = G.detach().cpu().numpy().astype(float).reshape(-1) * half
         logP = (f[:, None] + g[None, :] - unit.cost_matrix()) / eps
         logP += np.log(unit.a)[:, None] + np.log(unit.b)[None, :]
-        P = np.exp(logP) * problem.total
+        with np.errstate(over="ignore", invalid="ignore"):  # (a non-finite plan is reported as failed below)
+            P = np.exp(logP) * problem.total
         s = problem.cost_scale
         info = {"epsilon": eps}
         if not np.all(np.isfinite(P)):
