@@ -148,8 +148,7 @@ def _rounds(q: TransportProblem, keys: np.ndarray, warm, par, clock, tol: float,
         added.append(len(new))
         # none new: the violations (if any) are on shortlisted arcs, at the simplex's own tolerance;
         # the certificate decides whether the value is optimal
-        over = par["time_limit"] is not None and clock.seconds() > float(par["time_limit"])
-        if len(new) == 0 or rounds >= int(par["max_rounds"]) or over:
+        if len(new) == 0 or rounds >= int(par["max_rounds"]) or _over(par, clock):
             break
         # the certified gap is at most -worst (u made feasible by a c-transform drops by at most -worst, total 1),
         # and in practice ~1e-3 of it: certify only when it may close
@@ -226,8 +225,9 @@ class Solver(TransportSolver):
         "potentials_init": Param(None, "value", "(u, v) to start the first sparse solve from, in the problem's "
                                  "units (e.g. the previous answer's potentials)"),
         "keep_plan": Param(True, "bool", "return the plan (False: only the value, bounds and potentials)"),
-        "time_limit": Param(None, "float", "seconds after which no new round starts", low=0, open_low=True,
-                             none=True),
+        "time_limit": Param(None, "float", "seconds after which no new round starts and the potentials are not "
+                            "re-solved on the plan's support (the certificate still runs)", low=0, open_low=True,
+                            none=True),
         "init": Param("knn", "choice", "first shortlist: kNN arcs, a coarse plan, or multilevel potentials",
                       choices=INITS),
         "cells": Param(None, "int", "coarse grid size of multiscale/multilevel (None: automatic)", low=1,
@@ -272,10 +272,19 @@ class Solver(TransportSolver):
         G = out["G"] * problem.total
         # POT's potentials carry the rounding of every pivot: solved again on the plan's support, in the
         # problem's units (exact for integer costs), they certify what the basis is worth
-        rows, cols, mass = as_coo_parts(G)
-        pots = plan_potentials(problem, rows, cols, out["u"] * problem.cost_scale, out["v"] * problem.cost_scale, mass)
+        u0, v0 = out["u"] * problem.cost_scale, out["v"] * problem.cost_scale
+        if _over(par, clock):  # past time_limit: no rebuild (all-pairs passes); the certificate bounds their rounding
+            pots = (u0, v0)
+        else:
+            rows, cols, mass = as_coo_parts(G)
+            pots = plan_potentials(problem, rows, cols, u0, v0, mass)
         return Answer(plan=G, potentials=(None, pots[1]), status=status,
                       open_status=open_status, message=msg, iterations=out["rounds"], info=info)
+
+
+def _over(par, clock) -> bool:
+    """Whether the solve is past its ``time_limit`` (never without one)."""
+    return par["time_limit"] is not None and clock.seconds() > float(par["time_limit"])
 
 
 def _outcome(out, par, clock) -> tuple[str | None, str, str]:
@@ -287,7 +296,7 @@ def _outcome(out, par, clock) -> tuple[str | None, str, str]:
         return None, "approximate", (f"certified gap closed after {rounds} round(s), {added[-1]} violated arcs left "
                                      "unadded")
     if added and added[-1] > 0:
-        timed = par["time_limit"] is not None and clock.seconds() > float(par["time_limit"])
+        timed = _over(par, clock)
         why = f"time_limit = {par['time_limit']} s" if timed else f"max_rounds = {rounds}"
         return None, ("timeout" if timed else "approximate"), (
             f"rounds stopped by {why} with {added[-1]} new violated arcs left (certified interval either way)")

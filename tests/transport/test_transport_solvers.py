@@ -153,6 +153,24 @@ def test_sinkhorn_time_limit_stops_early():
     assert r.iterations <= 11 and "time budget" in r.message
 
 
+@pytest.mark.parametrize("cost", ["euclidean", "sqeuclidean"])
+def test_shortlist_past_its_time_limit_keeps_the_simplex_potentials(monkeypatch, cost):
+    """emd-shortlist past its time_limit does not re-solve the potentials on the plan's support (all-pairs passes
+    after the budget), and without a limit it does; either way its certified interval holds dense emd's W."""
+    from otbench.transport import tree
+
+    rng = np.random.default_rng(3)
+    p = TransportProblem.from_arrays(rng.random((300, 2)), None, rng.random((250, 2)) + 0.3, None, cost=cost)
+    w = solve(p, "emd").value
+    calls = []
+    real = tree.plan_potentials
+    monkeypatch.setattr(tree, "plan_potentials", lambda *a, **k: calls.append(1) or real(*a, **k))
+    timed = solve(p, "emd-shortlist", k=2, add_per_row=1, time_limit=1e-9)
+    assert calls == [] and timed.iterations == 1 and timed.lower <= w <= timed.upper
+    full = solve(p, "emd-shortlist", k=2, add_per_row=1)
+    assert calls == [1] and full.status == "optimal" and abs(full.value - w) <= 1e-9 * w
+
+
 def test_geomloss_is_unavailable_with_a_reason():
     """geomloss (needs torch, not installed here) is listed unavailable with the missing modules; solving it is a ValueError."""
     import importlib.util
