@@ -13,6 +13,7 @@ re-makes every block from the committed files and fails on any difference::
     python benchmarks/results_tables.py transport      # docs/transport.md, from results/bench_transport/
     python benchmarks/results_tables.py entropic       # docs/transport.md, from results/transport/bench_entropic.txt
     python benchmarks/results_tables.py dotmark        # docs/transport-families.md, results/transport/dotmark_real*.txt
+    python benchmarks/results_tables.py dotmark64_w1   # docs/transport-families.md, .../dotmark_real_64_w1.txt
     python benchmarks/results_tables.py dotmark128     # docs/transport-families.md, results/transport/dotmark_real_128.txt
     python benchmarks/results_tables.py dotmark128_w1  # docs/transport-families.md, .../dotmark_real_128_w1.txt
     python benchmarks/results_tables.py dotmark256     # docs/transport-families.md, results/transport/dotmark_real_256.txt
@@ -373,6 +374,11 @@ def dotmark(root: Path = ROOT) -> str:
     over the pairs of POT's ``ot.emd2``'s time over its time, where the file has both.
     """
     return _dotmark_summary(root, "dotmark_real.txt")
+
+
+def dotmark64_w1(root: Path = ROOT) -> str:
+    """The same summary for W1 at 64², re-measured on a less loaded machine (``results/transport/dotmark_real_64_w1.txt``)."""
+    return _dotmark_summary(root, "dotmark_real_64_w1.txt")
 
 
 def dotmark_grid(root: Path = ROOT) -> str:
@@ -1040,7 +1046,7 @@ def transport_multiscale(root: Path = ROOT) -> str:
 
 TABLES = {"startup": startup, "rcomm": rcomm, "engine_ab": engine_ab, "planner": planner, "scale": scale,
           "transport": transport, "entropic": entropic, "dotmark": dotmark, "dotmark128": dotmark128,
-          "dotmark128_w1": dotmark128_w1, "dotmark256": dotmark256, "dotmark_grid": dotmark_grid,
+          "dotmark64_w1": dotmark64_w1, "dotmark128_w1": dotmark128_w1, "dotmark256": dotmark256, "dotmark_grid": dotmark_grid,
           "dotmark_grid_large": dotmark_grid_large,
           "paper_seeds": paper_seeds, "steplp": steplp, "validate_bound": validate_bound,
           "bound_trace_paper": bound_trace_paper, "bound_trace_100": bound_trace_100,
