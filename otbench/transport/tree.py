@@ -185,12 +185,13 @@ def plan_potentials(problem: TransportProblem, rows, cols, u0, v0, mass=None) ->
     between clustered clouds, W1: a relative gap of 3.4e-5 against 2.6e-12 from the solver's own), the solver's
     potentials are kept.
     """
+    from .certificate import _fsum
     from .result import OPTIMAL_RTOL
 
     rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
     own = certified_bound(problem, v0)
     if mass is not None:
-        cost = math.fsum((np.asarray(mass, float) * problem.pair_cost(rows, cols)).tolist())
+        cost = _fsum(np.asarray(mass, float) * problem.pair_cost(rows, cols))
         if own >= cost - 0.25 * OPTIMAL_RTOL * abs(cost):
             return np.asarray(u0, float), np.asarray(v0, float)
     label = components(problem.n, problem.m, rows, cols)
