@@ -63,7 +63,7 @@ import numpy as np
 
 from ..._checks import check_float, check_int
 from ...errors import InputError, InputTypeError
-from ...transport.base import DEFAULT_MEMORY_BYTES
+from ...transport.base import DEFAULT_MEMORY_BYTES, check_cost_taken
 from ..harness import COMMON_COLUMNS, Cell, Run, check_common, frame, guard
 from ..machine import MACHINE_COLUMNS
 from .axes import DEFAULT_COST, FILE_FAMILY, check_costs, check_file_options, with_cost
@@ -337,9 +337,12 @@ def _payload_problem(inst) -> tuple:
 
 
 def _takes(obj, problem, memory_bytes: float) -> tuple[bool, str]:
-    """The solver's ``fits``, after whether it takes the problem's cost at all (grid-flow: W2² only)."""
-    if problem.cost not in obj.costs:
-        return False, f"cannot take cost {problem.cost!r} (it takes: {', '.join(obj.costs)})"
+    """The solver's ``fits``, after whether it takes the problem's cost at all (grid-flow: W2² only; the
+    transport layer's own check and message)."""
+    try:
+        check_cost_taken(obj, problem)
+    except InputError as exc:
+        return False, str(exc)
     return obj.fits(problem, memory_bytes)
 
 
