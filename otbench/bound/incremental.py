@@ -10,11 +10,17 @@ feasible pair ``(u, v)`` (``u_i + v_j <= C_ij`` for every pair, the
 certificate's rounding-down c-transforms) and per step
 
 * gives the new and moved rows ``u_i = v^c_i`` (one pass over those rows);
-* where a row with mass moved, also tries ``v`` shifted on the columns the row
-  is most tightly attached to by the change of their distance to it (as the
-  transport layer's carry does), made feasible over all pairs by c-transforms
-  (:func:`~otbench.transport.certificate.feasible_potentials`: two passes,
-  where the full carry makes four a step);
+* where a row with mass moved, also tries two shifted ``v``, each made feasible
+  over all pairs by c-transforms
+  (:func:`~otbench.transport.certificate.feasible_potentials`: two passes each):
+  every column shifted by the change of its distance to the moved row it is
+  most tightly attached to (as the transport layer's carry does), and a ``v``
+  that follows the row: the columns tight with it (its plan's) take
+  ``v_j = C'_rj - u_r`` under its new cost ``C'``, so that it keeps its ``u_r``,
+  and the other columns keep ``v_j`` where its new costs allow it and are
+  lowered where they do not (the first is the better where one heavy row
+  dominates the map, the second where several heavy rows share it: the
+  paper's three agents' unspent masses);
 * keeps the better pair (weak duality: :func:`~otbench.transport.certificate.dual_value`)
   as the start of the next step.
 
@@ -32,7 +38,12 @@ from ..transport.certificate import (as_coo_parts, c_transform_rows, dual_value,
                                      round_to_marginals, upper_bound)
 from ..transport.problem import TransportProblem, cost_between
 
-__all__ = ["IncrementalCertificate"]
+__all__ = ["IncrementalCertificate", "TIGHT"]
+
+#: Reduced cost, relative to the cost scale, up to which a column counts as tight with a moved row
+#: (:meth:`IncrementalCertificate._following`): the certificate's exactly feasible potentials leave the plan's
+#: arcs about 1e-13 of the scale from tight.
+TIGHT = 1e-9
 
 
 def _rows_against(x: np.ndarray, y: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -87,14 +98,33 @@ class IncrementalCertificate:
         changed = np.concatenate([moved, np.arange(n_old, problem.n)])
         return changed, moved[problem.a[moved] > 0]
 
-    def _shifted(self, problem: TransportProblem, moved: np.ndarray):
-        """The shifted candidate ``(u, v)`` for the rows ``moved`` (see the module docstring)."""
+    def _attached(self, problem: TransportProblem, moved: np.ndarray):
+        """The candidate ``(u, v)`` with ``v`` shifted on every column by the change of its distance to the moved
+        row it is most tightly attached to (smallest reduced cost), as the transport layer's carry does; made
+        exactly feasible over all pairs by c-transforms."""
         y, v = problem.y, self.v
         old, new = cost_between(self.x[moved], y), cost_between(problem.x[moved], y)
         reduced = old - v[None, :]
         reduced -= reduced.min(axis=1, keepdims=True)
         attached = np.argmin(reduced, axis=0)
         return feasible_potentials(problem, v=v + (new - old)[attached, np.arange(problem.m)])
+
+    def _following(self, problem: TransportProblem, moved: np.ndarray):
+        """The candidate ``(u, v)`` that follows the rows ``moved`` (see the module docstring).
+
+        ``cap_j = min_r (C'_rj - u_r)`` over the moved rows ``r`` (their new costs ``C'``) is the largest
+        ``v_j`` under which every moved row keeps its ``u_r``. A column tight with a moved row (reduced
+        cost at most :data:`TIGHT` of the cost scale under the carried pair: where its plan sends) takes
+        ``cap_j`` (raised where the row moved away, lowered where it came closer); every other column
+        keeps ``v_j`` unless the cap forces it lower. Made exactly feasible over all pairs by
+        c-transforms: a candidate, its bound the certificate's whatever the choice.
+        """
+        y, v = problem.y, self.v
+        old, new = cost_between(self.x[moved], y), cost_between(problem.x[moved], y)
+        u_moved = self.u[moved][:, None]
+        cap = (new - u_moved).min(axis=0)
+        tight = ((old - v[None, :] - u_moved) <= TIGHT * problem.cost_scale).any(axis=0)
+        return feasible_potentials(problem, v=np.where(tight, cap, np.minimum(v, cap)))
 
     def interval(self, problem: TransportProblem) -> tuple[float, float]:
         """``(lower, upper)`` on ``W(problem)`` (``(-inf, inf)`` before any solve); the better dual pair is
@@ -108,8 +138,8 @@ class IncrementalCertificate:
         u[:n_old] = self.u[:n_old]
         u[changed] = _rows_against(problem.x[changed], problem.y, self.v)
         best, lower = (u, self.v), dual_value(problem, u, self.v)
-        if len(moved):
-            cand = self._shifted(problem, moved)
+        for make in (self._attached, self._following) if len(moved) else ():
+            cand = make(problem, moved)
             low2 = dual_value(problem, *cand)
             if low2 > lower:
                 best, lower = cand, low2

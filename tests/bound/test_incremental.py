@@ -55,8 +55,8 @@ def test_a_solve_without_both_potentials_is_refused():
 
 
 def test_incremental_and_full_carry_give_the_same_verdicts_on_a_small_run():
-    """On a small run, every row's verdict is the same with either carry, and each row's w lies in the other's
-    certified interval (both are certified intervals on the same W)."""
+    """On a small run, every row's verdict is the same with either carry, the two certified intervals of each row
+    overlap (both hold the same W), and the two w (each within ``rtol`` of W) are within ``rtol`` of each other."""
     sc = otbench.paper_scenario().replace(M=60, N=50, seed=4, r_comm=500.0)
     Y = otbench.draw_samples(sc)
     rec = Recorder.for_scenario(sc)
@@ -69,4 +69,35 @@ def test_incremental_and_full_carry_give_the_same_verdicts_on_a_small_run():
         full = certify_series(items, rtol=rtol, carry="full")
         for a, b in zip(inc, full):
             assert (a["decided"], a["violation"]) == (b["decided"], b["violation"])
-            assert b["w_lower"] <= a["w"] * (1 + 1e-9) and a["w"] <= b["w_upper"] * (1 + 1e-9)
+            assert b["w_lower"] <= a["w_upper"] * (1 + 1e-9) and a["w_lower"] <= b["w_upper"] * (1 + 1e-9)
+            assert abs(a["w"] - b["w"]) <= rtol * max(a["w_upper"], b["w_upper"])
+
+
+class _AttachedOnly(IncrementalCertificate):
+    """The carry before the following candidate: the unshifted and the attached ``v`` only."""
+
+    def _following(self, problem, moved):
+        return self._attached(problem, moved)
+
+
+def test_the_following_candidate_keeps_more_of_the_dual_when_heavy_rows_move():
+    """Three heavy rows sharing a map each move a few units (the paper's agents' unspent masses): the carried
+    lower bound with the candidate that follows them loses under a third of what the attached shift alone
+    loses, summed over eight draws, and stays below the exact W."""
+    lost = {"following": 0.0, "attached": 0.0}
+    for seed in range(8):
+        rng = np.random.default_rng(seed)
+        y = rng.uniform(0, 100, (150, 2))
+        x = np.vstack([rng.uniform(20, 80, (3, 2)), rng.uniform(0, 100, (30, 2))])
+        a = np.concatenate([np.full(3, 0.25), np.full(30, 0.25 / 30)])
+        p0 = TransportProblem(x, a, y, np.full(150, 1 / 150))
+        x1 = x.copy()
+        x1[:3] += rng.normal(0, 3, (3, 2))
+        p1 = TransportProblem(x1, a, y, np.full(150, 1 / 150))
+        res, w = solve(p0, "emd-shortlist"), _cold(p1)
+        for name, carry in (("following", IncrementalCertificate()), ("attached", _AttachedOnly())):
+            carry.keep(p0, res.plan, res.potentials)
+            lower, _ = carry.interval(p1)
+            assert lower <= w * (1 + 1e-12)
+            lost[name] += (w - lower) / w
+    assert lost["following"] < lost["attached"] / 3
