@@ -2,9 +2,10 @@
 
 Reads ``A/trace.parquet`` and ``B/trace.parquet`` (e.g. the same ``--preset paper`` run by two versions of the
 code), matches the rows by ``(agent, reading, step)`` and prints per series the rows, and how many differ in
-each verdict column (``decided``, ``violation``, ``solved``, ``refined``), in ``bound``, and in ``w``,
-``w_lower``, ``w_upper`` (bit for bit), with the largest relative difference of each; then one line
-``identical verdicts: True/False``. Exits 1 when the rows or any verdict differ. Usage::
+each verdict column (``decided``, ``violation``: what the trace certifies), in each work column (``solved``,
+``refined``: how it got there), in ``bound``, and in ``w``, ``w_lower``, ``w_upper`` (bit for bit), with the
+largest relative difference of each; then the lines ``identical verdicts: True/False`` and ``same work:
+True/False``. Exits 1 when the rows or any verdict differ (not when only the work does). Usage::
 
     python benchmarks/compare_bound_trace.py results/bound_trace_paper out/bound-trace
 """
@@ -18,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 KEY = ["agent", "reading", "step"]
-VERDICTS = ["decided", "violation", "solved", "refined"]
+VERDICTS = ["decided", "violation"]
+WORK = ["solved", "refined"]
 VALUES = ["bound", "w", "w_lower", "w_upper"]
 
 
@@ -46,8 +48,8 @@ def main() -> int:
     if len(A) != len(B) or not (A[KEY].values == B[KEY].values).all():
         print(f"rows differ: {len(A)} against {len(B)} (not the same run)")
         return 1
-    same = True
-    head = "".join(f" {c:>10s}" for c in VERDICTS) + "".join(f" {c + ' differ':>14s} {'max rel':>9s}" for c in VALUES)
+    same, same_work = True, True
+    head = "".join(f" {c:>10s}" for c in VERDICTS + WORK) + "".join(f" {c + ' differ':>14s} {'max rel':>9s}" for c in VALUES)
     print(f"{'series':18s} {'rows':>5s}{head}")
     groups = list(A.groupby(["agent", "reading"], sort=True).groups.items()) + [(("all", ""), A.index)]
     for (agent, reading), idx in groups:
@@ -58,12 +60,17 @@ def main() -> int:
             n = int((a[c].values != b[c].values).sum())
             same &= n == 0
             line += f" {n:10d}"
+        for c in WORK:
+            n = int((a[c].values != b[c].values).sum())
+            same_work &= n == 0
+            line += f" {n:10d}"
         for c in VALUES:
             x, y = a[c].values.astype(float), b[c].values.astype(float)
             n = int((x.view(np.int64) != y.view(np.int64)).sum())
             line += f" {n:14d} {_rel(x, y):9.2e}"
         print(line)
     print(f"identical verdicts: {same}")
+    print(f"same work: {same_work}")
     return 0 if same else 1
 
 

@@ -652,7 +652,7 @@ def validate_bound(root: Path = ROOT) -> str:
 def bound_trace_paper(root: Path = ROOT) -> str:
     """Theorem 1 at every step of the paper's run, per series, from ``results/bound_trace_paper/trace.parquet``.
 
-    Per series (each agent's literal W, the team's two readings): the steps, the exact solves and one-round
+    Per series (each agent's literal W, the team's two readings): the steps, the exact solves and quick
     re-solves, the certified failures of the bound (``violation``: ``w_lower`` above the bound) and the first
     failing step, the largest certified excess ``w_lower − bound``, bound / W (``ratio``) over the steps before
     the first failure (the team: median, 10 % and 90 % quantiles and the largest over every step) and W's
@@ -666,7 +666,7 @@ def bound_trace_paper(root: Path = ROOT) -> str:
     t = pd.read_parquet(folder / "trace.parquet")
     summary = json.loads((folder / "summary.json").read_text())
     log = (folder / "run.log").read_text().splitlines()[0]
-    lines = ["| series | steps | exact solves (+ one-round re-solves) | W_UB fails (certified) | largest W − bound "
+    lines = ["| series | steps | exact solves (+ quick re-solves) | W_UB fails (certified) | largest W − bound "
              "| bound / W | at T: W [certified interval] / bound |", "| --- | --- | --- | --- | --- | --- | --- |"]
     order = [("literal", a) for a in sorted(set(t.loc[t["reading"] == "literal", "agent"]))] + \
             [(r, -1) for r in ("assumption1", "empirical") if r in set(t["reading"])]

@@ -144,13 +144,13 @@ def settled(lower, upper, bound, tol, rtol) -> tuple[bool, bool, bool]:
     return decided and upper - lower <= rtol * abs(upper), decided, violation
 
 
-def warm_row(it, carried, lower, upper, tol, rtol, quick, quick_k: int):
+def warm_row(it, carried, lower, upper, tol, rtol, quick, quick_k: int, quick_rounds: int = 1):
     """A step the carried interval left open, re-solved from the carried plan and potentials
     (:class:`otbench.bound.resolve.WarmSolve`); ``(w, lower, upper, decided, violation, solved, refined, done)``.
 
-    ``quick``: one round (``quick_k`` nearest arcs a point) first; its certificate is taken if it settles the step (``refined``, as the one-round
-    re-solve); then rounds until the shortlist holds every violated pair, and ``solved`` where that
-    certificate closes the gap (:func:`~otbench.transport.result.gap_tolerance`), ``w`` the certified
+    ``quick``: ``quick_rounds`` rounds (``quick_k`` nearest arcs a point) first, fewer where the all-pairs check
+    finds no arc to add; their certificate is taken if it settles the step (``refined``, the quick re-solve);
+    then rounds until the shortlist holds every violated pair, and ``solved`` where that certificate closes the gap (:func:`~otbench.transport.result.gap_tolerance`), ``w`` the certified
     plan's cost. ``done`` is false where it stays open: the caller solves it with the registered solver.
     Every certificate's plan and potentials are carried.
     """
@@ -163,7 +163,9 @@ def warm_row(it, carried, lower, upper, tol, rtol, quick, quick_k: int):
     decided, violation = verdict(lower, upper, it.bound, tol)
     w, refined = 0.5 * (lower + upper), False
     if quick:
-        ws.round()
+        for _ in range(quick_rounds):
+            if ws.round():
+                break
         cert = ws.certificate()
         if cert is None:
             return w, lower, upper, decided, violation, False, False, False

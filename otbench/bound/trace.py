@@ -293,8 +293,11 @@ def team_bound_table(rec: Recorder, samples, M: int, reading: str = "empirical",
 #: settles 149 of 150 undecided ``assumption1`` steps at half the cost of full solves (8-10 s against
 #: 15.6 s), and the ``empirical`` series in 29 s against 46 s with ``k = 5``; on the literal series the
 #: two are level (17-18 s). ``k = 5`` is pathological on ``assumption1``'s three heavy unspent rows
-#: (149 s against 8 s), ``k = 20`` slower (12.7 s).
-QUICK = {"max_rounds": 1, "k": 10}
+#: (149 s against 8 s), ``k = 20`` slower (12.7 s). ``warm_rounds``: the rounds of the warm re-solve's quick
+#: try (:func:`otbench.bound.resolve.warm_row`). Measured on the whole paper preset (one core, the other busy
+#: with the other series): two rounds certify the ``empirical`` series in 31.0 s against 38.8 s with one (424
+#: quick re-solves and 1 exact against 533 and 25), ``assumption1`` in 16.9 against 17.7 s; three, 43.8 and 20.1 s.
+QUICK = {"max_rounds": 1, "k": 10, "warm_rounds": 2}
 
 
 def _solve(problem, solver, carried, quick: bool = False, potentials: bool = False):
@@ -307,7 +310,7 @@ def _solve(problem, solver, carried, quick: bool = False, potentials: bool = Fal
     from ..registry import get_solver
 
     accepts = get_solver(solver).parameters
-    params = {k: v for k, v in QUICK.items() if k in accepts} if quick else {}
+    params = {k: v for k, v in QUICK.items() if k in accepts and k != "warm_rounds"} if quick else {}
     if "plan_init" in accepts and carried.ready:
         params["plan_init"] = carried.plan_init(problem)
     if potentials and "potentials_init" in accepts and carried.ready:
@@ -399,7 +402,7 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
         w, solved, refined = 0.5 * (lower + upper), False, False
         if not done and warm and carried.ready:
             w, lower, upper, decided, violation, solved, refined, done = warm_row(
-                it, carried, lower, upper, tol, rtol, quick, QUICK['k'])
+                it, carried, lower, upper, tol, rtol, quick, QUICK['k'], QUICK['warm_rounds'])
         if not done and can_quick and carried.ready and not warm:
             res = _solve(it.problem, solver, carried, quick=True)
             refined, lower, upper = True, max(lower, res.lower), min(upper, res.upper)

@@ -129,7 +129,7 @@ def _finite(obj):
 
 def _print_summary(summary) -> None:
     for key, s in summary["series"].items():
-        line = (f"{key}: {s['steps']} steps, {s['solved']} exact solves, {s['refined']} one-round re-solves, "
+        line = (f"{key}: {s['steps']} steps, {s['solved']} exact solves, {s['refined']} quick re-solves, "
                 f"ratio bound/W median "
                 f"{s['ratio_median']:.4g} max {s['ratio_max']:.4g}")
         if key.endswith("literal"):
