@@ -107,6 +107,15 @@ def tree_w1(points: np.ndarray, net: np.ndarray, *, origin, side: float, levels:
     cell = np.floor(p * scale).astype(np.int64)
     centre = (cell + 0.5) / scale
     total = float(np.dot(np.hypot(*(p - centre).T), np.abs(net))) * side
+    from . import _kernels
+
+    kernels = _kernels.load()
+    if kernels is not None:  # the same sums, compiled (to rounding: otbench.bound._kernels)
+        code = kernels.morton(np.ascontiguousarray(cell))
+        order = np.argsort(code, kind="stable")
+        sums = kernels.level_sums(code[order], net[order], levels)
+        edge = math.sqrt(2.0) / 4.0 * side / 2.0 ** np.arange(levels)
+        return total + float(np.dot(edge, sums))
     # cells in Morton (Z) order: every coarser cell is a contiguous run of the sorted codes
     code = _spread_bits(cell[:, 0]) << 1 | _spread_bits(cell[:, 1])
     order = np.argsort(code, kind="stable")

@@ -125,3 +125,24 @@ def test_team_bound_table_matches_the_trace_bounds_and_the_tree_routing_is_never
     assert (tree["bound"] >= best["bound"] * (1 - 1e-12)).all() and (tree["bound"] > best["bound"]).any()
     with pytest.raises(ValueError, match="routing"):
         team_bound_table(rec, Y, sc.M, routing="star")
+
+
+@settings(max_examples=80, deadline=None)
+@given(signed_clouds(max_n=400), st.sampled_from([1, 6, 14]))
+def test_compiled_quadtree_sums_agree_with_the_numpy_loop(cloud, levels):
+    """tree_w1 by the compiled level sums (otbench/bound/_kernels.py) equals the numpy loop to rounding (1e-12
+    relative), with points sharing cells."""
+    from otbench.bound import _kernels
+
+    if _kernels.load() is None:
+        pytest.skip("numba kernels disabled")
+    pts, net = cloud
+    pts = np.vstack([pts, pts[[0, 1, 0]]])  # (duplicate points: one leaf cell holds several)
+    net = np.concatenate([net, [0.25, -0.25, 0.0]])
+    lo = pts.min(axis=0)
+    side = 2.0 * max(float((pts.max(axis=0) - lo).max()), 1e-12)
+    fast = tree_w1(pts, net, origin=lo, side=side, levels=levels)
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(_kernels, "load", lambda: None)
+        ref = tree_w1(pts, net, origin=lo, side=side, levels=levels)
+    assert abs(fast - ref) <= 1e-12 * abs(ref) + 1e-300
