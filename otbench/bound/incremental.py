@@ -34,16 +34,65 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from ..transport.certificate import (as_coo_parts, c_transform_rows, dual_value, feasible_potentials,
+from ..transport.certificate import (awr_completion, as_coo_parts, c_transform_rows, dual_value, feasible_potentials,
                                      round_to_marginals, upper_bound)
 from ..transport.problem import TransportProblem, cost_between
 
-__all__ = ["IncrementalCertificate", "TIGHT"]
+__all__ = ["IncrementalCertificate", "TIGHT", "nearest_completion"]
 
 #: Reduced cost, relative to the cost scale, up to which a column counts as tight with a moved row
 #: (:meth:`IncrementalCertificate._following`): the certificate's exactly feasible potentials leave the plan's
 #: arcs about 1e-13 of the scale from tight.
 TIGHT = 1e-9
+
+
+#: Leftover rows, relative to the largest, that :func:`nearest_completion` carries to their nearest columns.
+BIG_LEFTOVER = 1e-9
+#: Largest ``(big rows) x (deficit columns)`` that :func:`nearest_completion` sorts.
+NEAREST_COMPLETION_PAIRS = 200_000
+
+
+def nearest_completion(problem: TransportProblem, er: np.ndarray, ec: np.ndarray):
+    """The leftovers ``er`` carried to the deficits ``ec``, each row to the columns nearest it, where several rows
+    hold them.
+
+    After the carried plan is scaled down onto a step's marginals, what is left (``er``: the rows added
+    since the solve; ``ec``: the columns the scaling emptied, all of them where every mass was renormalised)
+    must still be carried. AWR's rank-one plan spreads each row over every column in proportion. With two
+    or more such rows, here each row in turn (the largest leftover first) fills the deficits left of the
+    columns nearest it, in order of cost, until its leftover is placed: a feasible plan that keeps each
+    row's mass near it. Rows of leftovers below :data:`BIG_LEFTOVER` of the largest (the scaling's
+    rounding), and whatever rounding leaves, go by AWR's completion; one row, or more than
+    :data:`NEAREST_COMPLETION_PAIRS` pairs, is AWR's completion alone. Any non-negative completion keeps the
+    rounded plan's :func:`~otbench.transport.certificate.upper_bound` a theorem.
+
+    Returns
+    -------
+    (rows, cols, mass)
+    """
+    big = np.flatnonzero(er > BIG_LEFTOVER * er.max()) if len(er) and er.max() > 0 else np.empty(0, np.int64)
+    cols = np.flatnonzero(ec > 0)
+    if len(big) < 2 or len(big) * len(cols) > NEAREST_COMPLETION_PAIRS:
+        return awr_completion(problem, er, ec)
+    C = cost_between(problem.x[big], problem.y[cols], problem.power)
+    left, out_r, out_c, out_m = ec[cols].copy(), [], [], []
+    rest = er.copy()
+    for k in np.argsort(-er[big], kind="stable"):
+        order = np.argsort(C[k], kind="stable")
+        have = left[order]
+        before = np.cumsum(have) - have  # what the nearer columns take first
+        take = np.clip(er[big[k]] - before, 0.0, have)
+        j = order[take > 0]
+        out_r.append(np.full(len(j), big[k]))
+        out_c.append(cols[j])
+        out_m.append(take[take > 0])
+        left[j] -= take[take > 0]
+        rest[big[k]] = max(er[big[k]] - float(take.sum()), 0.0)
+    left = np.maximum(left, 0.0)
+    ec_rest = np.zeros_like(ec)
+    ec_rest[cols] = left
+    ri, rj, rm = awr_completion(problem, rest, ec_rest)
+    return (np.concatenate(out_r + [ri]), np.concatenate(out_c + [rj]), np.concatenate(out_m + [rm]))
 
 
 def _rows_against(x: np.ndarray, y: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -103,7 +152,7 @@ class IncrementalCertificate:
         row it is most tightly attached to (smallest reduced cost), as the transport layer's carry does; made
         exactly feasible over all pairs by c-transforms."""
         y, v = problem.y, self.v
-        old, new = cost_between(self.x[moved], y), cost_between(problem.x[moved], y)
+        old, new = cost_between(self.x[moved], y, problem.power), cost_between(problem.x[moved], y, problem.power)
         reduced = old - v[None, :]
         reduced -= reduced.min(axis=1, keepdims=True)
         attached = np.argmin(reduced, axis=0)
@@ -120,7 +169,7 @@ class IncrementalCertificate:
         c-transforms: a candidate, its bound the certificate's whatever the choice.
         """
         y, v = problem.y, self.v
-        old, new = cost_between(self.x[moved], y), cost_between(problem.x[moved], y)
+        old, new = cost_between(self.x[moved], y, problem.power), cost_between(problem.x[moved], y, problem.power)
         u_moved = self.u[moved][:, None]
         cap = (new - u_moved).min(axis=0)
         tight = ((old - v[None, :] - u_moved) <= TIGHT * problem.cost_scale).any(axis=0)
@@ -131,7 +180,7 @@ class IncrementalCertificate:
         kept for the next step."""
         if not self.ready:
             return -np.inf, np.inf
-        upper, _ = upper_bound(problem, round_to_marginals(problem, self._plan_for(problem))[0])
+        upper, _ = upper_bound(problem, round_to_marginals(problem, self._plan_for(problem), nearest_completion)[0])
         changed, moved = self._moved_rows(problem)
         u = np.empty(problem.n)
         n_old = min(len(self.x), problem.n)

@@ -95,6 +95,7 @@ from .problem import COST_MARGIN, DIFF_MARGIN, TINY_COSTS, TransportProblem, pai
 
 __all__ = [
     "Certificate",
+    "awr_completion",
     "certify",
     "c_transform_rows",
     "c_transform_cols",
@@ -381,8 +382,15 @@ def northwest_corner(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return i[keep].astype(np.int64), j[keep].astype(np.int64), mass[keep]
 
 
-def _completion(problem, er, ec):
-    """A plan carrying the leftovers ``er`` (rows) to ``ec`` (columns): AWR's rank-one or NW corner."""
+def awr_completion(problem: TransportProblem, er: np.ndarray, ec: np.ndarray):
+    """A plan carrying the leftovers ``er`` (rows) to ``ec`` (columns): AWR's rank-one, or the north-west corner
+    (points sorted by their first coordinate) beyond :data:`RANK_ONE_LIMIT` pairs.
+
+    Returns
+    -------
+    (rows, cols, mass)
+        The plan's entries.
+    """
     I, J = np.flatnonzero(er > 0), np.flatnonzero(ec > 0)
     s = float(ec.sum())
     if len(I) == 0 or len(J) == 0 or s <= 0:
@@ -396,8 +404,12 @@ def _completion(problem, er, ec):
     return oi[i], oj[j], mass
 
 
-def round_to_marginals(problem: TransportProblem, plan: Any):
+def round_to_marginals(problem: TransportProblem, plan: Any, completion=None):
     """Round a non-negative plan onto the marginals ``(a, b)`` (Altschuler-Weed-Rigollet).
+
+    ``completion(problem, er, ec) -> (rows, cols, mass)``: how the leftovers ``er`` (rows) are carried to the
+    deficits ``ec`` (columns) once the plan is scaled down onto the marginals; default AWR's rank-one plan
+    (the north-west corner on large ones). Any non-negative completion keeps :func:`upper_bound` a theorem.
 
     Returns
     -------
@@ -420,7 +432,7 @@ def round_to_marginals(problem: TransportProblem, plan: Any):
     d = d * fy[c]
     rs, cs = _marginal_sums(problem, r, c, d)
     er, ec = np.maximum(problem.a - rs, 0.0), np.maximum(problem.b - cs, 0.0)
-    ci, cj, cm = _completion(problem, er, ec)
+    ci, cj, cm = (completion or awr_completion)(problem, er, ec)
     rows, cols, vals = np.concatenate([r, ci]), np.concatenate([c, cj]), np.concatenate([d, cm])
     return _summed_coo(rows, cols, vals, (problem.n, problem.m)), err
 

@@ -101,3 +101,28 @@ def test_the_following_candidate_keeps_more_of_the_dual_when_heavy_rows_move():
             assert lower <= w * (1 + 1e-12)
             lost[name] += (w - lower) / w
     assert lost["following"] < lost["attached"] / 3
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_nearest_completion_bounds_w_and_beats_the_rank_one_one_when_several_rows_are_added(seed):
+    """Three points added and every mass renormalised (the empirical team series' step): the carried plan
+    completed by sending each added row to its nearest columns gives an upper bound below AWR's rank-one
+    completion's summed over four steps, each at or above the exact W."""
+    from otbench.bound.incremental import nearest_completion
+    from otbench.transport.certificate import awr_completion, round_to_marginals, upper_bound
+
+    rng = np.random.default_rng(seed)
+    y = rng.uniform(0, 100, (60, 2))
+    pts = rng.uniform(0, 100, (30, 2))
+    p0 = TransportProblem(pts, np.full(30, 1 / 30), y, np.full(60, 1 / 60))
+    res = solve(p0, "emd-shortlist")
+    gain = 0.0
+    for step in range(1, 5):
+        pts = np.vstack([pts, rng.uniform(0, 100, (3, 2))])
+        p = TransportProblem(pts, np.full(len(pts), 1 / len(pts)), y, np.full(60, 1 / 60))
+        w = _cold(p)
+        up_near = upper_bound(p, round_to_marginals(p, res.plan, nearest_completion)[0])[0]
+        up_awr = upper_bound(p, round_to_marginals(p, res.plan, awr_completion)[0])[0]
+        assert w * (1 - 1e-12) <= up_near and w * (1 - 1e-12) <= up_awr
+        gain += up_awr - up_near
+    assert gain > 0
