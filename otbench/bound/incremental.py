@@ -52,7 +52,7 @@ BIG_LEFTOVER = 1e-9
 NEAREST_COMPLETION_PAIRS = 200_000
 
 
-def nearest_completion(problem: TransportProblem, er: np.ndarray, ec: np.ndarray):
+def nearest_completion(problem: TransportProblem, er: np.ndarray, ec: np.ndarray, orders: dict | None = None):
     """The leftovers ``er`` carried to the deficits ``ec``, each row to the columns nearest it, where several rows
     hold them.
 
@@ -66,6 +66,9 @@ def nearest_completion(problem: TransportProblem, er: np.ndarray, ec: np.ndarray
     :data:`NEAREST_COMPLETION_PAIRS` pairs, is AWR's completion alone. Any non-negative completion keeps the
     rounded plan's :func:`~otbench.transport.certificate.upper_bound` a theorem.
 
+    ``orders``: a dict the caller keeps from step to step, row index -> ``(point, columns by cost from it)``;
+    a row whose point is unchanged is not sorted again.
+
     Returns
     -------
     (rows, cols, mass)
@@ -74,25 +77,34 @@ def nearest_completion(problem: TransportProblem, er: np.ndarray, ec: np.ndarray
     cols = np.flatnonzero(ec > 0)
     if len(big) < 2 or len(big) * len(cols) > NEAREST_COMPLETION_PAIRS:
         return awr_completion(problem, er, ec)
-    C = cost_between(problem.x[big], problem.y[cols], problem.power)
-    left, out_r, out_c, out_m = ec[cols].copy(), [], [], []
+    left, out_r, out_c, out_m = ec.copy(), [], [], []
     rest = er.copy()
-    for k in np.argsort(-er[big], kind="stable"):
-        order = np.argsort(C[k], kind="stable")
+    for i in big[np.argsort(-er[big], kind="stable")]:
+        order = _by_cost(problem, int(i), orders)
+        order = order[left[order] > 0]
         have = left[order]
         before = np.cumsum(have) - have  # what the nearer columns take first
-        take = np.clip(er[big[k]] - before, 0.0, have)
+        take = np.clip(er[i] - before, 0.0, have)
         j = order[take > 0]
-        out_r.append(np.full(len(j), big[k]))
-        out_c.append(cols[j])
+        out_r.append(np.full(len(j), i))
+        out_c.append(j)
         out_m.append(take[take > 0])
         left[j] -= take[take > 0]
-        rest[big[k]] = max(er[big[k]] - float(take.sum()), 0.0)
-    left = np.maximum(left, 0.0)
-    ec_rest = np.zeros_like(ec)
-    ec_rest[cols] = left
+        rest[i] = max(er[i] - float(take.sum()), 0.0)
+    ec_rest = np.maximum(left, 0.0)
     ri, rj, rm = awr_completion(problem, rest, ec_rest)
     return (np.concatenate(out_r + [ri]), np.concatenate(out_c + [rj]), np.concatenate(out_m + [rm]))
+
+
+def _by_cost(problem: TransportProblem, i: int, orders: dict | None) -> np.ndarray:
+    """Every column, nearest to row ``i``'s point first (ties by index); from ``orders`` where its point is the same."""
+    point = problem.x[i]
+    if orders is not None and i in orders and np.array_equal(orders[i][0], point):
+        return orders[i][1]
+    order = np.argsort(cost_between(point[None, :], problem.y, problem.power)[0], kind="stable")
+    if orders is not None:
+        orders[i] = (point.copy(), order)
+    return order
 
 
 def _rows_against(x: np.ndarray, y: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -118,6 +130,7 @@ class IncrementalCertificate:
         self.u: np.ndarray | None = None
         self.v: np.ndarray | None = None
         self.rows = self.cols = self.mass = None  # the last solve's plan
+        self._orders: dict = {}
 
     @property
     def ready(self) -> bool:
@@ -133,6 +146,7 @@ class IncrementalCertificate:
         self.x = np.array(problem.x)
         self.u, self.v = np.array(u, dtype=np.float64), np.array(v, dtype=np.float64)
         self.rows, self.cols, self.mass = as_coo_parts(plan)
+        self._orders = {}  # rows added after this solve: their columns by cost (nearest_completion)
 
     def _plan_for(self, problem: TransportProblem):
         import scipy.sparse as sp
@@ -180,7 +194,8 @@ class IncrementalCertificate:
         kept for the next step."""
         if not self.ready:
             return -np.inf, np.inf
-        upper, _ = upper_bound(problem, round_to_marginals(problem, self._plan_for(problem), nearest_completion)[0])
+        complete = lambda p, er, ec: nearest_completion(p, er, ec, self._orders)  # noqa: E731
+        upper, _ = upper_bound(problem, round_to_marginals(problem, self._plan_for(problem), complete)[0])
         changed, moved = self._moved_rows(problem)
         u = np.empty(problem.n)
         n_old = min(len(self.x), problem.n)
