@@ -20,7 +20,8 @@ certificate's rounding-down c-transforms) and per step
   and the other columns keep ``v_j`` where its new costs allow it and are
   lowered where they do not (the first is the better where one heavy row
   dominates the map, the second where several heavy rows share it: the
-  paper's three agents' unspent masses);
+  paper's three agents' unspent masses; it is tried only where two or more
+  rows with mass moved);
 * keeps the better pair (weak duality: :func:`~otbench.transport.certificate.dual_value`)
   as the start of the next step.
 
@@ -202,7 +203,8 @@ class IncrementalCertificate:
         u[:n_old] = self.u[:n_old]
         u[changed] = _rows_against(problem.x[changed], problem.y, self.v)
         best, lower = (u, self.v), dual_value(problem, u, self.v)
-        for make in (self._attached, self._following) if len(moved) else ():
+        # (one moved row: the attached shift follows it already; the second candidate is for rows sharing the map)
+        for make in (self._attached, self._following)[:min(len(moved), 2)]:
             cand = make(problem, moved)
             low2 = dual_value(problem, *cand)
             if low2 > lower:
