@@ -288,7 +288,8 @@ def team_bound_table(rec: Recorder, samples, M: int, reading: str = "empirical",
     return pd.DataFrame(rows, columns=["step", "bound", "routing", "contact"])
 
 
-#: Parameters of the one-round re-solve tried before a full exact solve (solvers with ``max_rounds``).
+#: Parameters of the quick re-solve tried before a full exact solve (``max_rounds``, ``k``: solvers with
+#: ``max_rounds``, the cold path; ``k``, ``warm_rounds``: the warm path).
 #: Measured on the paper preset (CPU, the first 300-500 steps of a series, one core shared): ``k = 10``
 #: settles 149 of 150 undecided ``assumption1`` steps at half the cost of full solves (8-10 s against
 #: 15.6 s), and the ``empirical`` series in 29 s against 46 s with ``k = 5``; on the literal series the
@@ -348,10 +349,10 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
 
     1. The interval carried from the last solve (:class:`IncrementalCertificate`, or
        :class:`CarriedCertificate` with ``carry = "full"``).
-    2. ``quick``: one round warm-started from the carried plan (``refined``), whose certified interval is
-       kept if it decides: with ``warm``, the first round of :class:`otbench.bound.resolve.WarmSolve`
-       (the carried support and potentials); else, for a solver with ``max_rounds`` (``emd-shortlist``),
-       its one-round solve (:data:`QUICK`).
+    2. ``quick``: a quick re-solve warm-started from the carried plan (``refined``), whose certified interval
+       is kept if it decides: with ``warm``, the first ``QUICK["warm_rounds"]`` rounds of
+       :class:`otbench.bound.resolve.WarmSolve` (the carried support and potentials); else, for a solver with
+       ``max_rounds`` (``emd-shortlist``), its one-round solve (:data:`QUICK`).
     3. An exact solve (``solved``): with ``warm``, the same rounds continued until the all-pairs check
        finds no arc to add, taken where its certificate closes the gap to 1e-9; else (and where that gap
        stays open) ``solver`` (with ``warm``, started from the carried potentials).
@@ -370,7 +371,7 @@ def certify_series(items, *, solver: str = "emd-shortlist", rtol: float = 2e-3, 
     tol : float
         Slack of the verdict (:func:`otbench.bound.observer.verdict`).
     quick : bool
-        Try the one-round re-solve (:data:`QUICK`) first.
+        Try the quick re-solve (:data:`QUICK`) first.
     on_row : callable, optional
         Called with each row once it is certified.
     carry : {"incremental", "full"}
