@@ -196,7 +196,7 @@ class IncrementalCertificate:
         if not self.ready:
             return -np.inf, np.inf
         complete = lambda p, er, ec: nearest_completion(p, er, ec, self._orders)  # noqa: E731
-        upper, _ = upper_bound(problem, round_to_marginals(problem, self._plan_for(problem), complete)[0])
+        upper = upper_bound(problem, round_to_marginals(problem, self._plan_for(problem), complete)[0])
         changed, moved = self._moved_rows(problem)
         u = np.empty(problem.n)
         n_old = min(len(self.x), problem.n)

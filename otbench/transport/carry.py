@@ -82,7 +82,7 @@ class CarriedCertificate:
             return -np.inf, np.inf
         from .certificate import dual_value, feasible_potentials, round_to_marginals, upper_bound
 
-        upper, _ = upper_bound(problem, round_to_marginals(problem, self._plan_for(problem))[0])
+        upper = upper_bound(problem, round_to_marginals(problem, self._plan_for(problem))[0])
         lower = max(dual_value(problem, *feasible_potentials(problem, v=v)) for v in self._candidate_vs(problem))
         return lower, upper
 

@@ -102,6 +102,7 @@ __all__ = [
     "feasible_potentials",
     "dual_value",
     "upper_bound",
+    "plan_cost",
     "as_coo_parts",
     "round_to_marginals",
     "northwest_corner",
@@ -338,13 +339,22 @@ def _largest_cost(problem: TransportProblem) -> Fraction:
     return Fraction(c) * (1 + Fraction(COST_MARGIN)) + Fraction(TINY_COSTS[problem.power])
 
 
-def upper_bound(problem: TransportProblem, plan: Any) -> tuple[float, float]:
-    """``(upper, estimate)`` for any plan ``>= 0``: ``W <= upper`` (error analysis, point 4), ``estimate``
-    the plan's cost to rounding (compensated summation: an estimate, not a bound)."""
+def _entries_and_costs(problem: TransportProblem, plan: Any):
     r, c, d = as_coo_parts(plan)
     dx, dy = problem.x[r, 0] - problem.y[c, 0], problem.x[r, 1] - problem.y[c, 1]
-    cost = pair_costs(dx, dy, problem.power)
-    estimate = _fsum(d * cost)
+    return r, c, d, dx, dy, pair_costs(dx, dy, problem.power)
+
+
+def plan_cost(problem: TransportProblem, plan: Any) -> float:
+    """The plan's cost ``sum pi_ij C_ij`` to rounding (a correctly rounded sum of the rounded products: an
+    estimate, not a bound; :func:`upper_bound` bounds it)."""
+    _, _, d, _, _, cost = _entries_and_costs(problem, plan)
+    return _fsum(d * cost)
+
+
+def upper_bound(problem: TransportProblem, plan: Any) -> float:
+    """``upper >= W`` for any plan ``>= 0`` (error analysis, point 4); its cost to rounding is :func:`plan_cost`."""
+    r, c, d, dx, dy, cost = _entries_and_costs(problem, plan)
     hi = cost + cost * COST_MARGIN
     hi[(cost < 2.0**-400) & ((dx != 0) | (dy != 0))] += TINY_COSTS[problem.power]
     prod = d * hi
@@ -354,7 +364,7 @@ def upper_bound(problem: TransportProblem, plan: Any) -> tuple[float, float]:
     residual = _residual_bound(r, d, problem.a) + _residual_bound(c, d, problem.b) + totals
     if residual != 0:
         bound += 2 * _largest_cost(problem) * residual
-    return _up(bound), estimate
+    return _up(bound)
 
 
 def _marginal_sums(problem, r, c, d):
@@ -504,7 +514,7 @@ def certify(problem: TransportProblem, plan: Any = None, potentials=None, *, rou
         else:
             r, c, d = as_coo_parts(plan)
             coo, err = sp.coo_array((d, (r, c)), shape=(problem.n, problem.m)), 0.0
-        upper, cost = upper_bound(problem, coo)
+        upper, cost = upper_bound(problem, coo), plan_cost(problem, coo)
     return Certificate(lower, upper, coo, pots, err, time.perf_counter() - t0, cost)
 
 

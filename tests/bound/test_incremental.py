@@ -121,8 +121,8 @@ def test_the_nearest_completion_bounds_w_and_beats_the_rank_one_one_when_several
         pts = np.vstack([pts, rng.uniform(0, 100, (3, 2))])
         p = TransportProblem(pts, np.full(len(pts), 1 / len(pts)), y, np.full(60, 1 / 60))
         w = _cold(p)
-        up_near = upper_bound(p, round_to_marginals(p, res.plan, nearest_completion)[0])[0]
-        up_awr = upper_bound(p, round_to_marginals(p, res.plan, awr_completion)[0])[0]
+        up_near = upper_bound(p, round_to_marginals(p, res.plan, nearest_completion)[0])
+        up_awr = upper_bound(p, round_to_marginals(p, res.plan, awr_completion)[0])
         assert w * (1 - 1e-12) <= up_near and w * (1 - 1e-12) <= up_awr
         gain += up_awr - up_near
     assert gain > 0
