@@ -339,22 +339,18 @@ def _largest_cost(problem: TransportProblem) -> Fraction:
     return Fraction(c) * (1 + Fraction(COST_MARGIN)) + Fraction(TINY_COSTS[problem.power])
 
 
-def _entries_and_costs(problem: TransportProblem, plan: Any):
-    r, c, d = as_coo_parts(plan)
-    dx, dy = problem.x[r, 0] - problem.y[c, 0], problem.x[r, 1] - problem.y[c, 1]
-    return r, c, d, dx, dy, pair_costs(dx, dy, problem.power)
-
-
 def plan_cost(problem: TransportProblem, plan: Any) -> float:
     """The plan's cost ``sum pi_ij C_ij`` to rounding (a correctly rounded sum of the rounded products: an
     estimate, not a bound; :func:`upper_bound` bounds it)."""
-    _, _, d, _, _, cost = _entries_and_costs(problem, plan)
-    return _fsum(d * cost)
+    r, c, d = as_coo_parts(plan)
+    return _fsum(d * problem.pair_cost(r, c))
 
 
 def upper_bound(problem: TransportProblem, plan: Any) -> float:
     """``upper >= W`` for any plan ``>= 0`` (error analysis, point 4); its cost to rounding is :func:`plan_cost`."""
-    r, c, d, dx, dy, cost = _entries_and_costs(problem, plan)
+    r, c, d = as_coo_parts(plan)
+    dx, dy = problem.x[r, 0] - problem.y[c, 0], problem.x[r, 1] - problem.y[c, 1]
+    cost = pair_costs(dx, dy, problem.power)
     hi = cost + cost * COST_MARGIN
     hi[(cost < 2.0**-400) & ((dx != 0) | (dy != 0))] += TINY_COSTS[problem.power]
     prod = d * hi
@@ -393,14 +389,8 @@ def northwest_corner(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
 
 def awr_completion(problem: TransportProblem, er: np.ndarray, ec: np.ndarray):
-    """A plan carrying the leftovers ``er`` (rows) to ``ec`` (columns): AWR's rank-one, or the north-west corner
-    (points sorted by their first coordinate) beyond :data:`RANK_ONE_LIMIT` pairs.
-
-    Returns
-    -------
-    (rows, cols, mass)
-        The plan's entries.
-    """
+    """``(rows, cols, mass)``: a plan carrying the leftovers ``er`` (rows) to ``ec`` (columns), AWR's rank-one, or
+    the north-west corner (points sorted by their first coordinate) beyond :data:`RANK_ONE_LIMIT` pairs."""
     I, J = np.flatnonzero(er > 0), np.flatnonzero(ec > 0)
     s = float(ec.sum())
     if len(I) == 0 or len(J) == 0 or s <= 0:
