@@ -14,7 +14,7 @@ from .base import DEFAULT_MEMORY_BYTES, TransportSolver, check_cost_taken, check
 from .problem import TransportProblem
 from .result import TransportResult
 
-__all__ = ["TransportSolver", "solve", "transport_solvers", "pick_exact", "exact_choice", "DENSE_PAIRS", "DEFAULT_MEMORY_BYTES", "finish"]
+__all__ = ["TransportSolver", "solve", "transport_solvers", "pick_exact", "exact_choice", "DENSE_PAIRS", "MULTISCALE_PAIRS", "SHARED_DENSE_PAIRS", "DEFAULT_MEMORY_BYTES", "finish"]
 
 
 
@@ -52,6 +52,16 @@ DENSE_PAIRS = 2_000_000
 #: 64², 1/32, 0.35-2.3 s against ot.emd2's 2.5-29.7 s.
 GRID_RATIO = 8
 GRID_MIN_PAIRS = 65_536
+#: W1 with shared mass removed (image-like data): from :data:`SHARED_DENSE_PAIRS` up to ``MULTISCALE_PAIRS``
+#: pairs of the reduced problem the shortlist starts from a coarse plan (``init = "multiscale"``), beyond it from
+#: multilevel potentials. Measured on DOTmark's images (one pair a class, medians of 3, the two resolutions side
+#: by side on the two cores): at 64² (reduced 0.8-4.1 M pairs) 0.09-1.41 s against the multilevel start's or
+#: dense emd's 0.24-1.97 s, faster on 9 of 10 classes (GRFsmooth 0.78 against 0.55 s; Shapes 0.24 against
+#: 1.09 s, MicroscopyImages 0.094 against 0.235 s); at 32² (0.18-0.28 M) 0.024-0.052 s against dense emd's
+#: 0.034-0.082 s, 9 of 10. 128² (about 64 M pairs) keeps the multilevel start.
+MULTISCALE_PAIRS = 16_000_000
+#: W1 with shared mass removed: up to these pairs of the reduced problem, dense emd (small problems).
+SHARED_DENSE_PAIRS = 100_000
 #: The parameters grid-flow shares with the other exact solvers: a caller's other parameters keep the rule off it.
 GRID_PARAMS = frozenset({"keep_plan", "time_limit"})
 
@@ -82,6 +92,8 @@ def exact_choice(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY
         n, m = sh.sizes()
         reduced = sh.problem if sh.applies else problem
     extra = {"shared": True} if shared else {}
+    if shared and SHARED_DENSE_PAIRS < n * m <= MULTISCALE_PAIRS:
+        return "emd-shortlist", {**extra, "init": "multiscale"}
     dense_ok = reduced is None or get_solver("emd").fits(reduced, memory_bytes)[0]
     if n * m <= DENSE_PAIRS:
         return ("emd", extra) if dense_ok else ("emd-shortlist", extra)
@@ -118,7 +130,10 @@ def pick_exact(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY_B
     1. W1 (``cost = "euclidean"``, a metric) where some point carries mass in both ``a`` and ``b``: the
        solver gets ``shared = True`` (:class:`~otbench.transport.shared.SharedMass`: the common mass stays in
        place, ``W1(a, b) = W1((a-b)+, (b-a)+)``; on a pixel grid about a quarter of the pairs); the sizes
-       below are the reduced problem's. W2² is never reduced (not a metric).
+       below are the reduced problem's. W2² is never reduced (not a metric). Reduced to between
+       :data:`SHARED_DENSE_PAIRS` and :data:`MULTISCALE_PAIRS` pairs, ``"emd-shortlist"`` with
+       ``init = "multiscale"`` (a coarse plan's support as the first arcs: the faster on DOTmark's images at
+       32² and 64²).
     2. ``"emd"`` (dense network simplex) when ``n * m <= DENSE_PAIRS`` and its dense matrices fit
        ``memory_bytes``;
     3. else ``"emd-shortlist"`` with ``init = "multilevel"`` (potentials from coarser grids pick the first

@@ -125,3 +125,19 @@ def test_a_warm_start_solves_the_whole_problem():
     ref = solve(p, "emd")
     r = solve(p, "emd", shared=True, potentials_init=ref.potentials)
     assert r.certified and "shared" not in r.info and abs(r.value - ref.value) <= 1e-9 * ref.value
+
+
+def test_default_exact_takes_the_multiscale_shortlist_for_mid_sized_reduced_images():
+    """Two 32 x 32 images (W1): reduced to between SHARED_DENSE_PAIRS and MULTISCALE_PAIRS pairs, "exact" picks
+    emd-shortlist from a coarse plan (init multiscale) on the reduced problem, certified optimal and equal to
+    dense emd on the whole problem to 1e-9; W2² of the same images is not reduced and takes no multiscale start."""
+    from otbench.transport.solve import MULTISCALE_PAIRS, SHARED_DENSE_PAIRS
+
+    p = images(32, 7)
+    solver, params = exact_choice(p)
+    assert (solver, params) == ("emd-shortlist", {"shared": True, "init": "multiscale"})
+    r, ref = solve(p), solve(p, "emd")
+    assert SHARED_DENSE_PAIRS < r.info["shared"]["n"] * r.info["shared"]["m"] <= MULTISCALE_PAIRS
+    assert r.status == "optimal" and r.info["init"] == "multiscale"
+    assert abs(r.value - ref.value) <= 1e-9 * ref.value
+    assert exact_choice(p.with_cost("sqeuclidean"))[1].get("init") != "multiscale"
