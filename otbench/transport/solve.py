@@ -111,11 +111,13 @@ def _grid_flow_fits(problem: TransportProblem, memory_bytes: float) -> bool:
     pairs = problem.n * problem.m
     if problem.cost != "sqeuclidean" or pairs < GRID_MIN_PAIRS or GRID_RATIO * three_layer_arcs(problem) > pairs:
         return False
-    from ..registry import get_solver, list_solvers
+    from ..registry import get_solver
 
-    if not any(i.name == "grid-flow" and i.available for i in list_solvers(problem="transport")):
+    try:  # (not list_solvers: it reads every plugin's package version, ~17 ms a call)
+        solver = get_solver("grid-flow")
+    except InputError:  # unknown here, or a requirement missing
         return False
-    return get_solver("grid-flow").fits(problem, memory_bytes)[0]
+    return solver.fits(problem, memory_bytes)[0]
 
 
 def pick_exact(problem: TransportProblem, memory_bytes: float = DEFAULT_MEMORY_BYTES) -> str:

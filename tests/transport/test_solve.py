@@ -178,3 +178,24 @@ def test_result_says_what_its_value_is_and_gives_the_distance():
     assert w1.quantity == "W1" and w1.distance == w1.value and w1.distance_interval == (w1.lower, w1.upper)
     with pytest.raises(ValueError, match="quantity must be one of"):
         TransportResult(1.0, 0.0, 2.0, "approximate", "x", quantity="W3")
+
+
+def test_exact_falls_back_from_grid_flow_when_it_is_unavailable(monkeypatch):
+    """Where grid-flow cannot be had (its requirement missing: the registry refuses it), W2² on an image goes to
+    the next rule's solver instead of failing."""
+    import otbench.registry as registry
+    from otbench.errors import InputError
+
+    rng = np.random.default_rng(1)
+    g = np.array([(i, j) for i in range(20) for j in range(20)], float)
+    a, b = rng.random(400), rng.random(400)
+    img = TransportProblem(g, a / a.sum(), g, b / b.sum(), cost="sqeuclidean")
+    real = registry.get_solver
+
+    def refuse(name, **params):
+        if name == "grid-flow":
+            raise InputError("solver 'grid-flow' is unavailable: missing module(s) pylmcf")
+        return real(name, **params)
+
+    monkeypatch.setattr(registry, "get_solver", refuse)
+    assert pick_exact(img) == "emd"
