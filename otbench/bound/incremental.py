@@ -37,6 +37,7 @@ import numpy as np
 from ..errors import InputError
 from ..transport.certificate import (awr_completion, as_coo_parts, c_transform_rows, dual_value, feasible_potentials,
                                      round_to_marginals, upper_bound)
+from ..transport.carry import attached_shift
 from ..transport.problem import TransportProblem, cost_between
 
 __all__ = ["IncrementalCertificate", "TIGHT", "nearest_completion"]
@@ -162,19 +163,16 @@ class IncrementalCertificate:
         changed = np.concatenate([moved, np.arange(n_old, problem.n)])
         return changed, moved[problem.a[moved] > 0]
 
-    def _attached(self, problem: TransportProblem, moved: np.ndarray):
+    def _attached(self, problem: TransportProblem, moved: np.ndarray, old: np.ndarray, new: np.ndarray):
         """The candidate ``(u, v)`` with ``v`` shifted on every column by the change of its distance to the moved
-        row it is most tightly attached to (smallest reduced cost), as the transport layer's carry does; made
-        exactly feasible over all pairs by c-transforms."""
-        y, v = problem.y, self.v
-        old, new = cost_between(self.x[moved], y, problem.power), cost_between(problem.x[moved], y, problem.power)
-        reduced = old - v[None, :]
-        reduced -= reduced.min(axis=1, keepdims=True)
-        attached = np.argmin(reduced, axis=0)
-        return feasible_potentials(problem, v=v + (new - old)[attached, np.arange(problem.m)])
+        row it is most tightly attached to (:func:`otbench.transport.carry.attached_shift`, as the transport
+        layer's carry does); made exactly feasible over all pairs by c-transforms. ``old``, ``new``: the moved
+        rows' costs to every column before and after the move."""
+        return feasible_potentials(problem, v=attached_shift(self.v, old, new))
 
-    def _following(self, problem: TransportProblem, moved: np.ndarray):
-        """The candidate ``(u, v)`` that follows the rows ``moved`` (see the module docstring).
+    def _following(self, problem: TransportProblem, moved: np.ndarray, old: np.ndarray, new: np.ndarray):
+        """The candidate ``(u, v)`` that follows the rows ``moved`` (see the module docstring; ``old``, ``new`` as
+        for :meth:`_attached`).
 
         ``cap_j = min_r (C'_rj - u_r)`` over the moved rows ``r`` (their new costs ``C'``) is the largest
         ``v_j`` under which every moved row keeps its ``u_r``. A column tight with a moved row (reduced
@@ -183,8 +181,7 @@ class IncrementalCertificate:
         keeps ``v_j`` unless the cap forces it lower. Made exactly feasible over all pairs by
         c-transforms: a candidate, its bound the certificate's whatever the choice.
         """
-        y, v = problem.y, self.v
-        old, new = cost_between(self.x[moved], y, problem.power), cost_between(problem.x[moved], y, problem.power)
+        v = self.v
         u_moved = self.u[moved][:, None]
         cap = (new - u_moved).min(axis=0)
         tight = ((old - v[None, :] - u_moved) <= TIGHT * problem.cost_scale).any(axis=0)
@@ -203,9 +200,12 @@ class IncrementalCertificate:
         u[:n_old] = self.u[:n_old]
         u[changed] = _rows_against(problem.x[changed], problem.y, self.v)
         best, lower = (u, self.v), dual_value(problem, u, self.v)
+        if len(moved):  # (the moved rows' costs before and after, for both candidates)
+            old = cost_between(self.x[moved], problem.y, problem.power)
+            new = cost_between(problem.x[moved], problem.y, problem.power)
         # (one moved row: the attached shift follows it already; the second candidate is for rows sharing the map)
         for make in (self._attached, self._following)[:min(len(moved), 2)]:
-            cand = make(problem, moved)
+            cand = make(problem, moved, old, new)
             low2 = dual_value(problem, *cand)
             if low2 > lower:
                 best, lower = cand, low2

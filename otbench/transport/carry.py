@@ -27,6 +27,19 @@ from .problem import TransportProblem, cost_between
 __all__ = ["CarriedCertificate"]
 
 
+def attached_shift(v: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """``v`` with each column shifted by the cost change of the moved row it is most tightly attached to.
+
+    ``old``, ``new``: the moved rows' costs to every column before and after the move, shape ``(k, m)``.
+    A column's row is the one of smallest reduced cost ``C_ij - u_i - v_j`` at the old positions, ``u_i``
+    the c-transform ``min_j (C_ij - v_j)``.
+    """
+    reduced = old - v[None, :]
+    reduced -= reduced.min(axis=1, keepdims=True)
+    attached = np.argmin(reduced, axis=0)
+    return v + (new - old)[attached, np.arange(len(v))]
+
+
 class CarriedCertificate:
     """The plan and sample potentials of the last exact solve, ready to bound the next problem.
 
@@ -67,14 +80,9 @@ class CarriedCertificate:
         moved = np.flatnonzero(np.any(self.x[:n] != problem.x[:n], axis=1) & carries)
         if len(moved) == 0:
             return [self.v]
-        y = problem.y
-        old = cost_between(self.x[moved], y, problem.power)
-        new = cost_between(problem.x[moved], y, problem.power)
-        reduced = old - self.v[None, :]
-        reduced -= reduced.min(axis=1, keepdims=True)  # C_ij - u_i - v_j with u_i = min_j (C_ij - v_j)
-        attached = np.argmin(reduced, axis=0)
-        cols = np.arange(problem.m)
-        return [self.v, self.v + (new - old)[attached, cols]]
+        old = cost_between(self.x[moved], problem.y, problem.power)
+        new = cost_between(problem.x[moved], problem.y, problem.power)
+        return [self.v, attached_shift(self.v, old, new)]
 
     def interval(self, problem: TransportProblem) -> tuple[float, float]:
         """``(lower, upper)`` on ``W(problem)`` from what was carried (``(-inf, inf)`` before any solve)."""

@@ -76,8 +76,8 @@ def test_incremental_and_full_carry_give_the_same_verdicts_on_a_small_run():
 class _AttachedOnly(IncrementalCertificate):
     """The carry before the following candidate: the unshifted and the attached ``v`` only."""
 
-    def _following(self, problem, moved):
-        return self._attached(problem, moved)
+    def _following(self, problem, moved, old, new):
+        return self._attached(problem, moved, old, new)
 
 
 def test_the_following_candidate_keeps_more_of_the_dual_when_heavy_rows_move():
