@@ -8,8 +8,9 @@ images 1001-1002, 1001-1003, ...) are solved, for each cost of ``--costs``, by
   ``solve(problem, SOLVER, **PARAMS)`` with ``--solver``, ``--params``)
   (certified: the status must be ``optimal``; the line names the solver, its
   ``init`` and, for W1, the size left once the mass both images hold at the
-  same pixels is removed, ``otbench.transport.shared``), timed after one untimed solve
-  of a 12 x 10 problem (numba's compilation and the caches' loading are not counted);
+  same pixels is removed, ``otbench.transport.shared``), timed after untimed solves
+  of a 12 x 10 problem and of a regenerated 32 x 32 image pair of the same cost (numba's compilation and
+  the loading of the solver the rule picks for images are not counted);
 * ``pot`` (at the resolutions of ``--pot-at``): POT's dense network simplex
   called directly on the same arrays, ``ot.emd2(a, b, M, numItermax=10**8)``
   with ``M = ot.dist(x, y, metric)`` (``"euclidean"`` for W1,
@@ -63,14 +64,33 @@ def _rss_mb() -> float:
 
 
 def _warm(p, solve) -> None:
-    """One untimed solve of a 12 x 10 problem of the same cost first (numba's compilation is not counted)."""
+    """Untimed solves of the same cost first: a 12 x 10 problem, then a regenerated 32 x 32 DOTmark pair
+    (``WhiteNoise``, :func:`otbench.bench.transport.families.dotmark_instance`), on which the exact rule takes
+    its image paths (grid-flow for W2², the shortlist from a coarse plan for W1): numba's compilation and the
+    loading of the solver the timed call uses are not counted."""
     import numpy as np
 
+    from otbench.bench.transport.families import dotmark_instance
     from otbench.transport.problem import TransportProblem
 
     rng = np.random.default_rng(0)
     kw = {} if getattr(p, "cost", "euclidean") == "euclidean" else {"cost": p.cost}
     solve(TransportProblem(rng.random((12, 2)), np.full(12, 1 / 12), rng.random((10, 2)), np.full(10, 0.1), **kw))
+    q = dotmark_instance("WhiteNoise", 32).problem
+    solve(TransportProblem(q.x, q.a, q.y, q.b, **kw))
+
+
+def _commit() -> str:
+    """The checkout's commit (``git rev-parse --short HEAD``, "-dirty" with uncommitted changes), or "unknown"."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True, text=True,
+                              check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("-dirty" if dirty else "")
 
 
 def _child(args) -> int:
@@ -163,7 +183,7 @@ def main(argv=None) -> int:
     import ot
 
     print("# " + shlex.join(["python", "benchmarks/bench_dotmark.py", *(argv if argv is not None else sys.argv[1:])]))
-    print(f"# {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}, {platform.platform()}, "
+    print(f"# {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}, commit {_commit()}, {platform.platform()}, "
           f"{platform.processor() or platform.machine()}, python {platform.python_version()}, numpy "
           f"{np.__version__}, POT {ot.__version__}; one solve per child process, single-threaded "
           f"({', '.join(f'{k}=1' for k in _ENV)}); the machine was shared with other jobs (2 cores): times are rough")

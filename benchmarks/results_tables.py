@@ -337,7 +337,9 @@ def _dotmark_file(path: Path) -> tuple[list[dict], list[tuple[str, str]]]:
         if line.startswith("# python "):
             command = line[2:]
         elif command is not None and re.match(r"# \d{4}-\d\d-\d\d ", line):
-            heads.append((command, line[2:].split(",")[0]))
+            parts = line[2:].split(", ")
+            commit = next((f", {q}" for q in parts if q.startswith("commit ")), "")
+            heads.append((command, parts[0] + commit))
             command = None
         m = _DOT.match(line)
         if m:
@@ -405,7 +407,8 @@ def _dotmark_summary(root: Path, name: str) -> str:
                      f"{max(r['rss'] for r in ours)} MB | {ratio} |")
     caption = (f"From {_heads_md('results/transport/' + name, heads)} (pair 1001-1002 of every class, one "
                "solve per child process, single-threaded, on this project's 2-core machine shared with other jobs: "
-               "times are rough; the medians are over the file's lines; the file records no commit):")
+               "times are rough; the medians are over the file's lines"
+               + ("" if all(", commit " in d for _, d in heads) else "; the file records no commit") + "):")
     return caption + "\n\n" + "\n".join(lines)
 
 
