@@ -31,7 +31,7 @@ def main(argv=None) -> int:
     r = get_solver("emd-shortlist").solve(inst.problem, time_limit=args.budget, init=args.init, keep_plan=False)
     t2 = time.perf_counter()
     gap = (r.upper - r.lower) / max(abs(r.upper), 1e-300)
-    info = {k: r.info[k] for k in ("rounds", "arcs", "added", "times") if k in r.info}
+    info = {k: r.info[k] for k in ("rounds", "arcs", "added", "round_seconds", "levels") if k in r.info}
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"{args.family} clouds {inst.problem.n} x {inst.problem.m}, emd-shortlist init={args.init}, "
           f"budget {args.budget:g} s: status {r.status}, W = {r.value:.10g}, certified gap {gap:.1e}, "
