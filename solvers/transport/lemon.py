@@ -18,8 +18,9 @@ costs, where the base class certifies it like any other:
 Both a priori errors are computed; when their sum is above a quarter of the
 1e-9 tolerance of the plan's cost (W near 0, e.g. nearly equal measures), the
 answer is *polished*: POT's float network simplex ``ot.emd`` on the real costs,
-started from LEMON's potentials (``lemon-shortlist``: on the shortlist's arcs, from a cold start)
-(``info["polished"]``). The certified
+started from LEMON's potentials (``lemon-shortlist``: on the shortlist's arcs)
+(``info["polished"]``). A polish that stops short of the optimum (POT's iteration limit) is dropped and
+LEMON's answer kept (``info["polish_stopped"]``: POT's warning). The certified
 ``[lower, upper]`` decides "optimal" either way.
 
 LEMON's solvers cannot be stopped midway: ``time_limit`` is checked after the
@@ -146,24 +147,31 @@ class _Lemon(TransportSolver):
         bound = a_priori_gap(n, m, total, cmax, mass_bits, cost_bits)
         cost = float((plan.data * C[plan.row, plan.col]).sum())
         info["a_priori_gap"] = bound
+        msg = f"LEMON {self.algorithm}"
         if p["polish"] and bound > 0.25 * OPTIMAL_RTOL * cost and not self._over(p, clock):
-            return self._polish(problem, C, (u, v), info)
+            polished = self._polish(problem, C, (u, v), info)
+            if polished is not None:
+                return polished
+            msg += f", ot.emd's polish stopped ({info['polish_stopped']}): LEMON's answer kept"
         status = "timeout" if self._over(p, clock) else None
-        return Answer(plan=plan, potentials=(u, v), status=status, message=f"LEMON {self.algorithm}", info=info)
+        return Answer(plan=plan, potentials=(u, v), status=status, message=msg, info=info)
 
     def _polish(self, problem, C, warm, info):
-        """POT's ``ot.emd`` on the real costs from LEMON's potentials (scaled to total 1)."""
+        """POT's ``ot.emd`` on the real costs from LEMON's potentials (scaled to total 1); ``None`` (and
+        ``info["polish_stopped"]``) where it stops short of the optimum (e.g. its iteration limit), whose plan
+        may cost more than LEMON's."""
         import ot
 
         t = problem.total
         G, log = ot.emd(problem.a / t, problem.b / t, C, log=True, check_marginals=False,
                         potentials_init=warm)
-        info["polished"] = True
         warning = log.get("warning")
+        if warning is not None:
+            info["polish_stopped"] = str(warning)
+            return None
+        info["polished"] = True
         return Answer(plan=G * t, potentials=(np.asarray(log["u"], float), np.asarray(log["v"], float)),
-                      status="failed" if warning is not None and int(log.get("result_code", 1)) != 1 else None,
-                      message=f"LEMON {self.algorithm}, polished by ot.emd" + (f" ({warning})" if warning else ""),
-                      info=info)
+                      message=f"LEMON {self.algorithm}, polished by ot.emd", info=info)
 
     def _cost_bits(self, bits: int, nodes: int) -> int:  # pragma: no cover - overridden
         raise NotImplementedError
@@ -381,26 +389,37 @@ class Shortlist(TransportSolver):
         info["a_priori_gap"] = bound
         if bound > 0.25 * OPTIMAL_RTOL * float((plan.data * problem.pair_cost(plan.row, plan.col)).sum()) \
                 and not timed:
-            plan, (u, v), warning = _polish_on_arcs(problem, open_keys)
-            info["polished"] = True
-            msg += ", polished by ot.emd on the shortlist" + (f" ({warning})" if warning else "")
+            polished, pots, warning = _polish_on_arcs(problem, open_keys, (u, v))
+            if warning is None:
+                plan, (u, v) = polished, pots
+                info["polished"] = True
+                msg += ", polished by ot.emd on the shortlist"
+            else:  # (stopped short of the optimum on the arcs: its plan may cost more than LEMON's)
+                info["polish_stopped"] = str(warning)
+                msg += f", ot.emd's polish on the shortlist stopped ({warning}): LEMON's answer kept"
         return Answer(plan=plan, potentials=(u, v), open_status="timeout" if timed else "approximate", message=msg,
                       iterations=rounds, info=info)
 
 
-def _polish_on_arcs(problem, keys: np.ndarray):
+def _polish_on_arcs(problem, keys: np.ndarray, warm):
     """POT's float network simplex on the real costs of the arcs ``keys``
-    (:func:`otbench.transport.arcs.sparse_emd`, cold, at cost scale 1 and total 1, POT's default iteration
-    limit as the dense polish): ``(plan, (u, v), warning)`` in the problem's units.
+    (:func:`otbench.transport.arcs.sparse_emd`, at cost scale 1 and total 1, POT's default iteration
+    limit as the dense polish), started from LEMON's potentials ``warm = (u, v)`` (the problem's units) where
+    this POT's sparse simplex takes a warm start: ``(plan, (u, v), warning)`` in the problem's units,
+    ``warning`` ``None`` when the simplex reached the optimum on the arcs.
 
     Where the quantisation's a priori error exceeds the tolerance of the plan's cost (W near 0, e.g. equal
     measures whose masses do not split evenly into ``2**mass_bits`` units), LEMON's integer plan moves a unit
-    of mass here and there; the float simplex on the same arcs does not. The certificate decides either way.
+    of mass here and there; the float simplex on the same arcs does not. Cold, the iteration limit stops it
+    short of the optimum on large shortlists (uniform clouds of 3*10^4 points: W 17.09 against 12.35); from
+    LEMON's potentials it starts next to the optimum. The certificate decides either way.
     """
     import scipy.sparse as sp
 
     sub = problem.normalized()
-    G, u, v, log = sparse_emd(sub, keys, POLISH_MAX_ITER)
-    return sp.coo_array(G) * problem.total, (u * problem.cost_scale, v * problem.cost_scale), log.get("warning")
+    s = problem.cost_scale
+    start = tuple(np.asarray(w, float) / s for w in warm)
+    G, u, v, log = sparse_emd(sub, keys, POLISH_MAX_ITER, start)
+    return sp.coo_array(G) * problem.total, (u * s, v * s), log.get("warning")
 
 SOLVERS = [Simplex, CostScaling, Shortlist]

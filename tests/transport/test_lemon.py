@@ -172,3 +172,31 @@ def test_lemon_shortlist_equal_measures_give_zero():
         for warm in (False, True):
             r = solve(p, "lemon-shortlist", k=1, warm_start=warm)
             assert r.value == 0.0 and r.status == "optimal" and r.info["polished"], (r.value, r.status, r.info)
+
+
+def _near_equal_with_outlier():
+    """Two near-equal clouds and one far point in both: W is ~1e-7 of the cost scale, so the quantisation's
+    a priori error exceeds the tolerance and the answer is polished."""
+    rng = np.random.default_rng(3)
+    x = np.vstack([rng.random((40, 2)), [[1000.0, 1000.0]]])
+    y = x + np.vstack([rng.normal(0, 1e-3, (40, 2)), [[0.0, 0.0]]])
+    return TransportProblem(x, np.full(41, 1 / 41), y, np.full(41, 1 / 41))
+
+
+@pytest.mark.parametrize("name", ["lemon-simplex", "lemon-shortlist"])
+def test_a_polish_that_stops_short_keeps_lemons_answer(name, monkeypatch):
+    """POT's polish cut off after one iteration (its limit stops it short of the optimum on large shortlists):
+    LEMON's own answer is kept, its interval holds the exact W and is as narrow as the quantisation allows."""
+    import ot
+
+    p = _near_equal_with_outlier()
+    assert solve(p, name).info["polished"]  # (the instance does call for the polish)
+    mod = _lemon_module()
+    emd = ot.emd
+    monkeypatch.setattr(mod, "POLISH_MAX_ITER", 1)
+    monkeypatch.setattr(ot, "emd", lambda *a, **kw: emd(*a, **{**kw, "numItermax": 1}))
+    r = solve(p, name)
+    assert not r.info["polished"] and r.info["polish_stopped"], r.info
+    w = exact_w(p.x, p.a, p.y, p.b, p.power)
+    assert w.below(r.lower) and w.above(r.upper), (r.lower, r.upper, float(w.w))
+    assert r.upper - r.lower <= r.info["a_priori_gap"], (r.upper - r.lower, r.info["a_priori_gap"])
