@@ -913,7 +913,7 @@ def lemon_shortlist(root: Path = ROOT) -> str:
         g = {r["solver"]: r for r in rows if r["instance"] == inst}
         ref = g["emd-shortlist"]
         cold = g.get("lemon-shortlist warm_start=False")
-        warm = g.get("lemon-shortlist")
+        warm = g.get("lemon-shortlist warm_start=True") or g.get("lemon-shortlist")  # (older files: no label)
         lines.append(f"| {inst} | {_secs(ref['seconds'])} ({ref['rest'][0]}) | "
                      f"{cold['seconds'] / ref['seconds']:.2f} | {warm['seconds'] / ref['seconds']:.2f} |")
     for w in parts.get("warm", []):
@@ -923,8 +923,11 @@ def lemon_shortlist(root: Path = ROOT) -> str:
                      f"same cost: {w['same_cost']}) |")
     for solver, b in re.findall(r"part memory: (\S+) uniform 3000 x 3000: .*?: ([\d.]+) B per pair", text):
         lines.append(f"| peak memory, dense 3000², `{solver}` | {b} B per pair | | |")
+    rerun = re.search(r"# the shortlist part was re-run alone on (\S+) .*?at commit (\w+)", text)
+    when = (f"the shortlist rows re-run alone on {rerun.group(1)} at {rerun.group(2)} on an idle core, the rest "
+            "from the run above" if rerun else "same run as above")
     caption = ("`benchmarks/bench_lemon.py shortlist`, `warm` and `memory --n 3000` (`results/transport/bench_lemon.txt`, "
-               "same run as above; medians of 3 wall times, the gaps certified):")
+               f"{when}; medians of 3 wall times, the gaps certified):")
     return caption + "\n\n" + "\n".join(lines)
 
 
