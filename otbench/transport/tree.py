@@ -108,7 +108,8 @@ def components(n: int, m: int, rows, cols) -> np.ndarray:
     return connected_components(g, directed=False)[1]
 
 
-def balance_components(problem: TransportProblem, rows, cols, u, v, label=None) -> tuple[np.ndarray, np.ndarray]:
+def balance_components(problem: TransportProblem, rows, cols, u, v, label=None,
+                       arcs=None) -> tuple[np.ndarray, np.ndarray]:
     """Shift each component of the arcs' graph (``u += d_k`` on its rows, ``v -= d_k`` on its columns) so that
     the pairs between components are feasible, when no negative cycle forbids it.
 
@@ -123,6 +124,12 @@ def balance_components(problem: TransportProblem, rows, cols, u, v, label=None) 
     :data:`NEAR_PAIRS` of each, accumulated over the rounds). Stops when every pair is feasible, when a round no longer halves the worst
     violation (what is left is rounding), or after :data:`BALANCE_ROUNDS` rounds; whatever comes out,
     the certificate makes it feasible. ``label``: :func:`components` of the arcs, if already known.
+
+    ``arcs = (i, j)``: pairs that hold the near ones (e.g. a shortlist solver's arcs). The first round's
+    constraints are then these pairs, found without an all-pairs pass, and each round's pass adds only the
+    violated pairs (:data:`NEAR_PAIRS` of each row and column): a pass that selects the nearest pairs of every
+    row and column costs several times one that keeps only the violated ones (at 10^5 x 10^5 points, most of
+    the solve).
     """
     from . import certificate
 
@@ -132,23 +139,34 @@ def balance_components(problem: TransportProblem, rows, cols, u, v, label=None) 
     if label.max() == 0:
         return u, v
     arc_i, arc_j, last = np.empty(0, np.int64), np.empty(0, np.int64), None
+    if arcs is not None:
+        keys = np.unique(np.asarray(arcs[0], np.int64) * problem.m + np.asarray(arcs[1], np.int64))
+        arc_i, arc_j = np.divmod(keys, problem.m)
+        u, v = _shift(problem, label, arc_i, arc_j, u, v)
+    # the 20 pairs of least reduced cost of every row and column: the violated ones and those a shift may
+    # violate next (with arcs: the violated ones only)
+    tol = -math.inf if arcs is None else 0.0
     for _ in range(BALANCE_ROUNDS):
-        # the 20 pairs of least reduced cost of every row and column: the violated ones and those a shift may
-        # violate next
-        vr, vc, worst = certificate.reduced_cost_violations(problem, u, v, -math.inf, per_row=NEAR_PAIRS)
+        vr, vc, worst = certificate.reduced_cost_violations(problem, u, v, tol, per_row=NEAR_PAIRS)
         if worst >= 0 or len(vr) == 0 or (last is not None and worst >= last / 2):  # feasible, or rounding left
             break
         last = worst
         keys = np.unique(np.concatenate([arc_i * problem.m + arc_j, vr * problem.m + vc]))
         arc_i, arc_j = np.divmod(keys, problem.m)
-        red = problem.pair_cost(arc_i, arc_j) - u[arc_i] - v[arc_j]
-        k, ell = label[arc_i], label[n + arc_j]
-        between = k != ell
-        k, ell, red = k[between], ell[between], red[between]
-        d = _relax(np.zeros(label.max() + 1), k, ell, red, BALANCE_SWEEPS)
-        u += d[label[:n]]
-        v -= d[label[n:]]
+        u, v = _shift(problem, label, arc_i, arc_j, u, v)
     return u, v
+
+
+def _shift(problem: TransportProblem, label, arc_i, arc_j, u, v) -> tuple[np.ndarray, np.ndarray]:
+    """One round of :func:`balance_components`: the components' shifts that make the pairs ``(arc_i, arc_j)``
+    between components feasible (difference constraints, :func:`_relax`), applied to ``u`` and ``v``."""
+    n = problem.n
+    red = problem.pair_cost(arc_i, arc_j) - u[arc_i] - v[arc_j]
+    k, ell = label[arc_i], label[n + arc_j]
+    between = k != ell
+    k, ell, red = k[between], ell[between], red[between]
+    d = _relax(np.zeros(label.max() + 1), k, ell, red, BALANCE_SWEEPS)
+    return u + d[label[:n]], v - d[label[n:]]
 
 
 def _relax(d: np.ndarray, k: np.ndarray, ell: np.ndarray, red: np.ndarray, sweeps: int) -> np.ndarray:
@@ -172,7 +190,8 @@ def _relax(d: np.ndarray, k: np.ndarray, ell: np.ndarray, red: np.ndarray, sweep
     return d
 
 
-def plan_potentials(problem: TransportProblem, rows, cols, u0, v0, mass=None) -> tuple[np.ndarray, np.ndarray]:
+def plan_potentials(problem: TransportProblem, rows, cols, u0, v0, mass=None,
+                    arcs=None) -> tuple[np.ndarray, np.ndarray]:
     """A network simplex's potentials ``(u0, v0)`` made as exact as the costs on its plan's support ``(rows,
     cols)``: :func:`support_potentials`, then :func:`balance_components` (the support's components found once).
 
@@ -183,7 +202,7 @@ def plan_potentials(problem: TransportProblem, rows, cols, u0, v0, mass=None) ->
     Of these and ``(u0, v0)``, the pair whose ``v``, made feasible by c-transforms, has the larger certified dual
     value (:func:`certified_bound`): where the balancing cannot reconcile many components (an assignment
     between clustered clouds, W1: a relative gap of 3.4e-5 against 2.6e-12 from the solver's own), the solver's
-    potentials are kept.
+    potentials are kept. ``arcs``: near pairs for :func:`balance_components` (its ``arcs``).
     """
     from .certificate import _fsum
     from .result import OPTIMAL_RTOL
@@ -196,7 +215,7 @@ def plan_potentials(problem: TransportProblem, rows, cols, u0, v0, mass=None) ->
             return np.asarray(u0, float), np.asarray(v0, float)
     label = components(problem.n, problem.m, rows, cols)
     u, v = support_potentials(problem, rows, cols, u0, v0, label)
-    u, v = balance_components(problem, rows, cols, u, v, label)
+    u, v = balance_components(problem, rows, cols, u, v, label, arcs)
     return (u, v) if certified_bound(problem, v) >= own else (u0, v0)
 
 

@@ -22,6 +22,14 @@ AUTO_CELLS = 2000
 INITS = ("knn", "multiscale", "multilevel")
 
 
+#: Above this many pairs the potentials' rebuild balances the plan's components over the shortlist's arcs
+#: (``plan_potentials(..., arcs=...)``) instead of all-pairs passes that select every row's and column's
+#: nearest pairs: at 10^5 x 10^5 points those passes took about 280 of the solve's 770 s (py-spy,
+#: benchmarks/bench_transport_1e5.py). Below it the rebuild is what it was (the bound trace's re-solves
+#: and the comparison's curves keep their bits).
+BALANCE_ARCS_PAIRS = 100_000_000
+
+
 def _init_cells(par) -> int:
     """The coarse grid size of ``init``: 0 for ``"knn"`` (no grid), else ``cells`` (-1: automatic).
 
@@ -277,7 +285,8 @@ class Solver(TransportSolver):
             pots = (u0, v0)
         else:
             rows, cols, mass = as_coo_parts(G)
-            pots = plan_potentials(problem, rows, cols, u0, v0, mass)
+            near = np.divmod(out["keys"], problem.m) if problem.n * problem.m > BALANCE_ARCS_PAIRS else None
+            pots = plan_potentials(problem, rows, cols, u0, v0, mass, arcs=near)
         return Answer(plan=G, potentials=(None, pots[1]), status=status,
                       open_status=open_status, message=msg, iterations=out["rounds"], info=info)
 

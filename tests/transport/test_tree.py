@@ -44,9 +44,12 @@ def test_emd_certifies_w2_on_a_white_noise_grid_where_pots_own_potentials_do_not
     assert np.all(C - u[:, None] - v[None, :] >= 0)  # the certificate's potentials stay exactly feasible
 
 
-def test_balance_components_undoes_drifted_offsets_of_a_degenerate_basis():
+@pytest.mark.parametrize("near", [None, "knn"])
+def test_balance_components_undoes_drifted_offsets_of_a_degenerate_basis(near, monkeypatch):
     """An assignment's support is a perfect matching, so each matched pair's offset is the solver's: drifted by
-    1e-6 per pair the certified gap is far open; shifted by balance_components it closes, with the same value."""
+    1e-6 per pair the certified gap is far open; shifted by balance_components it closes, with the same value,
+    whether its first constraints come from all-pairs passes or from given near pairs (each point's 8 nearest
+    partners both ways and the matching, as a shortlist solver's arcs)."""
     pytest.importorskip("ot")
     import ot
 
@@ -65,7 +68,19 @@ def test_balance_components_undoes_drifted_offsets_of_a_degenerate_basis():
     v[cols] -= drift[rows]
     before = certify(p, G, (u, v))
     assert before.upper - before.lower > 1e-6 * before.upper
-    ub, vb = balance_components(p, rows, cols, u, v)
+    arcs = None
+    if near == "knn":
+        d = ((x[:, None, :] - y[None, :, :]) ** 2).sum(-1)
+        ki, kj = np.repeat(np.arange(40), 8), np.argsort(d, axis=1)[:, :8].ravel()
+        li, lj = np.argsort(d, axis=0)[:8].ravel(), np.tile(np.arange(40), 8)
+        arcs = (np.concatenate([ki, li, rows]), np.concatenate([kj, lj, cols]))
+    from otbench.transport import certificate
+
+    tols, scan = [], certificate.reduced_cost_violations
+    monkeypatch.setattr(certificate, "reduced_cost_violations", lambda q, a, b, tol, **kw: tols.append(tol) or
+                        scan(q, a, b, tol, **kw))
+    ub, vb = balance_components(p, rows, cols, u, v, arcs=arcs)
+    assert tols and all(t == (-np.inf if near is None else 0.0) for t in tols)  # (with arcs: violated pairs only)
     assert np.allclose(ub[rows] + vb[cols], u[rows] + v[cols], rtol=0, atol=1e-14)  # the arcs stay tight
     assert abs(dual_value(p, ub, vb) - dual_value(p, u, v)) <= 1e-12
     after = certify(p, G, (ub, vb))
