@@ -132,6 +132,7 @@ def balance_components(problem: TransportProblem, rows, cols, u, v, label=None,
     the solve).
     """
     from . import certificate
+    from .arcs import sorted_unique
 
     n = problem.n
     label = components(n, problem.m, rows, cols) if label is None else label
@@ -140,7 +141,7 @@ def balance_components(problem: TransportProblem, rows, cols, u, v, label=None,
         return u, v
     arc_i, arc_j, last = np.empty(0, np.int64), np.empty(0, np.int64), None
     if arcs is not None:
-        keys = np.unique(np.asarray(arcs[0], np.int64) * problem.m + np.asarray(arcs[1], np.int64))
+        keys = sorted_unique(np.asarray(arcs[0], np.int64) * problem.m + np.asarray(arcs[1], np.int64))
         arc_i, arc_j = np.divmod(keys, problem.m)
         u, v = _shift(problem, label, arc_i, arc_j, u, v)
     # the 20 pairs of least reduced cost of every row and column: the violated ones and those a shift may
@@ -151,7 +152,7 @@ def balance_components(problem: TransportProblem, rows, cols, u, v, label=None,
         if worst >= 0 or len(vr) == 0 or (last is not None and worst >= last / 2):  # feasible, or rounding left
             break
         last = worst
-        keys = np.unique(np.concatenate([arc_i * problem.m + arc_j, vr * problem.m + vc]))
+        keys = sorted_unique(np.concatenate([arc_i * problem.m + arc_j, vr * problem.m + vc]))
         arc_i, arc_j = np.divmod(keys, problem.m)
         u, v = _shift(problem, label, arc_i, arc_j, u, v)
     return u, v
