@@ -81,16 +81,12 @@ def _warm(p, solve) -> None:
 
 
 def _commit() -> str:
-    """The checkout's commit (``git rev-parse --short HEAD``, "-dirty" with uncommitted changes), or "unknown"."""
-    here = os.path.dirname(os.path.abspath(__file__))
-    try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True, text=True,
-                              check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
-                               capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return head + ("-dirty" if dirty else "")
+    """The code's commit as otbench records it in every run (:func:`otbench.provenance.provenance`), short,
+    "-dirty" for a tree with uncommitted or untracked files."""
+    from otbench.provenance import provenance
+
+    p = provenance()
+    return p.git_commit[:7] + ("-dirty" if p.git_dirty == "true" else "")
 
 
 def _child(args) -> int:
